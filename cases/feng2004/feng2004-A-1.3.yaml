@@ -1,0 +1,51 @@
+# Feng & Yu 2004 (Ind. Eng. Chem. Res. 43:8378), Table 2: the binary bed of 25 000 glass
+# spheres in a 65 x 8.1 x 260 mm bed, model A, U = 1.3 m/s, Di Felice drag in the paper's
+# reading (feng2004: the printed force is the model-B drag, PHYSICS.md 2.2), scheme 3.
+# Protocol: random packing, 0.6 s settling, fluidization, then a frozen bed (gas off) whose
+# layers give the flotsam concentration profile. tools/feng2004_matrix.py runs the matrix
+# from one shared settled packing.
+name: feng2004-A-1.3
+domain:
+  lo: [0.0, 0.0, 0.0]
+  hi: [0.065, 0.0081, 0.26]
+  gravity: [0.0, 0.0, -9.81]
+  boundaries: {x: wall, y: wall, z: wall}
+materials:
+  glass: {density: 2500, youngs_modulus: 1.0e8, poisson_ratio: 0.3,
+          sliding_friction: 0.3, rolling_friction: 0.0, damping: 0.2}
+wall_material: glass
+species:
+  - {name: flotsam, diameter: 0.001, count: 22223, material: glass}
+  - {name: jetsam,  diameter: 0.002, count: 2777,  material: glass}
+contact:
+  model: hertz-mindlin
+  damping_prefactor: 6
+  tensile_force: allow
+insertion:
+  method: random
+  region: {lo: [0.0, 0.0, 0.0], hi: [0.065, 0.0081, 0.26]}
+  seed: 1
+time:
+  dt: 2.5e-6
+gas:
+  density: 1.205
+  viscosity: 1.8e-5
+  cells: [20, 1, 80]
+  formulation: A
+  drag: di-felice
+  di_felice_form: feng2004
+  coupling_scheme: 3
+  coupling_interval: 1
+  voidage: divided
+  walls: no-slip
+  solver: {rtol: 1.0e-8, petsc_options: ""}
+phases:
+  - {name: settle,   duration: 0.6, gas: off}
+  - {name: fluidize, duration: 5.0, inlet_velocity: 1.3}
+  - {name: freeze,   duration: 0.5, gas: off}
+output:
+  timeseries_every: 1.0e-3
+  snapshot_every: 0.05
+  checkpoint_every: 0.5
+  lacey: {cells: [10, 1, 20], min_particles: 5}
+  profile: {layers: 20}
