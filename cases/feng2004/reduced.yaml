@@ -1,0 +1,34 @@
+# A reduced Feng & Yu 2004 bed (same physics, fewer particles in a narrower, shallower bed):
+# 1 mm flotsam and 2 mm jetsam, 50/50 by mass, 19.5 x 8.1 x 97.5 mm, 6 x 1 x 30 cells of
+# 3.25 mm, model B, Di Felice (paper's reading), 1.3 m/s. The README's default run and the
+# CI regression test (tests/verification) use it.
+name: default-bed
+domain:
+  lo: [0.0, 0.0, 0.0]
+  hi: [0.0195, 0.0081, 0.0975]
+materials:
+  glass: {density: 2500, youngs_modulus: 1.0e8, poisson_ratio: 0.3,
+          sliding_friction: 0.3, rolling_friction: 0.0, damping: 0.2}
+species:
+  - {name: flotsam, diameter: 0.001, count: 1600, material: glass}
+  - {name: jetsam,  diameter: 0.002, count: 200,  material: glass}
+insertion:
+  method: random
+  seed: 1
+time:
+  dt: 2.5e-6
+gas:
+  cells: [6, 1, 30]
+  formulation: B
+  drag: di-felice
+  di_felice_form: feng2004
+phases:
+  - {name: settle,   duration: 0.15, gas: off}
+  - {name: fluidize, duration: 0.6, inlet_velocity: 1.3}
+  - {name: freeze,   duration: 0.15, gas: off}
+output:
+  timeseries_every: 1.0e-3
+  snapshot_every: 0.05
+  checkpoint_every: 0.25
+  lacey: {cells: [3, 1, 10], min_particles: 5}
+  profile: {layers: 10}
