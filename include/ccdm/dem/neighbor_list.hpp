@@ -1,0 +1,81 @@
+// NeighborList: cell bins + Verlet half list with a skin, and the per-pair tangential
+// contact history.
+//
+// Bins have an edge >= 2 r_max + skin, so all candidates of a particle are in its 27 bins
+// (correct for any size ratio; fast when the ratio is small, e.g. 2). The list holds every
+// pair closer than R_i + R_j + skin: owned-owned pairs once (j > i), and owned-ghost pairs
+// once from the owned side (ghost-ghost never). Each row is sorted by index, so owned
+// neighbours come before ghost ones (split point kept per row). The list stays valid while
+// no particle has moved more than skin/2 since the build (needs_rebuild, local; the driver
+// reduces it across ranks). Between rebuilds the set and order of particles (owned and ghost)
+// must not change; only their positions/velocities may.
+//
+// History: one Vec3 per listed pair, in canonical orientation (the displacement of the
+// particle with the lower id relative to the other), keyed by (id_lo, id_hi) when it
+// leaves the list (extract_history) and looked up again by build(). Zero when the pair is
+// not touching. Not allocated when the law has no friction.
+//
+// Rebuild sequence: h = nl.extract_history(); [nl.sort_by_bin(store);] refill ghosts;
+// nl.build(store, h).
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "ccdm/core/vec3.hpp"
+#include "ccdm/dem/contact_history_entry.hpp"
+#include "ccdm/particles/particle_store.hpp"
+
+namespace ccdm::dem {
+
+class NeighborList {
+ public:
+  explicit NeighborList(double skin = 0.0, bool tangential_history = true)
+      : skin_(skin), keep_history_(tangential_history) {}
+
+  double skin() const { return skin_; }
+  bool keeps_history() const { return keep_history_; }
+  void set_skin(double s) { skin_ = s; }
+  void set_keep_history(bool k) { keep_history_ = k; }
+
+  // Build from the current positions (owned + ghosts); history entries of listed pairs are
+  // restored from `history` (keys (id_lo, id_hi); unmatched entries are dropped).
+  void build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history = {});
+
+  // True when some owned particle moved more than skin/2 since the build, or the number of
+  // owned particles changed (local answer; reduce with MPI_LOR across ranks).
+  bool needs_rebuild(const ParticleStore& s) const;
+
+  // All listed pairs with non-zero history, sorted by (id_lo, id_hi), duplicates removed
+  // (a pair seen through two periodic images on one rank is listed twice).
+  std::vector<ContactHistoryEntry> extract_history() const;
+
+  // Reorder the OWNED particles by bin (x fastest) for memory locality (store.permute).
+  // Invalidates the list: call only right before a rebuild (after extract_history).
+  void sort_by_bin(ParticleStore& s) const;
+
+  // ---- access for the force sweep ----
+  std::size_t n_rows() const { return n_owned_; }
+  std::size_t n_pairs() const { return nbr_.size(); }
+  const std::vector<std::uint32_t>& offsets() const { return offsets_; }  // n_rows + 1
+  const std::vector<std::uint32_t>& ghost_begin() const { return ghost_begin_; }  // per row
+  const std::vector<std::uint32_t>& neighbors() const { return nbr_; }
+  std::vector<Vec3>& history() { return hist_; }  // per pair (empty without history)
+  const std::vector<Vec3>& history() const { return hist_; }
+  std::size_t builds() const { return n_builds_; }
+
+ private:
+  double skin_ = 0.0;
+  bool keep_history_ = true;
+  std::size_t n_owned_ = 0;
+  std::size_t n_total_ = 0;
+  std::size_t n_builds_ = 0;
+  std::vector<std::uint32_t> offsets_, ghost_begin_, nbr_;
+  std::vector<Vec3> hist_;
+  std::vector<std::int64_t> ids_;  // ids at build time (for extract_history)
+  std::vector<Vec3> x0_;           // owned positions at build time
+  // scratch kept between builds (no reallocation)
+  std::vector<std::uint32_t> bin_start_, bin_items_, bin_of_;
+};
+
+}  // namespace ccdm::dem

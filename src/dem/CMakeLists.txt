@@ -1,0 +1,10 @@
+# DEM layer: contact laws (header-only, include/ccdm/dem/contact/), neighbour list with
+# contact history, walls, the contact sweep, velocity Verlet, random insertion, health checks.
+# Links only ccdm_core: no MPI, no gas (DESIGN.md).
+add_library(ccdm_dem STATIC
+  contact_forces.cpp
+  health.cpp
+  insertion.cpp
+  integrator.cpp
+  neighbor_list.cpp)
+target_link_libraries(ccdm_dem PUBLIC ccdm_core)

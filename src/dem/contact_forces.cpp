@@ -1,0 +1,195 @@
+// The contact sweep (see contact_forces.hpp). One template instantiation per
+// (law, friction, rolling); the inner loops contain no dispatch and no allocation.
+#include "ccdm/dem/contact_forces.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ccdm/core/error.hpp"
+
+namespace ccdm::dem {
+namespace {
+
+template <class Model, bool Friction, bool Rolling>
+ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const Walls& walls, double dt) {
+  const std::size_t no = s.n_owned;
+  Vec3* __restrict f = s.f.data();
+  Vec3* __restrict t = s.torque.data();
+  for (std::size_t i = 0; i < no; ++i) {
+    f[i] = Vec3{};
+    t[i] = Vec3{};
+  }
+  const Vec3* __restrict x = s.x.data();
+  const Vec3* __restrict v = s.v.data();
+  const Vec3* __restrict w = s.omega.data();
+  const double* __restrict r = s.radius.data();
+  const double* __restrict im = s.inv_mass.data();
+  const std::int32_t* __restrict sp = s.species.data();
+  const std::int64_t* __restrict id = s.id.data();
+  const std::uint32_t* __restrict off = nl.offsets().data();
+  const std::uint32_t* __restrict gb = nl.ghost_begin().data();
+  const std::uint32_t* __restrict nbr = nl.neighbors().data();
+  Vec3* __restrict hist = Friction ? nl.history().data() : nullptr;
+
+  ContactStats st;
+  double max_ratio = 0.0;
+  std::size_t max_a = 0, max_b = 0;
+  bool max_wall = false;
+  int max_face = 0;
+  std::int64_t n_contacts = 0, n_wall = 0;
+
+  // One pair (i, nbr[k]); WriteB: the neighbour is owned and receives its reaction.
+  auto pair = [&]<bool WriteB>(std::size_t i, std::uint32_t k, Vec3& fi, Vec3& ti) {
+    const std::size_t j = nbr[k];
+    const double rs = r[i] + r[j];
+    const double d2 = norm2(x[j] - x[i]);
+    if (d2 >= rs * rs) {
+      if constexpr (Friction) hist[k] = Vec3{};
+      return;
+    }
+    // canonical orientation: a = lower global id
+    const bool i_lo = id[i] < id[j];
+    const std::size_t a = i_lo ? i : j, b = i_lo ? j : i;
+    const double dist = std::sqrt(d2);
+    const double inv_dist = 1.0 / dist;
+    ContactState cs;
+    cs.n = (x[b] - x[a]) * inv_dist;
+    cs.dn = rs - dist;
+    cs.r_star = r[a] * r[b] / rs;
+    cs.m_star = 1.0 / (im[a] + im[b]);
+    cs.v_rel = v[a] - v[b] + cross(r[a] * w[a] + r[b] * w[b], cs.n);
+    if constexpr (Rolling) cs.omega_rel = w[a] - w[b];
+    Vec3 dummy;
+    Vec3& h = Friction ? hist[k] : dummy;
+    const ContactForce cf =
+        model.template force<Friction, Rolling>(model.table.at(sp[a], sp[b]), cs, h, dt);
+    const Vec3 F = cf.fn + cf.ft;
+    Vec3 ta, tb;
+    if constexpr (Friction) {
+      const Vec3 nxft = cross(cs.n, cf.ft);
+      ta = r[a] * nxft;
+      tb = r[b] * nxft;
+    }
+    if constexpr (Rolling) {
+      ta += cf.mr;
+      tb -= cf.mr;
+    }
+    if (i_lo) {
+      fi += F;
+      ti += ta;
+      if constexpr (WriteB) {
+        f[j] -= F;
+        t[j] += tb;
+      }
+    } else {
+      fi -= F;
+      ti += tb;
+      if constexpr (WriteB) {
+        f[j] += F;
+        t[j] += ta;
+      }
+    }
+    ++n_contacts;
+    const double ratio = cs.dn / (2.0 * std::min(r[a], r[b]));
+    if (ratio > max_ratio) {
+      max_ratio = ratio;
+      max_a = a;
+      max_b = b;
+      max_wall = false;
+    }
+  };
+
+  for (std::size_t i = 0; i < no; ++i) {
+    Vec3 fi, ti;
+    const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];
+    for (std::uint32_t k = k0; k < k1; ++k) pair.template operator()<true>(i, k, fi, ti);
+    for (std::uint32_t k = k1; k < k2; ++k) pair.template operator()<false>(i, k, fi, ti);
+    f[i] += fi;
+    t[i] += ti;
+  }
+
+  if (walls.any()) {
+    WallHistory* wh = Friction ? s.wall_history.data() : nullptr;
+    for (std::size_t i = 0; i < no; ++i) {
+      for (int face = 0; face < 6; ++face) {
+        if (!walls.active[std::size_t(face)]) continue;
+        const int ax = face >> 1;
+        const bool hi_face = face & 1;
+        const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
+        const double dn = r[i] - gap;
+        if (dn <= 0.0) {
+          if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
+          continue;
+        }
+        ContactState cs;
+        cs.n[ax] = hi_face ? 1.0 : -1.0;
+        cs.dn = dn;
+        cs.r_star = r[i];
+        cs.m_star = 1.0 / im[i];
+        cs.v_rel = v[i] + cross(r[i] * w[i], cs.n);
+        if constexpr (Rolling) cs.omega_rel = w[i];
+        Vec3 dummy;
+        Vec3& h = Friction ? wh[i][std::size_t(face)] : dummy;
+        const ContactForce cf = model.template force<Friction, Rolling>(model.table.at_wall(sp[i]), cs, h, dt);
+        f[i] += cf.fn + cf.ft;
+        if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
+        if constexpr (Rolling) t[i] += cf.mr;
+        ++n_wall;
+        const double ratio = dn / (2.0 * r[i]);
+        if (ratio > max_ratio) {
+          max_ratio = ratio;
+          max_a = i;
+          max_wall = true;
+          max_face = face;
+        }
+      }
+    }
+  }
+
+  st.max_overlap_ratio = max_ratio;
+  st.n_contacts = n_contacts;
+  st.n_wall_contacts = n_wall;
+  if (max_ratio > 0.0) {
+    st.max_overlap_id_a = id[max_a];
+    st.max_overlap_id_b = max_wall ? -1 - max_face : id[max_b];
+  }
+  return st;
+}
+
+}  // namespace
+
+ContactStats compute_contact_forces(ParticleStore& store, NeighborList& list, const ContactModel& model,
+                                    const Walls& walls, double dt) {
+  CCDM_CHECK(list.n_rows() == store.n_owned && list.builds() > 0,
+             "compute_contact_forces: the neighbour list was not built for this store");
+  CCDM_CHECK(store.f.size() == store.size() && store.torque.size() == store.size(),
+             "compute_contact_forces: force arrays not sized");
+  const bool friction = has_friction(model);
+  if (friction) {
+    CCDM_CHECK(list.keeps_history() && list.history().size() == list.n_pairs(),
+               "compute_contact_forces: the law has friction but the neighbour list keeps no tangential history");
+    if (walls.any())
+      CCDM_CHECK(store.has_wall_history && store.wall_history.size() == store.size(),
+                 "compute_contact_forces: the law has friction but store.has_wall_history is off "
+                 "(call dem::enable_wall_history or dem::init_particle_properties at set-up)");
+  }
+  return std::visit(
+      [&](const auto& m) {
+        using M = std::decay_t<decltype(m)>;
+        if (m.friction)
+          return m.rolling ? sweep<M, true, true>(store, list, m, walls, dt)
+                           : sweep<M, true, false>(store, list, m, walls, dt);
+        return m.rolling ? sweep<M, false, true>(store, list, m, walls, dt)
+                         : sweep<M, false, false>(store, list, m, walls, dt);
+      },
+      model);
+}
+
+bool enable_wall_history(ParticleStore& store, const ContactModel& model) {
+  if (!has_friction(model)) return store.has_wall_history;
+  store.has_wall_history = true;
+  store.wall_history.resize(store.size());
+  return true;
+}
+
+}  // namespace ccdm::dem

@@ -1,0 +1,51 @@
+// Velocity Verlet (see integrator.hpp).
+#include "ccdm/dem/integrator.hpp"
+
+namespace ccdm::dem {
+namespace {
+
+void kick(ParticleStore& s, double half_dt, const Vec3& g) {
+  const std::size_t n = s.n_owned;
+  Vec3* __restrict v = s.v.data();
+  Vec3* __restrict w = s.omega.data();
+  const Vec3* __restrict f = s.f.data();
+  const Vec3* __restrict ff = s.fluid_force.data();
+  const Vec3* __restrict t = s.torque.data();
+  const double* __restrict im = s.inv_mass.data();
+  const double* __restrict ii = s.inv_inertia.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
+    v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
+    w[i] += t[i] * (ii[i] * half_dt);
+  }
+}
+
+}  // namespace
+
+void integrate_first_half(ParticleStore& s, double dt, const Vec3& gravity) {
+  kick(s, 0.5 * dt, gravity);
+  const std::size_t n = s.n_owned;
+  Vec3* __restrict x = s.x.data();
+  const Vec3* __restrict v = s.v.data();
+  for (std::size_t i = 0; i < n; ++i) x[i] += v[i] * dt;
+}
+
+void integrate_second_half(ParticleStore& s, double dt, const Vec3& gravity) { kick(s, 0.5 * dt, gravity); }
+
+double kinetic_energy(const ParticleStore& s) {
+  double e = 0;
+  for (std::size_t i = 0; i < s.n_owned; ++i) {
+    if (s.inv_mass[i] > 0) e += 0.5 * norm2(s.v[i]) / s.inv_mass[i];
+    if (s.inv_inertia[i] > 0) e += 0.5 * norm2(s.omega[i]) / s.inv_inertia[i];
+  }
+  return e;
+}
+
+Vec3 total_momentum(const ParticleStore& s) {
+  Vec3 p;
+  for (std::size_t i = 0; i < s.n_owned; ++i)
+    if (s.inv_mass[i] > 0) p += s.v[i] * (1.0 / s.inv_mass[i]);
+  return p;
+}
+
+}  // namespace ccdm::dem

@@ -1,0 +1,192 @@
+// NeighborList: cell bins (counting sort) + Verlet half list; see neighbor_list.hpp.
+#include "ccdm/dem/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ccdm/core/error.hpp"
+
+namespace ccdm::dem {
+namespace {
+
+struct BinGrid {
+  Vec3 lo;
+  double inv_h[3] = {1, 1, 1};
+  int n[3] = {1, 1, 1};
+  std::size_t count() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
+  int coord(const Vec3& p, int a) const {
+    const int c = int((p[a] - lo[a]) * inv_h[a]);
+    return std::clamp(c, 0, n[a] - 1);
+  }
+  std::uint32_t bin(const Vec3& p) const {
+    return std::uint32_t(coord(p, 0) + n[0] * (coord(p, 1) + n[1] * coord(p, 2)));
+  }
+};
+
+// Grid over the bounding box of positions [0, m) with cell edge >= min_edge, and at most
+// about max(64, 2 m) cells (a sparse cloud gets larger cells; still correct).
+BinGrid make_grid(const std::vector<Vec3>& x, std::size_t m, double min_edge) {
+  BinGrid g;
+  Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
+          std::numeric_limits<double>::max()};
+  Vec3 hi = -lo;
+  for (std::size_t i = 0; i < m; ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], x[i][a]);
+      hi[a] = std::max(hi[a], x[i][a]);
+    }
+  if (m == 0) lo = hi = Vec3{};
+  g.lo = lo;
+  double edge = std::max(min_edge, 1e-300);
+  const double cap = std::max(64.0, 2.0 * double(m));
+  for (;;) {
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+      const double ext = hi[a] - lo[a];
+      g.n[a] = std::max(1, int(std::floor(ext / edge)));
+      if (ext / edge > 1e7) g.n[a] = 1 << 23;  // overflow guard; reduced by the cap below
+      cells *= g.n[a];
+    }
+    if (cells <= cap) break;
+    edge *= 1.25;
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double ext = hi[a] - lo[a];
+    g.inv_h[a] = ext > 0 ? g.n[a] / ext : 1.0;
+  }
+  return g;
+}
+
+double max_radius(const ParticleStore& s, std::size_t m) {
+  double r = 0;
+  for (std::size_t i = 0; i < m; ++i) r = std::max(r, s.radius[i]);
+  return r;
+}
+
+bool key_less(const ContactHistoryEntry& a, const ContactHistoryEntry& b) {
+  return a.id_lo != b.id_lo ? a.id_lo < b.id_lo : a.id_hi < b.id_hi;
+}
+
+}  // namespace
+
+void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history) {
+  const std::size_t n = s.size();
+  n_owned_ = s.n_owned;
+  n_total_ = n;
+  ++n_builds_;
+  CCDM_CHECK(n < std::numeric_limits<std::uint32_t>::max(), "NeighborList: too many particles for 32-bit indices");
+  CCDM_CHECK(s.radius.size() == n && s.x.size() == n, "NeighborList: store fields not sized");
+  offsets_.assign(n_owned_ + 1, 0);
+  ghost_begin_.assign(n_owned_, 0);
+  nbr_.clear();
+
+  const double r_max = max_radius(s, n);
+  const BinGrid g = make_grid(s.x, n, 2.0 * r_max + skin_);
+  const std::size_t nc = g.count();
+  bin_of_.resize(n);
+  bin_start_.assign(nc + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    bin_of_[i] = g.bin(s.x[i]);
+    ++bin_start_[bin_of_[i] + 1];
+  }
+  for (std::size_t c = 0; c < nc; ++c) bin_start_[c + 1] += bin_start_[c];
+  bin_items_.resize(n);
+  {
+    std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) bin_items_[fill[bin_of_[i]]++] = std::uint32_t(i);
+  }
+
+  for (std::size_t i = 0; i < n_owned_; ++i) {
+    const Vec3 xi = s.x[i];
+    const double ri = s.radius[i] + skin_;
+    const int cx = g.coord(xi, 0), cy = g.coord(xi, 1), cz = g.coord(xi, 2);
+    const std::size_t row_begin = nbr_.size();
+    for (int kz = std::max(0, cz - 1); kz <= std::min(g.n[2] - 1, cz + 1); ++kz)
+      for (int ky = std::max(0, cy - 1); ky <= std::min(g.n[1] - 1, cy + 1); ++ky)
+        for (int kx = std::max(0, cx - 1); kx <= std::min(g.n[0] - 1, cx + 1); ++kx) {
+          const std::size_t c = std::size_t(kx + g.n[0] * (ky + g.n[1] * kz));
+          for (std::uint32_t q = bin_start_[c]; q < bin_start_[c + 1]; ++q) {
+            const std::uint32_t j = bin_items_[q];
+            if (j <= i && j < n_owned_) continue;  // owned pairs once (j > i); never self
+            const Vec3 d = s.x[j] - xi;
+            const double cut = ri + s.radius[j];
+            if (norm2(d) < cut * cut) nbr_.push_back(j);
+          }
+        }
+    std::sort(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end());
+    offsets_[i + 1] = std::uint32_t(nbr_.size());
+    ghost_begin_[i] = std::uint32_t(
+        std::lower_bound(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end(), std::uint32_t(n_owned_)) -
+        nbr_.begin());
+  }
+
+  ids_.assign(s.id.begin(), s.id.begin() + std::ptrdiff_t(n));
+  x0_.assign(s.x.begin(), s.x.begin() + std::ptrdiff_t(n_owned_));
+
+  hist_.clear();
+  if (!keep_history_) return;
+  hist_.assign(nbr_.size(), Vec3{});
+  if (history.empty()) return;
+  const std::vector<ContactHistoryEntry>* h = &history;
+  std::vector<ContactHistoryEntry> sorted;
+  if (!std::is_sorted(history.begin(), history.end(), key_less)) {
+    sorted = history;
+    std::sort(sorted.begin(), sorted.end(), key_less);
+    h = &sorted;
+  }
+  for (std::size_t i = 0; i < n_owned_; ++i)
+    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      const std::int64_t a = ids_[i], b = ids_[nbr_[k]];
+      ContactHistoryEntry key;
+      key.id_lo = std::min(a, b);
+      key.id_hi = std::max(a, b);
+      const auto it = std::lower_bound(h->begin(), h->end(), key, key_less);
+      if (it != h->end() && it->id_lo == key.id_lo && it->id_hi == key.id_hi) hist_[k] = it->delta_t;
+    }
+}
+
+bool NeighborList::needs_rebuild(const ParticleStore& s) const {
+  if (s.n_owned != n_owned_ || s.size() != n_total_ || n_builds_ == 0) return true;
+  const double lim2 = 0.25 * skin_ * skin_;
+  for (std::size_t i = 0; i < n_owned_; ++i)
+    if (norm2(s.x[i] - x0_[i]) > lim2) return true;
+  return false;
+}
+
+std::vector<ContactHistoryEntry> NeighborList::extract_history() const {
+  std::vector<ContactHistoryEntry> out;
+  if (hist_.empty()) return out;
+  for (std::size_t i = 0; i < n_owned_; ++i)
+    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      const Vec3& d = hist_[k];
+      if (d.x == 0.0 && d.y == 0.0 && d.z == 0.0) continue;
+      const std::int64_t a = ids_[i], b = ids_[nbr_[k]];
+      out.push_back({std::min(a, b), std::max(a, b), d});
+    }
+  std::sort(out.begin(), out.end(), key_less);
+  out.erase(std::unique(out.begin(), out.end(),
+                        [](const ContactHistoryEntry& a, const ContactHistoryEntry& b) {
+                          return a.id_lo == b.id_lo && a.id_hi == b.id_hi;
+                        }),
+            out.end());
+  return out;
+}
+
+void NeighborList::sort_by_bin(ParticleStore& s) const {
+  const std::size_t m = s.n_owned;
+  if (m < 2) return;
+  const BinGrid g = make_grid(s.x, m, 2.0 * max_radius(s, m) + skin_);
+  const std::size_t nc = g.count();
+  std::vector<std::uint32_t> start(nc + 1, 0), bin(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    bin[i] = g.bin(s.x[i]);
+    ++start[bin[i] + 1];
+  }
+  for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  std::vector<std::size_t> perm(m);
+  for (std::size_t i = 0; i < m; ++i) perm[start[bin[i]]++] = i;  // stable
+  s.permute(perm);
+}
+
+}  // namespace ccdm::dem
