@@ -1,0 +1,38 @@
+// Exact volume of a sphere cut by axis-aligned planes: the geometry behind the `divided`
+// voidage (each sphere's volume shared among the cells it overlaps).
+//
+// Method. For a ball of radius R at the origin, G(a, b, c) = vol{ball, x < a, y < b, z < c}
+// (any bound may be +-infinity). A box volume follows from G at its 8 corners by inclusion-
+// exclusion, and the volumes of the cells a sphere overlaps are differences of G on the
+// lattice of cell edges, so their sum telescopes to the sphere volume (conserved to
+// round-off, whatever G's accuracy). G itself:
+//   - no finite cut: 4/3 pi R^3; one cut: the cap pi (R + a)^2 (2R - a) / 3 (exact);
+//   - two or three cuts: G = integral over x of the EXACT area of the disk of radius
+//     r(x) = sqrt(R^2 - x^2) cut by the quadrant {y < b, z < c} (closed form with acos/asin).
+//     The integrand is piecewise analytic with breakpoints where r(x) = |b|, |c| or
+//     sqrt(b^2 + c^2); each piece is mapped by the smoothstep t = 3s^2 - 2s^3 (which turns
+//     the (r - |b|)^{1/2,3/2} endpoint behaviour into integer powers) and integrated with
+//     16-point Gauss-Legendre. Accuracy: relative error below 1e-13 of the sphere volume
+//     (checked by the unit tests against exact octants, quadrants, caps, reflection
+//     identities and a 48-point rule).
+// Note the product of the three 1D cap fractions is NOT the volume of a sphere in a box (it
+// is exact only when at most one axis is cut).
+#pragma once
+#include <limits>
+
+#include "ccdm/core/vec3.hpp"
+
+namespace ccdm::coupling {
+
+inline constexpr double inf = std::numeric_limits<double>::infinity();
+
+// vol{ball(0, R), x < a, y < b, z < c}; n_gauss points per smooth piece (16 by default).
+double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 16);
+
+// vol{ball(centre, R) ∩ [lo, hi]} (components of lo/hi may be -inf/+inf).
+double sphere_box_volume(const Vec3& centre, double R, const Vec3& lo, const Vec3& hi);
+
+// Area of the disk of radius r (centre origin) with y > p and z > q (exact).
+double disk_quadrant_area(double r, double p, double q);
+
+}  // namespace ccdm::coupling

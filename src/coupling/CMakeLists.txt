@@ -1,0 +1,13 @@
+# Coupling layer: voidage and moments, drag laws (header-only), formulations and schemes.
+# Links only the core (no MPI: the driver does the halo sums).
+add_library(ccdm_coupling STATIC
+  sphere_box.cpp
+  voidage.cpp
+  coupling.cpp
+  uniform_bed.cpp)
+target_link_libraries(ccdm_coupling PUBLIC ccdm_core)
+
+# figure9: Feng & Yu (2004) Fig. 9 reconstruction computed with these kernels
+# (tools/figure9.py runs it and plots figure9.png).
+add_executable(figure9 figure9_main.cpp)
+target_link_libraries(figure9 PRIVATE ccdm_coupling)

@@ -1,0 +1,242 @@
+// Coupling step: deposit, cell fields, particle forces (see include/ccdm/coupling/coupling.hpp).
+// The drag law is dispatched once per sweep (std::visit); the per-particle loops are templated
+// on the law only. The explicit/semi-implicit treatment is decided here and only here: the gas
+// gets beta and u_s (semi-implicit sink), the particles get k_i (u - v_i) with the same k_i.
+#include "ccdm/coupling/coupling.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ccdm/core/error.hpp"
+
+namespace ccdm::coupling {
+namespace {
+
+double diameter(const ParticleStore& s, std::size_t p) { return 2.0 * s.radius[p]; }
+
+template <class Law>
+double law_k(const Law& law, const DragInput& in, bool model_b) {
+  return model_b ? law.k_b(in) : law.k_a(in);
+}
+
+template <class Law>
+void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
+                  const PreviousField& prev, CellMoments& out) {
+  const CouplingParams& P = c.params;
+  const std::size_t n = store.n_owned;
+  const bool model_b = c.model_b();
+  std::vector<double> ones;
+  std::vector<Vec3> zeros;
+  const double* eps_f = prev.eps;
+  const Vec3* u_f = prev.u;
+  if (!eps_f) {
+    ones.assign(map.n_local, 1.0);
+    eps_f = ones.data();
+  }
+  if (!u_f) {
+    zeros.assign(map.n_local, Vec3{});
+    u_f = zeros.data();
+  }
+  const ParticleWeights& W = c.weights;
+  for (std::size_t p = 0; p < n; ++p) {
+    const double d = diameter(store, p);
+    const double vp = sphere_volume(d);
+    double eps = interpolate(P.interpolation, map, W, p, store.x[p], eps_f);
+    eps = std::clamp(eps, P.eps_min, 1.0);
+    const Vec3 u = interpolate(P.interpolation, map, W, p, store.x[p], u_f);
+    const Vec3 vel = store.v[p];
+    DragInput in{d, eps, norm(u - vel), 0.0};
+    if (prev.d_mean) {
+      const double dm = interpolate_cell(W, p, prev.d_mean);
+      in.d_mean = dm > 0.0 ? dm : 0.0;
+    }
+    const double k = law_k(law, in, model_b);
+    c.k[p] = k;
+    c.eps_p[p] = eps;
+    c.v[p] = vel;
+    for (std::uint32_t e = W.offset[p]; e < W.offset[p + 1]; ++e) {
+      const int cell = W.cell[e];
+      const double w = W.w[e];
+      out.solid_volume[cell] += w * vp;
+      out.count[cell] += w;
+      out.sum_d2[cell] += w * d * d;
+      out.sum_d3[cell] += w * d * d * d;
+      out.sum_k[cell] += w * k;
+      out.sum_kv[cell] += (w * k) * vel;
+      out.sum_vv[cell] += (w * vp) * vel;
+    }
+  }
+}
+
+template <class Law>
+void cell_fields_impl(const Law& law, const Coupling& c, const CellMoments& m, const CellMap& map,
+                      const Vec3* u_prev, CellFields& out) {
+  const CouplingParams& P = c.params;
+  const double dv = map.grid.cell_volume();
+  const bool model_b = c.model_b();
+  for (std::size_t i = 0; i < map.n_local; ++i) {
+    double eps = 1.0 - m.solid_volume[i] / dv;
+    if (eps < P.eps_min) {
+      eps = P.eps_min;
+      ++out.n_clipped;
+      if (i < map.n_owned) ++out.n_clipped_owned;
+    }
+    out.eps[i] = eps;
+    out.d_mean[i] = m.sum_d2[i] > 0.0 ? m.sum_d3[i] / m.sum_d2[i] : 0.0;
+    out.solid_volume[i] = m.solid_volume[i];
+    out.count[i] = m.count[i];
+    out.sum_d2[i] = m.sum_d2[i];
+    if (P.scheme == 3) {
+      out.beta[i] = m.sum_k[i] / dv;
+      out.u_s[i] = m.sum_k[i] > 0.0 ? m.sum_kv[i] / m.sum_k[i] : Vec3{};
+    } else if (m.solid_volume[i] > 0.0) {
+      // Schemes 1, 2: the cell-average drag of N* = V_s / V(d_32) mean particles.
+      const double d32 = out.d_mean[i];
+      const Vec3 vbar = m.sum_vv[i] / m.solid_volume[i];
+      const Vec3 u = u_prev ? u_prev[i] : Vec3{};
+      const DragInput in{d32, eps, norm(u - vbar), d32};
+      out.beta[i] = m.solid_volume[i] / sphere_volume(d32) * law_k(law, in, model_b) / dv;
+      out.u_s[i] = vbar;
+    } else {
+      out.beta[i] = 0.0;
+      out.u_s[i] = Vec3{};
+    }
+  }
+}
+
+}  // namespace
+
+CouplingParams CouplingParams::from_case(const Case& cs) {
+  CCDM_CHECK(cs.gas.has_value(), "coupling: the case has no gas block");
+  const Gas& g = *cs.gas;
+  CouplingParams p;
+  p.rho_g = g.density;
+  p.mu = g.viscosity;
+  p.gravity = cs.domain.gravity;
+  p.formulation = g.formulation;
+  p.scheme = g.coupling_scheme;
+  p.voidage = g.voidage;
+  CCDM_CHECK(p.scheme >= 1 && p.scheme <= 3, "coupling: gas.coupling_scheme must be 1, 2 or 3");
+  return p;
+}
+
+Coupling::Coupling(const Case& cs) : params(CouplingParams::from_case(cs)), law(make_drag_law(*cs.gas)) {}
+
+void CellMoments::reset(std::size_t n) {
+  solid_volume.assign(n, 0.0);
+  count.assign(n, 0.0);
+  sum_d2.assign(n, 0.0);
+  sum_d3.assign(n, 0.0);
+  sum_k.assign(n, 0.0);
+  sum_kv.assign(n, Vec3{});
+  sum_vv.assign(n, Vec3{});
+}
+
+void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev,
+             CellMoments& out) {
+  compute_weights(store, map, c.params.voidage, c.weights);
+  const std::size_t n = store.n_owned;
+  c.k.assign(n, 0.0);
+  c.eps_p.assign(n, 1.0);
+  c.v.assign(n, Vec3{});
+  out.reset(map.n_local);
+  std::visit([&](const auto& law) { deposit_impl(law, c, store, map, prev, out); }, c.law);
+}
+
+void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev,
+                 CellFields& out) {
+  const std::size_t n = map.n_local;
+  CCDM_CHECK(m.solid_volume.size() == n, "coupling: moments and cell map disagree in size");
+  out.eps.assign(n, 1.0);
+  out.beta.assign(n, 0.0);
+  out.u_s.assign(n, Vec3{});
+  out.d_mean.assign(n, 0.0);
+  out.solid_volume.assign(n, 0.0);
+  out.count.assign(n, 0.0);
+  out.sum_d2.assign(n, 0.0);
+  out.n_clipped = out.n_clipped_owned = 0;
+  std::visit([&](const auto& law) { cell_fields_impl(law, c, m, map, u_prev, out); }, c.law);
+}
+
+ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map,
+                            const CellFields& fields, const Vec3* u, const Vec3* grad_p,
+                            CellForces& out) {
+  const CouplingParams& P = c.params;
+  const ParticleWeights& W = c.weights;
+  const std::size_t n = store.n_owned;
+  CCDM_CHECK(W.size() == n && c.k.size() == n,
+             "coupling: particles changed between deposit and particle_forces");
+  const double dv = map.grid.cell_volume();
+  out.drag.assign(map.n_local, Vec3{});
+  out.total.assign(map.n_local, Vec3{});
+  ForceReport rep;
+  const bool tri = P.interpolation == Interpolation::trilinear;
+  const bool model_a = P.formulation == Formulation::A;
+  const bool surface = P.formulation == Formulation::A_surface;
+  for (std::size_t p = 0; p < n; ++p) {
+    const double d = diameter(store, p);
+    const double vp = sphere_volume(d);
+    const Vec3 vel = c.v[p];
+    const Vec3 buoy = (-P.rho_g * vp) * P.gravity;
+    // Trilinear values are per particle; they are shared among the cells by the weights
+    // only for the per-cell output.
+    Vec3 press_tri{}, drag_tri{};
+    if (tri && model_a)
+      press_tri = -vp * interpolate_trilinear(map, grad_p, store.x[p], W.home[p], &rep.n_interp_missing);
+    if (tri && P.scheme != 2)
+      drag_tri = c.k[p] * (interpolate_trilinear(map, u, store.x[p], W.home[p], &rep.n_interp_missing) - vel);
+    Vec3 press{}, drag{};
+    for (std::uint32_t e = W.offset[p]; e < W.offset[p + 1]; ++e) {
+      const int cell = W.cell[e];
+      const double w = W.w[e];
+      Vec3 pc{};  // pressure force on the particle from cell `cell`
+      if (surface) {
+        if (fields.sum_d2[cell] > 0.0)
+          pc = (-w * fields.solid_volume[cell] * d * d / fields.sum_d2[cell]) * grad_p[cell];
+      } else if (model_a) {
+        pc = tri ? w * press_tri : (-w * vp) * grad_p[cell];
+      }
+      Vec3 dc{};  // drag on the particle from cell `cell`
+      if (P.scheme == 2) {
+        if (fields.count[cell] > 0.0)
+          dc = (w * fields.beta[cell] * dv / fields.count[cell]) * (u[cell] - fields.u_s[cell]);
+      } else {
+        dc = tri ? w * drag_tri : (w * c.k[p]) * (u[cell] - vel);
+      }
+      out.drag[cell] += dc;
+      out.total[cell] += dc + pc + w * buoy;
+      press += pc;
+      drag += dc;
+    }
+    if (tri && model_a) press = press_tri;  // exact, not re-summed
+    if (tri && P.scheme != 2) drag = drag_tri;
+    const Vec3 f = buoy + press + drag;
+    store.fluid_force[p] = f;
+    rep.particle_drag += drag;
+    rep.particle_total += f;
+  }
+  for (std::size_t i = 0; i < map.n_owned; ++i)
+    rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
+  return rep;
+}
+
+std::string describe(const Coupling& c) {
+  const CouplingParams& P = c.params;
+  const char* form = P.formulation == Formulation::A ? "A" : P.formulation == Formulation::A_surface ? "A-surface" : "B";
+  std::string s = "coupling: formulation ";
+  s += form;
+  s += ", scheme " + std::to_string(P.scheme) + ", drag " +
+       std::string(std::visit([](const auto& l) -> std::string_view {
+         using L = std::decay_t<decltype(l)>;
+         if constexpr (std::is_same_v<L, DiFelice>) return l.form == DiFeliceForm::original ? "di-felice (original)" : "di-felice (feng2004)";
+         else if constexpr (std::is_same_v<L, ErgunWenYu>) return "ergun-wen-yu";
+         else if constexpr (std::is_same_v<L, KochHill>) return "koch-hill";
+         else if constexpr (std::is_same_v<L, Beetstra>) return "beetstra";
+         else return "schiller-naumann";
+       }, c.law));
+  s += P.voidage == VoidageMethod::divided ? ", voidage divided" : ", voidage centroid";
+  s += P.interpolation == Interpolation::cell ? ", interpolation cell" : ", interpolation trilinear";
+  return s;
+}
+
+}  // namespace ccdm::coupling

@@ -1,0 +1,113 @@
+// Particle-to-cell weights: centroid and exact divided (see include/ccdm/coupling/voidage.hpp).
+#include "ccdm/coupling/voidage.hpp"
+
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "ccdm/core/error.hpp"
+#include "ccdm/coupling/sphere_box.hpp"
+
+namespace ccdm::coupling {
+namespace {
+
+constexpr int max_span = 4;  // cells per axis a sphere may overlap
+
+struct AxisSpan {
+  int first = 0;                          // index of the first cell (unwrapped)
+  int m = 1;                              // number of cells
+  std::array<double, max_span + 1> edge;  // cell edges relative to the centre, edge[0] = -inf
+};
+
+AxisSpan axis_span(const CellMap& map, int a, double xc, double r) {
+  const CellGrid& g = map.grid;
+  const double h = (g.hi[a] - g.lo[a]) / g.n[a];
+  int i0 = int(std::floor((xc - r - g.lo[a]) / h));
+  int i1 = int(std::floor((xc + r - g.lo[a]) / h));
+  if (!map.periodic[a]) {
+    i0 = std::clamp(i0, 0, g.n[a] - 1);
+    i1 = std::clamp(i1, 0, g.n[a] - 1);
+  }
+  AxisSpan s;
+  s.first = i0;
+  s.m = i1 - i0 + 1;
+  CCDM_CHECK(s.m <= max_span, "voidage: a particle of diameter " + std::to_string(2 * r) +
+                                  " m spans more than 4 CFD cells along an axis; use coarser gas.cells");
+  s.edge[0] = -inf;
+  for (int k = 1; k < s.m; ++k) s.edge[k] = g.lo[a] + (i0 + k) * h - xc;
+  s.edge[s.m] = inf;
+  return s;
+}
+
+}  // namespace
+
+void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r,
+                    ParticleWeights& out) {
+  const auto hc = map.grid.ijk_of(x);
+  const int home = map.local(hc[0], hc[1], hc[2]);
+  CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
+  out.home.push_back(home);
+  const std::size_t row0 = out.cell.size();
+  auto finish = [&] { out.offset.push_back(std::uint32_t(out.cell.size())); };
+  if (method == VoidageMethod::centroid) {
+    out.cell.push_back(home);
+    out.w.push_back(1.0);
+    return finish();
+  }
+  AxisSpan s[3];
+  for (int a = 0; a < 3; ++a) s[a] = axis_span(map, a, x[a], r);
+  if (s[0].m * s[1].m * s[2].m == 1) {
+    const int c = map.local(s[0].first, s[1].first, s[2].first);
+    out.cell.push_back(c >= 0 ? c : home);
+    out.w.push_back(1.0);
+    return finish();
+  }
+  // G on the lattice of edges, then cell volumes by inclusion-exclusion.
+  constexpr int ne = max_span + 1;
+  double G[ne][ne][ne];
+  for (int i = 0; i <= s[0].m; ++i)
+    for (int j = 0; j <= s[1].m; ++j)
+      for (int k = 0; k <= s[2].m; ++k)
+        G[i][j][k] = (i == 0 || j == 0 || k == 0)
+                         ? 0.0
+                         : sphere_corner_volume(r, s[0].edge[i], s[1].edge[j], s[2].edge[k]);
+  double total = 0.0;
+  for (int i = 0; i < s[0].m; ++i)
+    for (int j = 0; j < s[1].m; ++j)
+      for (int k = 0; k < s[2].m; ++k) {
+        double v = G[i + 1][j + 1][k + 1] - G[i][j + 1][k + 1] - G[i + 1][j][k + 1] -
+                   G[i + 1][j + 1][k] + G[i][j][k + 1] + G[i][j + 1][k] + G[i + 1][j][k] - G[i][j][k];
+        if (!(v > 0.0)) continue;  // empty corner cells (and round-off negatives)
+        int c = map.local(s[0].first + i, s[1].first + j, s[2].first + k);
+        if (c < 0) {
+          c = home;
+          ++out.n_folded;
+        }
+        // merge duplicates (periodic wrap onto the same cell, or folding)
+        bool merged = false;
+        for (std::size_t e = row0; e < out.cell.size(); ++e)
+          if (out.cell[e] == c) {
+            out.w[e] += v;
+            merged = true;
+            break;
+          }
+        if (!merged) {
+          out.cell.push_back(c);
+          out.w.push_back(v);
+        }
+        total += v;
+      }
+  for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
+  finish();
+}
+
+void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method,
+                     ParticleWeights& out) {
+  out.clear();
+  const std::size_t n = store.n_owned;
+  out.home.reserve(n);
+  out.offset.reserve(n + 1);
+  for (std::size_t p = 0; p < n; ++p) sphere_weights(map, method, store.x[p], store.radius[p], out);
+}
+
+}  // namespace ccdm::coupling
