@@ -1,0 +1,723 @@
+// GasSolver: staggered finite volumes, semi-implicit drag, pressure projection (see the header).
+// The per-face and per-cell loops below are plain array code; MPI appears only in the halo
+// exchanges and reductions between them, PETSc only behind PressureSolver.
+#include "ccdm/gas/gas_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "ccdm/core/error.hpp"
+#include "pressure_solver.hpp"
+
+namespace ccdm::gas {
+
+namespace {
+// Neighbour codes (cells are >= 0).
+constexpr int kWall = -1, kInlet = -2, kOutlet = -3, kMissing = -4;
+}  // namespace
+
+GasParams GasParams::from_case(const Case& c) {
+  CCDM_CHECK(c.gas.has_value(), "GasParams::from_case: the case has no gas block");
+  const Gas& g = *c.gas;
+  GasParams p;
+  p.density = g.density;
+  p.viscosity = g.viscosity;
+  p.grid.lo = c.domain.lo;
+  p.grid.hi = c.domain.hi;
+  p.grid.n = g.cells;
+  p.formulation = g.formulation;
+  p.walls = g.walls;
+  for (int a = 0; a < 3; ++a) p.periodic[std::size_t(a)] = c.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;
+  p.rtol = g.solver.rtol;
+  p.petsc_options = g.solver.petsc_options;
+  return p;
+}
+
+struct GasSolver::Impl {
+  GasParams prm;
+  const parallel::CellHalo& halo;
+  MPI_Comm comm;
+  int nl = 0, no = 0;
+  std::array<int, 3> n{};
+  std::array<double, 3> h{}, area{};
+  double vol = 0;
+  std::array<bool, 3> active{};
+  bool model_a = false;
+  std::array<std::vector<int>, 6> nb;  // direction d = 2 a + (0 lo, 1 hi)
+
+  // inputs
+  std::vector<double> eps, beta;
+  std::vector<Vec3> us, src;
+  // state
+  std::vector<double> eps_old, p;
+  std::vector<Vec3> uf;
+  std::vector<Vec3> flux;     // volume flux eps u A on the high faces, time level n
+  std::vector<Vec3> uf_prev;  // face velocities at the start of the step (outlet backflow sign)
+  std::vector<int> slot;      // per owned cell and direction: entry of that neighbour in its row
+  double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
+  bool first_step = true;
+  // work
+  std::vector<Vec3> ustar, dcoef;
+  std::vector<double> xbuf, rhs, mass_res;
+  std::vector<double> pack;
+  detail::PressureRows rows;
+  std::vector<double> prev_vals;
+  std::unique_ptr<detail::PressureSolver> psolver;
+  // outputs
+  std::vector<Vec3> ucell, gradp;
+
+  Impl(const GasParams& p_, const parallel::CellHalo& h_, MPI_Comm c) : prm(p_), halo(h_), comm(c) {}
+
+  int nbr(int d, int c) const { return nb[std::size_t(d)][std::size_t(c)]; }
+  double theta(double e) const { return model_a ? e : 1.0; }
+
+  // eps on the high a-face of cell c from the cell array e; u_sign: sign of the velocity there
+  // (outlet backflow takes eps = 1).
+  double face_eps(const std::vector<double>& e, int c, int a, double u_sign) const {
+    const int N = nbr(2 * a + 1, c);
+    if (N >= 0) return 0.5 * (e[std::size_t(c)] + e[std::size_t(N)]);
+    if (N == kOutlet) return u_sign < 0 ? 1.0 : e[std::size_t(c)];
+    return e[std::size_t(c)];
+  }
+  // Velocity on the low a-face of cell c (wall 0; inlet U / eps_c along z).
+  double u_lo(int c, int a, double uin, const std::vector<double>& e) const {
+    const int M = nbr(2 * a, c);
+    if (M >= 0) return uf[std::size_t(M)][a];
+    if (M == kInlet) return uin / e[std::size_t(c)];
+    return 0.0;
+  }
+  // Volume flux eps u A through the high / low a-face of cell c at time level n (stored, so
+  // ghost cells have it without their own neighbours).
+  double flux_hi_old(int c, int a) const { return flux[std::size_t(c)][a]; }
+  double flux_lo_old(int c, int a) const {  // inward (along +a) flux through the low face
+    const int M = nbr(2 * a, c);
+    if (M >= 0) return flux_hi_old(M, a);
+    if (M == kInlet) return u_in * area[std::size_t(a)];
+    return 0.0;
+  }
+  double div_u(int c) const {  // div u at a cell centre (time level n velocities)
+    double d = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      const int N = nbr(2 * a + 1, c);
+      (void)N;
+      d += (uf[std::size_t(c)][a] - u_lo(c, a, u_in, eps_old)) / h[std::size_t(a)];
+    }
+    return d;
+  }
+
+  void setup();
+  void exchange_inputs();
+  void check_inputs() const;
+  void predict(double dt, double uin_new);
+  bool build_rows(double dt, double uin_new);
+  void correct(double dt, double uin_new);
+  void outputs(double uin_new);
+  void update_flux();
+  [[noreturn]] void fail_cell(std::int64_t g, const std::string& what) const;
+  std::int64_t first_bad_global(bool local_bad, std::int64_t g) const;
+};
+
+void GasSolver::Impl::setup() {
+  const CellGrid& gr = prm.grid;
+  const CellGrid& hg = halo.grid();
+  for (int a = 0; a < 3; ++a) {
+    CCDM_CHECK(gr.n[std::size_t(a)] == hg.n[std::size_t(a)] && gr.lo[a] == hg.lo[a] && gr.hi[a] == hg.hi[a],
+               "GasSolver: the gas grid differs from the halo's partition grid");
+    CCDM_CHECK(prm.periodic[std::size_t(a)] == halo.periodic()[std::size_t(a)],
+               "GasSolver: periodic axes differ between the gas parameters and the halo");
+  }
+  CCDM_CHECK(halo.width() >= 1, "GasSolver: the cell halo needs width >= 1");
+  CCDM_CHECK(gr.n[2] > 1, "GasSolver: the inlet axis z needs more than one cell");
+  CCDM_CHECK(prm.density > 0 && prm.viscosity >= 0, "GasSolver: density must be > 0 and viscosity >= 0");
+  n = gr.n;
+  const Vec3 sp = gr.spacing();
+  for (int a = 0; a < 3; ++a) {
+    h[std::size_t(a)] = sp[a];
+    active[std::size_t(a)] = n[std::size_t(a)] > 1;
+  }
+  area = {h[1] * h[2], h[0] * h[2], h[0] * h[1]};
+  vol = h[0] * h[1] * h[2];
+  model_a = prm.formulation != Formulation::B;
+  nl = halo.n_local();
+  no = halo.n_owned();
+  for (int d = 0; d < 6; ++d) nb[std::size_t(d)].assign(std::size_t(nl), kMissing);
+  for (int c = 0; c < nl; ++c) {
+    const auto ijk = gr.ijk(halo.global_of_local(c));
+    for (int a = 0; a < 3; ++a) {
+      for (int s = 0; s < 2; ++s) {
+        auto q = ijk;
+        q[std::size_t(a)] += s ? 1 : -1;
+        int code = kMissing;
+        if (q[std::size_t(a)] < 0 || q[std::size_t(a)] >= n[std::size_t(a)]) {
+          if (prm.periodic[std::size_t(a)]) {
+            q[std::size_t(a)] = (q[std::size_t(a)] + n[std::size_t(a)]) % n[std::size_t(a)];
+          } else if (a == 2) {
+            code = s ? kOutlet : kInlet;
+          } else {
+            code = kWall;
+          }
+        }
+        if (code == kMissing) {
+          const int l = halo.local_of_global(gr.index(q[0], q[1], q[2]));
+          if (l >= 0) code = l;
+        }
+        nb[std::size_t(2 * a + s)][std::size_t(c)] = code;
+      }
+    }
+  }
+  eps.assign(std::size_t(nl), 1.0);
+  beta.assign(std::size_t(nl), 0.0);
+  us.assign(std::size_t(nl), Vec3{});
+  src.assign(std::size_t(nl), Vec3{});
+  eps_old.assign(std::size_t(nl), 1.0);
+  p.assign(std::size_t(nl), 0.0);
+  uf.assign(std::size_t(nl), Vec3{});
+  uf_prev.assign(std::size_t(nl), Vec3{});
+  flux.assign(std::size_t(nl), Vec3{});
+  ustar.assign(std::size_t(nl), Vec3{});
+  dcoef.assign(std::size_t(nl), Vec3{});
+  ucell.assign(std::size_t(nl), Vec3{});
+  gradp.assign(std::size_t(nl), Vec3{});
+  xbuf.assign(std::size_t(no), 0.0);
+  rhs.assign(std::size_t(no), 0.0);
+  mass_res.assign(std::size_t(no), 0.0);
+  // Pressure-matrix pattern: diagonal, then each existing neighbour cell (merged duplicates).
+  rows = {};
+  slot.assign(std::size_t(no) * 6, -1);
+  for (int c = 0; c < no; ++c) {
+    const std::int64_t self = halo.packed_of_global(halo.global_of_local(c));
+    const std::size_t row_start = rows.col.size();
+    rows.col.push_back(self);
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      for (int s = 0; s < 2; ++s) {
+        const int q = nbr(2 * a + s, c);
+        CCDM_CHECK(q != kMissing, "GasSolver: a neighbour cell is missing from the halo");
+        if (q < 0) continue;
+        const std::int64_t col = halo.packed_of_global(halo.global_of_local(q));
+        auto it = std::find(rows.col.begin() + std::ptrdiff_t(row_start), rows.col.end(), col);
+        slot[std::size_t(c) * 6 + std::size_t(2 * a + s)] = int(it - rows.col.begin());
+        if (it == rows.col.end()) rows.col.push_back(col);
+      }
+    }
+    rows.ptr.push_back(int(rows.col.size()));
+  }
+  rows.val.assign(rows.col.size(), 0.0);
+  const bool singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
+  psolver = std::make_unique<detail::PressureSolver>(halo, singular, prm.rtol, prm.atol, prm.petsc_options);
+}
+
+void GasSolver::Impl::exchange_inputs() {
+  constexpr int k = 8;
+  pack.resize(std::size_t(nl) * k);
+  for (int c = 0; c < no; ++c) {
+    double* q = &pack[std::size_t(c) * k];
+    q[0] = eps[std::size_t(c)];
+    q[1] = beta[std::size_t(c)];
+    for (int a = 0; a < 3; ++a) {
+      q[2 + a] = us[std::size_t(c)][a];
+      q[5 + a] = src[std::size_t(c)][a];
+    }
+  }
+  halo.update_ghosts(pack.data(), k);
+  for (int c = no; c < nl; ++c) {
+    const double* q = &pack[std::size_t(c) * k];
+    eps[std::size_t(c)] = q[0];
+    beta[std::size_t(c)] = q[1];
+    for (int a = 0; a < 3; ++a) {
+      us[std::size_t(c)][a] = q[2 + a];
+      src[std::size_t(c)][a] = q[5 + a];
+    }
+  }
+}
+
+std::int64_t GasSolver::Impl::first_bad_global(bool local_bad, std::int64_t g) const {
+  long long v = local_bad ? (long long)g : std::numeric_limits<long long>::max();
+  long long all = 0;
+  MPI_Allreduce(&v, &all, 1, MPI_LONG_LONG, MPI_MIN, comm);
+  return all == std::numeric_limits<long long>::max() ? -1 : std::int64_t(all);
+}
+
+void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
+  const auto ijk = prm.grid.ijk(g);
+  throw NumericalError("gas solver: " + what + " in cell " + std::to_string(g) + " (i, j, k) = (" +
+                       std::to_string(ijk[0]) + ", " + std::to_string(ijk[1]) + ", " + std::to_string(ijk[2]) +
+                       ") at gas time " + std::to_string(time) +
+                       " s; likely remedy: a smaller gas step or a check of the voidage/drag input");
+}
+
+void GasSolver::Impl::check_inputs() const {
+  std::int64_t bad = -1;
+  for (int c = 0; c < no && bad < 0; ++c) {
+    const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
+    bool ok = std::isfinite(e) && e > 0 && e <= 1 + 1e-12 && std::isfinite(b) && b >= 0;
+    for (int a = 0; a < 3; ++a) ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
+    if (!ok) bad = halo.global_of_local(c);
+  }
+  const std::int64_t g = first_bad_global(bad >= 0, bad);
+  if (g >= 0) fail_cell(g, "invalid input (voidage outside (0, 1], negative beta, or NaN)");
+}
+
+// Momentum predictor on every owned high face: u** (velocity without the new pressure gradient)
+// and d = theta / a_f, so that u^{n+1} = u** - d grad p^{n+1}.
+void GasSolver::Impl::predict(double dt, double uin_new) {
+  const double rho = prm.density, mu = prm.viscosity;
+  const Vec3 G = prm.driving_pressure_gradient;
+  for (int c = 0; c < no; ++c) {
+    for (int a = 0; a < 3; ++a) {
+      const int N = nbr(2 * a + 1, c);
+      if (!active[std::size_t(a)] || N == kWall) {
+        ustar[std::size_t(c)][a] = 0;
+        dcoef[std::size_t(c)][a] = 0;
+        continue;
+      }
+      const bool outlet = N == kOutlet;
+      const double ha = h[std::size_t(a)];
+      const double uo = uf[std::size_t(c)][a];
+      const double ef = face_eps(eps, c, a, uf_prev[std::size_t(c)][a]);
+      const double ec = eps[std::size_t(c)], eN = outlet ? ec : eps[std::size_t(N)];
+      const double bf = outlet ? beta[std::size_t(c)] : 0.5 * (beta[std::size_t(c)] + beta[std::size_t(N)]);
+      const double usf = outlet ? us[std::size_t(c)][a] : 0.5 * (us[std::size_t(c)][a] + us[std::size_t(N)][a]);
+      const double sf = outlet ? src[std::size_t(c)][a] : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
+      double diag = rho * ef / dt + bf;
+      double r = rho * ef * uo / dt + bf * usf + sf + theta(ef) * G[a];
+
+      // --- convection (upwind, inflow coefficients implicit); mass fluxes m = rho * volume flux
+      // back face (centre of c), outward -a
+      {
+        const double m = -0.5 * rho * (flux_lo_old(c, a) + flux_hi_old(c, a));
+        if (m < 0) {
+          diag += -m / vol;
+          r += -m * u_lo(c, a, uin_new, eps) / vol;
+        }
+      }
+      // front face (centre of N), outward +a; the outlet's virtual cell is zero-gradient
+      if (!outlet) {
+        const double m = 0.5 * rho * (flux_hi_old(c, a) + flux_hi_old(N, a));
+        if (m < 0) {
+          const double unb = uf[std::size_t(N)][a];  // 0 on a wall
+          diag += -m / vol;
+          r += -m * unb / vol;
+        }
+      }
+      for (int b = 0; b < 3; ++b) {
+        if (b == a || !active[std::size_t(b)]) continue;
+        // +b edge
+        {
+          const int Pp = nbr(2 * b + 1, c);
+          if (Pp >= 0) {
+            const double fN = outlet ? flux_hi_old(c, b) : flux_hi_old(N, b);
+            const double m = 0.5 * rho * (flux_hi_old(c, b) + fN);
+            if (m < 0) {
+              diag += -m / vol;
+              r += -m * uf[std::size_t(Pp)][a] / vol;
+            }
+          }
+          // wall / outlet: no inflow of a-momentum (walls carry no flux; the outlet is zero-gradient)
+        }
+        // -b edge
+        {
+          const int Pm = nbr(2 * b, c);
+          if (Pm >= 0) {
+            const int Nm = outlet ? Pm : nbr(2 * b, N);
+            const double m = -0.5 * rho * (flux_hi_old(Pm, b) + (Nm >= 0 ? flux_hi_old(Nm, b) : 0.0));
+            if (m < 0) {
+              diag += -m / vol;
+              r += -m * uf[std::size_t(Pm)][a] / vol;
+            }
+          } else if (Pm == kInlet) {
+            const double m = -rho * u_in * area[std::size_t(b)];  // inflow with zero tangential velocity
+            diag += -m / vol;
+          }
+        }
+      }
+
+      // --- viscous term div(eps tau): normal part along a, at the centres of c and N
+      if (mu > 0) {
+        const double ulo = u_lo(c, a, uin_new, eps);
+        // centre of c: eps_c mu (u_f - u_lo)/h (implicit in u_f), plus the explicit
+        // transpose and dilatation parts eps mu d_a u_a - (2/3) eps mu div u.
+        diag += ec * mu / (ha * ha);
+        r += ec * mu * ulo / (ha * ha);
+        const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) / ha;
+        double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * div_u(c));
+        double tau_N = 0;
+        if (!outlet) {
+          const double uNN = uf[std::size_t(N)][a];  // 0 on a wall
+          diag += eN * mu / (ha * ha);
+          r += eN * mu * uNN / (ha * ha);
+          tau_N = eN * mu * ((uNN - uo) / ha - (2.0 / 3.0) * div_u(N));
+        } else {
+          tau_c = 0;  // traction-free outlet for the explicit parts
+        }
+        r += (tau_N - tau_c) / ha;
+        // shear along each other active axis b
+        for (int b = 0; b < 3; ++b) {
+          if (b == a || !active[std::size_t(b)]) continue;
+          const double hb = h[std::size_t(b)];
+          for (int s = 0; s < 2; ++s) {
+            const int Q = nbr(2 * b + s, c);  // cell across the edge on side s
+            const double sign = s ? 1.0 : -1.0;
+            if (Q >= 0) {
+              const int QN = outlet ? Q : nbr(2 * b + s, N);
+              const double eQ = eps[std::size_t(Q)];
+              const double eQN = outlet ? eQ : (QN >= 0 ? eps[std::size_t(QN)] : eQ);
+              const double ee = 0.25 * (ec + eN + eQ + eQN);
+              diag += ee * mu / (hb * hb);
+              r += ee * mu * uf[std::size_t(Q)][a] / (hb * hb);
+              // transpose part eps mu d_a u_b at the edge (explicit): u_b on the b-faces between
+              // (c, Q) and (N, QN); zero-gradient across the outlet
+              if (!outlet) {
+                const int fc = s ? c : Q, fN = s ? N : QN;
+                const double ubN = fN >= 0 ? uf[std::size_t(fN)][b] : 0.0;
+                const double ubc = uf[std::size_t(fc)][b];
+                r += sign * ee * mu * (ubN - ubc) / (ha * hb);
+              }
+            } else if (Q == kInlet || (Q == kWall && prm.walls == GasWalls::no_slip)) {
+              // no-slip wall or distributor: ghost u = -u, shear 2 eps mu u / h
+              const double ee = 0.5 * (ec + eN);
+              diag += 2.0 * ee * mu / (hb * hb);
+            }
+            // free-slip wall or outlet: no shear
+          }
+        }
+      }
+      ustar[std::size_t(c)][a] = r / diag;
+      dcoef[std::size_t(c)][a] = theta(ef) / diag;
+    }
+  }
+  // Ghost copies of u** and d for the rows of the pressure equation.
+  constexpr int k = 6;
+  pack.resize(std::size_t(nl) * k);
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      pack[std::size_t(c) * k + std::size_t(a)] = ustar[std::size_t(c)][a];
+      pack[std::size_t(c) * k + 3 + std::size_t(a)] = dcoef[std::size_t(c)][a];
+    }
+  halo.update_ghosts(pack.data(), k);
+  for (int c = no; c < nl; ++c)
+    for (int a = 0; a < 3; ++a) {
+      ustar[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
+      dcoef[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
+    }
+}
+
+// Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
+// matrix value changed (collective).
+bool GasSolver::Impl::build_rows(double dt, double uin_new) {
+  std::fill(rows.val.begin(), rows.val.end(), 0.0);
+  for (int c = 0; c < no; ++c) {
+    const int r0 = rows.ptr[std::size_t(c)], r1 = rows.ptr[std::size_t(c) + 1];
+    (void)r1;
+    auto add = [&](int d, double v) { rows.val[std::size_t(slot[std::size_t(c) * 6 + std::size_t(d)])] -= v; };
+    double b = -vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
+    double dsum = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      const double ha = h[std::size_t(a)], Aa = area[std::size_t(a)];
+      const int N = nbr(2 * a + 1, c);
+      if (N >= 0 || N == kOutlet) {
+        const double ef = face_eps(eps, c, a, uf_prev[std::size_t(c)][a]);
+        const double cf = ef * Aa * dcoef[std::size_t(c)][a] / ha;
+        b -= ef * Aa * ustar[std::size_t(c)][a];
+        if (N >= 0) {
+          dsum += cf;
+          add(2 * a + 1, cf);
+        } else {
+          dsum += 2.0 * cf;
+        }
+      }
+      const int M = nbr(2 * a, c);
+      if (M >= 0) {
+        const double ef = face_eps(eps, M, a, uf_prev[std::size_t(M)][a]);
+        const double cf = ef * Aa * dcoef[std::size_t(M)][a] / ha;
+        b += ef * Aa * ustar[std::size_t(M)][a];
+        dsum += cf;
+        add(2 * a, cf);
+      } else if (M == kInlet) {
+        b += uin_new * Aa;
+      }
+    }
+    rows.val[std::size_t(r0)] = dsum;
+    rhs[std::size_t(c)] = b;
+  }
+  int changed = prev_vals != rows.val ? 1 : 0, any = 0;
+  MPI_Allreduce(&changed, &any, 1, MPI_INT, MPI_MAX, comm);
+  if (any) prev_vals = rows.val;
+  return any != 0;
+}
+
+void GasSolver::Impl::correct(double dt, double uin_new) {
+  // p^{n+1} on ghosts, then u^{n+1} = u** - d grad p on the owned faces, then their ghosts.
+  halo.update_ghosts(p.data(), 1);
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const int N = nbr(2 * a + 1, c);
+      if (!active[std::size_t(a)] || N == kWall) {
+        uf[std::size_t(c)][a] = 0;
+        continue;
+      }
+      const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
+      uf[std::size_t(c)][a] = ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
+    }
+  halo.update_ghosts(&uf.data()->x, 3);
+  update_flux();
+  // Discrete continuity residual of every owned cell with the new velocities.
+  for (int c = 0; c < no; ++c) {
+    double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      const double Aa = area[std::size_t(a)];
+      const int N = nbr(2 * a + 1, c);
+      if (N >= 0 || N == kOutlet) r += face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * Aa * uf[std::size_t(c)][a];
+      const int M = nbr(2 * a, c);
+      if (M >= 0) r -= face_eps(eps, M, a, uf_prev[std::size_t(M)][a]) * Aa * uf[std::size_t(M)][a];
+      else if (M == kInlet) r -= uin_new * Aa;
+    }
+    mass_res[std::size_t(c)] = r;
+  }
+}
+
+// Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps), and
+// their ghost copies: the mass fluxes of the next step's convection.
+void GasSolver::Impl::update_flux() {
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const int N = nbr(2 * a + 1, c);
+      flux[std::size_t(c)][a] = (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
+                                    ? face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * uf[std::size_t(c)][a] *
+                                          area[std::size_t(a)]
+                                    : 0.0;
+    }
+  halo.update_ghosts(&flux.data()->x, 3);
+}
+
+void GasSolver::Impl::outputs(double uin_new) {
+  const Vec3 G = prm.driving_pressure_gradient;
+  for (int c = 0; c < no; ++c) {
+    Vec3 u{}, g{};
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      const int N = nbr(2 * a + 1, c), M = nbr(2 * a, c);
+      const double ha = h[std::size_t(a)];
+      const double uh = (N >= 0 || N == kOutlet) ? uf[std::size_t(c)][a] : 0.0;
+      u[a] = 0.5 * (uh + u_lo(c, a, uin_new, eps));
+      double sum = 0;
+      int cnt = 0;
+      if (N >= 0) {
+        sum += (p[std::size_t(N)] - p[std::size_t(c)]) / ha;
+        ++cnt;
+      } else if (N == kOutlet) {
+        sum += -2.0 * p[std::size_t(c)] / ha;
+        ++cnt;
+      }
+      if (M >= 0) {
+        sum += (p[std::size_t(c)] - p[std::size_t(M)]) / ha;
+        ++cnt;
+      }
+      g[a] = cnt ? sum / cnt : 0.0;
+    }
+    ucell[std::size_t(c)] = u;
+    gradp[std::size_t(c)] = g - G;
+  }
+  halo.update_ghosts(ucell);
+  halo.update_ghosts(gradp);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+GasSolver::GasSolver(const GasParams& params, const parallel::CellHalo& halo, MPI_Comm comm)
+    : impl_(std::make_unique<Impl>(params, halo, comm)) {
+  int cmp = MPI_UNEQUAL;
+  MPI_Comm_compare(comm, halo.comm(), &cmp);
+  CCDM_CHECK(cmp == MPI_IDENT || cmp == MPI_CONGRUENT, "GasSolver: comm must be the halo's communicator");
+  impl_->setup();
+}
+
+GasSolver::~GasSolver() = default;
+
+const GasParams& GasSolver::params() const { return impl_->prm; }
+const parallel::CellHalo& GasSolver::halo() const { return impl_->halo; }
+std::vector<double>& GasSolver::voidage() { return impl_->eps; }
+std::vector<double>& GasSolver::beta() { return impl_->beta; }
+std::vector<Vec3>& GasSolver::particle_velocity() { return impl_->us; }
+std::vector<Vec3>& GasSolver::source() { return impl_->src; }
+const std::vector<Vec3>& GasSolver::cell_velocity() const { return impl_->ucell; }
+const std::vector<double>& GasSolver::pressure() const { return impl_->p; }
+const std::vector<Vec3>& GasSolver::pressure_gradient() const { return impl_->gradp; }
+const std::vector<Vec3>& GasSolver::face_velocity() const { return impl_->uf; }
+double GasSolver::inlet_velocity() const { return impl_->u_in; }
+double GasSolver::time() const { return impl_->time; }
+const std::vector<double>& GasSolver::mass_residual() const { return impl_->mass_res; }
+
+GasStepStats GasSolver::step(double dt, double inlet_velocity) {
+  auto& m = *impl_;
+  CCDM_CHECK(dt > 0 && std::isfinite(dt), "GasSolver::step: dt must be > 0");
+  CCDM_CHECK(std::isfinite(inlet_velocity), "GasSolver::step: inlet velocity must be finite");
+  m.exchange_inputs();
+  m.check_inputs();
+  if (m.first_step) {
+    // Start from rest with the current voidage (no spurious d(eps)/dt source).
+    std::copy(m.eps.begin(), m.eps.end(), m.eps_old.begin());
+    m.first_step = false;
+  }
+  // Inlet ramp.
+  if (inlet_velocity != m.ramp_to) {
+    m.ramp_from = m.u_in;
+    m.ramp_to = inlet_velocity;
+    m.ramp_t0 = m.time;
+  }
+  const double t_new = m.time + dt;
+  double uin_new = m.ramp_to;
+  if (m.prm.periodic[2]) uin_new = 0;
+  else if (m.prm.inlet_ramp_time > 0)
+    uin_new = m.ramp_from + (m.ramp_to - m.ramp_from) * std::min(1.0, (t_new - m.ramp_t0) / m.prm.inlet_ramp_time);
+
+  std::copy(m.uf.begin(), m.uf.end(), m.uf_prev.begin());
+  m.predict(dt, uin_new);
+  GasStepStats st;
+  st.matrix_rebuilt = m.build_rows(dt, uin_new);
+  if (st.matrix_rebuilt) m.psolver->set_matrix(m.rows);
+  std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
+  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data());
+  st.ksp_iterations = res.iterations;
+  st.ksp_reason = res.reason;
+  st.residual_norm = res.residual_norm;
+  st.rhs_norm = res.rhs_norm;
+  st.converged = res.reason > 0;
+  if (!st.converged || !std::isfinite(res.residual_norm)) {
+    // Name the cell with the largest residual (the owner of that packed row reports it).
+    const auto& halo = m.halo;
+    std::int64_t g = -1;
+    const std::int64_t lo = halo.packed_offset(halo.rank());
+    if (res.worst_packed_row >= lo && res.worst_packed_row < halo.packed_offset(halo.rank() + 1))
+      g = halo.global_of_local(int(res.worst_packed_row - lo));
+    g = m.first_bad_global(g >= 0, g);
+    m.fail_cell(g < 0 ? 0 : g, "pressure solve diverged (KSP reason " + std::to_string(res.reason) + " after " +
+                                   std::to_string(res.iterations) + " iterations, residual norm " +
+                                   std::to_string(res.residual_norm) + ", largest cell residual " +
+                                   std::to_string(res.worst_residual) + " m^3/s)");
+  }
+  std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
+  m.correct(dt, uin_new);
+  // NaN guard on the new state.
+  {
+    std::int64_t bad = -1;
+    for (int c = 0; c < m.no && bad < 0; ++c) {
+      const Vec3& u = m.uf[std::size_t(c)];
+      if (!std::isfinite(m.p[std::size_t(c)]) || !std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z))
+        bad = m.halo.global_of_local(c);
+    }
+    const std::int64_t g = m.first_bad_global(bad >= 0, bad);
+    if (g >= 0) m.fail_cell(g, "non-finite gas velocity or pressure");
+  }
+  m.time = t_new;
+  m.u_in = uin_new;
+  m.outputs(uin_new);
+  // Mass-balance diagnostics.
+  double loc[2] = {0, 0};
+  for (int c = 0; c < m.no; ++c) {
+    loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
+    for (int a = 0; a < 3; ++a)
+      loc[1] = std::max(loc[1], std::abs(m.uf[std::size_t(c)][a]) * m.area[std::size_t(a)]);
+  }
+  double glob[2];
+  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_MAX, m.comm);
+  st.max_mass_residual = glob[0];
+  const double ref = std::max(std::abs(uin_new) * m.area[2], glob[1]);
+  st.relative_mass_residual = ref > 0 ? glob[0] / ref : glob[0];
+  st.inlet_velocity = uin_new;
+  std::copy(m.eps.begin(), m.eps.end(), m.eps_old.begin());
+  return st;
+}
+
+double GasSolver::pressure_drop() const {
+  const auto& m = *impl_;
+  double loc[4] = {0, 0, 0, 0};
+  for (int c = 0; c < m.no; ++c) {
+    const int k = m.prm.grid.ijk(m.halo.global_of_local(c))[2];
+    if (k == 0) {
+      loc[0] += m.p[std::size_t(c)];
+      loc[1] += 1;
+    }
+    if (k == m.n[2] - 1) {
+      loc[2] += m.p[std::size_t(c)];
+      loc[3] += 1;
+    }
+  }
+  double glob[4];
+  MPI_Allreduce(loc, glob, 4, MPI_DOUBLE, MPI_SUM, m.comm);
+  return glob[0] / std::max(glob[1], 1.0) - glob[2] / std::max(glob[3], 1.0);
+}
+
+GasState GasSolver::state() const {
+  const auto& m = *impl_;
+  GasState s;
+  auto field = [&](const std::string& name, auto get) {
+    StateField f{name, std::vector<double>(std::size_t(m.no))};
+    for (int c = 0; c < m.no; ++c) f.values[std::size_t(c)] = get(c);
+    s.cell_fields.push_back(std::move(f));
+  };
+  field("gas_face_velocity_x", [&](int c) { return m.uf[std::size_t(c)].x; });
+  field("gas_face_velocity_y", [&](int c) { return m.uf[std::size_t(c)].y; });
+  field("gas_face_velocity_z", [&](int c) { return m.uf[std::size_t(c)].z; });
+  field("gas_face_flux_x", [&](int c) { return m.flux[std::size_t(c)].x; });
+  field("gas_face_flux_y", [&](int c) { return m.flux[std::size_t(c)].y; });
+  field("gas_face_flux_z", [&](int c) { return m.flux[std::size_t(c)].z; });
+  field("gas_pressure", [&](int c) { return m.p[std::size_t(c)]; });
+  field("gas_voidage_old", [&](int c) { return m.eps_old[std::size_t(c)]; });
+  s.scalars = {{"gas_time", m.time},
+               {"gas_inlet_velocity", m.u_in},
+               {"gas_ramp_from", m.ramp_from},
+               {"gas_ramp_to", m.ramp_to},
+               {"gas_ramp_t0", m.ramp_t0},
+               {"gas_started", m.first_step ? 0.0 : 1.0}};
+  return s;
+}
+
+void GasSolver::set_state(const GasState& s) {
+  auto& m = *impl_;
+  auto field = [&](const std::string& name) -> const std::vector<double>& {
+    for (const auto& f : s.cell_fields)
+      if (f.name == name) {
+        CCDM_CHECK(f.values.size() == std::size_t(m.no), "gas state field " + name + " has the wrong size");
+        return f.values;
+      }
+    throw Error(ExitCode::other, "gas state misses the field " + name);
+  };
+  auto scalar = [&](const std::string& name) {
+    for (const auto& [k, v] : s.scalars)
+      if (k == name) return v;
+    throw Error(ExitCode::other, "gas state misses the scalar " + name);
+  };
+  const auto& ux = field("gas_face_velocity_x");
+  const auto& uy = field("gas_face_velocity_y");
+  const auto& uz = field("gas_face_velocity_z");
+  const auto& fx = field("gas_face_flux_x");
+  const auto& fy = field("gas_face_flux_y");
+  const auto& fz = field("gas_face_flux_z");
+  const auto& pp = field("gas_pressure");
+  const auto& eo = field("gas_voidage_old");
+  for (int c = 0; c < m.no; ++c) {
+    m.uf[std::size_t(c)] = {ux[std::size_t(c)], uy[std::size_t(c)], uz[std::size_t(c)]};
+    m.flux[std::size_t(c)] = {fx[std::size_t(c)], fy[std::size_t(c)], fz[std::size_t(c)]};
+    m.p[std::size_t(c)] = pp[std::size_t(c)];
+    m.eps_old[std::size_t(c)] = eo[std::size_t(c)];
+  }
+  m.time = scalar("gas_time");
+  m.u_in = scalar("gas_inlet_velocity");
+  m.ramp_from = scalar("gas_ramp_from");
+  m.ramp_to = scalar("gas_ramp_to");
+  m.ramp_t0 = scalar("gas_ramp_t0");
+  m.first_step = scalar("gas_started") == 0.0;
+  m.halo.update_ghosts(&m.uf.data()->x, 3);
+  m.halo.update_ghosts(m.p.data(), 1);
+  m.halo.update_ghosts(m.eps_old.data(), 1);
+  m.halo.update_ghosts(&m.flux.data()->x, 3);
+  m.outputs(m.u_in);
+}
+
+}  // namespace ccdm::gas

@@ -1,0 +1,186 @@
+// PressureSolver: PETSc MPIAIJ matrix + KSP for the gas pressure equation.
+#include "pressure_solver.hpp"
+
+#include <petscksp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "ccdm/core/error.hpp"
+
+namespace ccdm::gas::detail {
+
+namespace {
+void petsc_check(PetscErrorCode ierr, const char* what) {
+  if (ierr != 0) {
+    const char* text = nullptr;
+    PetscErrorMessage(ierr, &text, nullptr);
+    throw Error(ExitCode::other, std::string("PETSc call failed in the gas pressure solver: ") + what + ": " +
+                                     (text ? text : "unknown error"));
+  }
+}
+#define CCDM_PETSC(call) petsc_check((call), #call)
+}  // namespace
+
+struct PressureSolver::Impl {
+  const parallel::CellHalo& halo;
+  bool singular = false;
+  bool have_matrix = false;
+  bool options_checked = false;
+  Mat A = nullptr;
+  Vec x = nullptr, b = nullptr, r = nullptr;
+  KSP ksp = nullptr;
+  MatNullSpace nullspace = nullptr;
+  explicit Impl(const parallel::CellHalo& h) : halo(h) {}
+};
+
+PressureSolver::PressureSolver(const parallel::CellHalo& halo, bool singular, double rtol, double atol,
+                               const std::string& petsc_options)
+    : impl_(new Impl(halo)) {
+  PetscBool initialized = PETSC_FALSE;
+  CCDM_PETSC(PetscInitialized(&initialized));
+  CCDM_CHECK(initialized, "the gas solver needs PETSc: call ccdm::gas::petsc_initialize first");
+  auto& m = *impl_;
+  m.singular = singular;
+  if (!petsc_options.empty()) CCDM_PETSC(PetscOptionsInsertString(nullptr, petsc_options.c_str()));
+  const PetscInt n = halo.n_owned();
+  const PetscInt N = PetscInt(halo.n_global());
+  CCDM_PETSC(VecCreateMPI(halo.comm(), n, N, &m.x));
+  CCDM_PETSC(VecDuplicate(m.x, &m.b));
+  CCDM_PETSC(VecDuplicate(m.x, &m.r));
+  CCDM_PETSC(KSPCreate(halo.comm(), &m.ksp));
+  CCDM_PETSC(KSPSetType(m.ksp, KSPCG));
+  PC pc = nullptr;
+  CCDM_PETSC(KSPGetPC(m.ksp, &pc));
+  CCDM_PETSC(PCSetType(pc, PCGAMG));
+  CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
+  CCDM_PETSC(KSPSetTolerances(m.ksp, rtol, atol, PETSC_DEFAULT, PETSC_DEFAULT));
+  CCDM_PETSC(KSPSetInitialGuessNonzero(m.ksp, PETSC_TRUE));
+  CCDM_PETSC(KSPSetFromOptions(m.ksp));
+  // CG monitors the true (unpreconditioned) residual, so rtol bounds the mass-balance
+  // residual itself; other methods keep their default norm.
+  KSPType type = nullptr;
+  CCDM_PETSC(KSPGetType(m.ksp, &type));
+  PetscBool is_cg = PETSC_FALSE, user_norm = PETSC_FALSE;
+  CCDM_PETSC(PetscStrcmp(type, KSPCG, &is_cg));
+  CCDM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &user_norm));
+  if (is_cg && !user_norm) CCDM_PETSC(KSPSetNormType(m.ksp, KSP_NORM_UNPRECONDITIONED));
+}
+
+PressureSolver::~PressureSolver() {
+  auto& m = *impl_;
+  if (m.nullspace) MatNullSpaceDestroy(&m.nullspace);
+  if (m.ksp) KSPDestroy(&m.ksp);
+  if (m.A) MatDestroy(&m.A);
+  if (m.x) VecDestroy(&m.x);
+  if (m.b) VecDestroy(&m.b);
+  if (m.r) VecDestroy(&m.r);
+  delete impl_;
+}
+
+void PressureSolver::set_matrix(const PressureRows& rows) {
+  auto& m = *impl_;
+  const auto& halo = m.halo;
+  const PetscInt n = halo.n_owned();
+  CCDM_CHECK(rows.ptr.size() == std::size_t(n) + 1, "pressure rows: one row per owned cell");
+  const std::int64_t lo = halo.packed_offset(halo.rank()), hi = halo.packed_offset(halo.rank() + 1);
+  if (!m.have_matrix) {
+    std::vector<PetscInt> d_nnz(std::size_t(n), 0), o_nnz(std::size_t(n), 0);
+    for (PetscInt i = 0; i < n; ++i)
+      for (int p = rows.ptr[std::size_t(i)]; p < rows.ptr[std::size_t(i) + 1]; ++p) {
+        const std::int64_t c = rows.col[std::size_t(p)];
+        (c >= lo && c < hi ? d_nnz : o_nnz)[std::size_t(i)]++;
+      }
+    const PetscInt N = PetscInt(halo.n_global());
+    CCDM_PETSC(MatCreateAIJ(halo.comm(), n, n, N, N, 0, d_nnz.data(), 0, o_nnz.data(), &m.A));
+    CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+    CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRIC, PETSC_TRUE));
+    CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+    if (m.singular) {
+      CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
+      CCDM_PETSC(MatSetNullSpace(m.A, m.nullspace));
+    }
+  }
+  std::vector<PetscInt> cols;
+  for (PetscInt i = 0; i < n; ++i) {
+    const int b = rows.ptr[std::size_t(i)], e = rows.ptr[std::size_t(i) + 1];
+    cols.assign(rows.col.begin() + b, rows.col.begin() + e);
+    const PetscInt row = PetscInt(lo + i);
+    CCDM_PETSC(MatSetValues(m.A, 1, &row, e - b, cols.data(), rows.val.data() + b, INSERT_VALUES));
+  }
+  CCDM_PETSC(MatAssemblyBegin(m.A, MAT_FINAL_ASSEMBLY));
+  CCDM_PETSC(MatAssemblyEnd(m.A, MAT_FINAL_ASSEMBLY));
+  if (!m.have_matrix) {
+    CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_LOCATIONS, PETSC_FALSE));
+    m.have_matrix = true;
+  }
+  CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
+}
+
+PressureSolveResult PressureSolver::solve(const double* b, double* x) {
+  auto& m = *impl_;
+  CCDM_CHECK(m.have_matrix, "pressure solve before the matrix was set");
+  const PetscInt n = m.halo.n_owned();
+  PetscScalar* pb = nullptr;
+  PetscScalar* px = nullptr;
+  CCDM_PETSC(VecGetArray(m.b, &pb));
+  std::copy(b, b + n, pb);
+  CCDM_PETSC(VecRestoreArray(m.b, &pb));
+  CCDM_PETSC(VecGetArray(m.x, &px));
+  std::copy(x, x + n, px);
+  CCDM_PETSC(VecRestoreArray(m.x, &px));
+  if (m.nullspace) CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
+
+  CCDM_PETSC(KSPSolve(m.ksp, m.b, m.x));
+
+  if (!m.options_checked) {
+    m.options_checked = true;
+    PetscInt nleft = 0;
+    char** names = nullptr;
+    char** values = nullptr;
+    CCDM_PETSC(PetscOptionsLeftGet(nullptr, &nleft, &names, &values));
+    if (nleft > 0) {
+      std::string list;
+      for (PetscInt i = 0; i < nleft; ++i) {
+        list += std::string(i ? ", -" : "-") + names[i];
+        const std::string opt = std::string("-") + names[i];
+        PetscOptionsClearValue(nullptr, opt.c_str());
+      }
+      PetscOptionsLeftRestore(nullptr, &nleft, &names, &values);
+      throw InputError("unused PETSc option(s) (misspelled, or not meant for the gas pressure solver): " + list +
+                       " (gas.solver.petsc_options or the command line)");
+    }
+    PetscOptionsLeftRestore(nullptr, &nleft, &names, &values);
+  }
+
+  PressureSolveResult res;
+  PetscInt its = 0;
+  KSPConvergedReason reason{};
+  CCDM_PETSC(KSPGetIterationNumber(m.ksp, &its));
+  CCDM_PETSC(KSPGetConvergedReason(m.ksp, &reason));
+  res.iterations = int(its);
+  res.reason = int(reason);
+  // True residual r = b - A x.
+  CCDM_PETSC(MatMult(m.A, m.x, m.r));
+  CCDM_PETSC(VecAYPX(m.r, -1.0, m.b));
+  PetscReal rn = 0, bn = 0;
+  CCDM_PETSC(VecNorm(m.r, NORM_2, &rn));
+  CCDM_PETSC(VecNorm(m.b, NORM_2, &bn));
+  res.residual_norm = double(rn);
+  res.rhs_norm = double(bn);
+  if (reason < 0 || !std::isfinite(rn)) {
+    PetscInt loc = -1;
+    PetscReal mx = 0;
+    CCDM_PETSC(VecAbs(m.r));
+    CCDM_PETSC(VecMax(m.r, &loc, &mx));
+    res.worst_packed_row = loc;
+    res.worst_residual = double(mx);
+  }
+  CCDM_PETSC(VecGetArray(m.x, &px));
+  std::copy(px, px + n, x);
+  CCDM_PETSC(VecRestoreArray(m.x, &px));
+  return res;
+}
+
+}  // namespace ccdm::gas::detail

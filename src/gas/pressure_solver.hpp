@@ -1,0 +1,49 @@
+// PressureSolver: the PETSc adapter of the gas layer (the only gas code that sees PETSc).
+// One MPIAIJ matrix over the partitioned cells (row = the halo's packed, rank-contiguous index
+// of the partition cell), assembled with a fixed nonzero pattern (values only change), and one
+// KSP (default CG + GAMG, every option from the options database honoured).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ccdm/parallel/cell_halo.hpp"
+
+namespace ccdm::gas::detail {
+
+// Rows of the owned cells: row r has entries ptr[r] .. ptr[r+1] of (col, val); col is a packed
+// index (CellHalo::packed_of_global). The pattern must not change between calls.
+struct PressureRows {
+  std::vector<int> ptr{0};
+  std::vector<std::int64_t> col;
+  std::vector<double> val;
+};
+
+struct PressureSolveResult {
+  int iterations = 0;
+  int reason = 0;
+  double residual_norm = 0;
+  double rhs_norm = 0;
+  std::int64_t worst_packed_row = -1;  // row of the largest |residual| (only if diverged)
+  double worst_residual = 0;
+};
+
+class PressureSolver {
+ public:
+  PressureSolver(const parallel::CellHalo& halo, bool singular, double rtol, double atol,
+                 const std::string& petsc_options);
+  ~PressureSolver();
+  PressureSolver(const PressureSolver&) = delete;
+  PressureSolver& operator=(const PressureSolver&) = delete;
+
+  // New matrix values (the first call fixes the pattern). Collective.
+  void set_matrix(const PressureRows& rows);
+  // Solve A x = b over the owned cells; x holds the initial guess (warm start) on entry.
+  PressureSolveResult solve(const double* b, double* x);
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+}  // namespace ccdm::gas::detail
