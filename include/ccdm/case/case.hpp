@@ -113,6 +113,7 @@ struct Case {
   std::vector<Phase> phases;
   Output output;
   std::string resolved_yaml;  // the resolved case, all defaults filled in (for check/run.json)
+  std::vector<std::string> load_warnings;  // keys the chosen models ignore, etc. (see inspect_case)
 
   bool has_gas() const { return gas.has_value(); }
   std::int64_t total_particles() const {

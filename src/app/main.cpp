@@ -1,0 +1,159 @@
+// ccdm: the command line of SPEC.md.
+//   ccdm run   CASE.yaml [--out DIR] [--set KEY=VALUE]... [--restart FILE] [--quiet] [-- PETSC_OPTIONS...]
+//   ccdm check CASE.yaml [--set KEY=VALUE]...
+//   ccdm version
+// Every rank parses and validates the case identically, so input errors are collective; only
+// rank 0 prints. Exit codes: 0 ok, 1 other error, 2 invalid input (or command-line misuse),
+// 3 numerical failure.
+#include <fmt/format.h>
+#include <mpi.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "ccdm/case/load.hpp"
+#include "ccdm/core/error.hpp"
+#include "ccdm/sim/simulation.hpp"
+#include "check_report.hpp"
+#include "versions.hpp"
+
+namespace {
+
+int g_rank = 0;
+int g_size = 1;
+
+void print_error(const std::string& msg) {
+  if (g_rank == 0) std::fprintf(stderr, "ccdm: error: %s\n", msg.c_str());
+}
+
+std::string quote_arg(const std::string& a) {
+  if (a.find_first_of(" \t\"'$") == std::string::npos && !a.empty()) return a;
+  std::string q = "'";
+  for (char ch : a) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+struct Options {
+  std::string case_path;
+  std::vector<std::string> sets;
+  std::string out_dir;
+  std::string restart;
+  bool quiet = false;
+  std::vector<std::string> petsc_args;
+  std::string command_line;
+};
+
+int cmd_check(const Options& o) {
+  const ccdm::Case c = ccdm::input::load_case(o.case_path, o.sets);
+  const auto warnings = ccdm::input::inspect_case(c);
+  if (g_rank == 0) {
+    std::fputs(c.resolved_yaml.c_str(), stdout);
+    std::fputs(ccdm::app::check_report(c, warnings).c_str(), stdout);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+int cmd_run(const Options& o) {
+  // Validate first: an invalid case exits 2 before anything is created.
+  const ccdm::Case c = ccdm::input::load_case(o.case_path, o.sets);
+  if (g_rank == 0)
+    for (const auto& w : ccdm::input::inspect_case(c)) std::fprintf(stderr, "ccdm: warning: %s\n", w.c_str());
+  ccdm::RunOptions ro;
+  ro.out_dir = o.out_dir.empty() ? "runs/" + c.name : o.out_dir;
+  ro.restart_file = o.restart;
+  ro.petsc_args = o.petsc_args;
+  ro.quiet = o.quiet;
+  ro.command_line = o.command_line;
+  // From here on, errors may be local to one rank; the driver reports and reduces them itself.
+  try {
+    return ccdm::run_simulation(c, ro);
+  } catch (const ccdm::Error& e) {
+    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "",
+                 e.what());
+    if (g_size > 1) MPI_Abort(MPI_COMM_WORLD, static_cast<int>(e.code()));
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "",
+                 e.what());
+    if (g_size > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+    return 1;
+  }
+}
+
+int dispatch(int argc, char** argv) {
+  Options o;
+  for (int i = 0; i < argc; ++i) o.command_line += (i ? " " : "") + quote_arg(argv[i]);
+  // Everything after the first `--` goes to PETSc.
+  int cli_argc = argc;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--") {
+      cli_argc = i;
+      for (int j = i + 1; j < argc; ++j) o.petsc_args.emplace_back(argv[j]);
+      break;
+    }
+
+  CLI::App app{"ccdm: CFD-DEM solver for gas-solid flow (soft-sphere DEM + locally averaged gas)", "ccdm"};
+  app.require_subcommand(1);
+  auto* run = app.add_subcommand("run", "run a case (mpirun -np N ccdm run CASE.yaml)");
+  run->add_option("case", o.case_path, "the case file (YAML)")->required();
+  run->add_option("--out", o.out_dir, "the run folder (default runs/<name>)");
+  run->add_option("--set", o.sets, "override a case key: KEY=VALUE (dotted path, VALUE as YAML)")
+      ->allow_extra_args(false);
+  run->add_option("--restart", o.restart, "continue from a checkpoint file");
+  run->add_flag("--quiet", o.quiet, "no progress line");
+  run->footer("Everything after `--` goes to the PETSc options database (-ksp_type cg -pc_type gamg ...).");
+  auto* check = app.add_subcommand("check", "validate a case and print the resolved case, modules, warnings, cost");
+  check->add_option("case", o.case_path, "the case file (YAML)")->required();
+  check->add_option("--set", o.sets, "override a case key: KEY=VALUE (dotted path, VALUE as YAML)")
+      ->allow_extra_args(false);
+  auto* version = app.add_subcommand("version", "print the versions of ccdm and of its libraries");
+
+  try {
+    app.parse(cli_argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {  // --help
+      if (g_rank == 0) std::fputs(app.help(e.get_name() == "CallForAllHelp" ? "" : "",
+                                           CLI::AppFormatMode::Normal).c_str(), stdout);
+      if (g_rank == 0 && app.get_subcommands().size() == 1)
+        std::fputs(app.get_subcommands()[0]->help().c_str(), stdout);
+      return 0;
+    }
+    print_error(std::string(e.what()) + " (see ccdm --help)");
+    return static_cast<int>(ccdm::ExitCode::invalid_input);
+  }
+  if (!o.petsc_args.empty() && !run->parsed()) {
+    print_error("options after `--` are PETSc options and only `ccdm run` takes them");
+    return static_cast<int>(ccdm::ExitCode::invalid_input);
+  }
+  if (version->parsed()) {
+    if (g_rank == 0) std::fputs(ccdm::app::version_report().c_str(), stdout);
+    return 0;
+  }
+  if (check->parsed()) return cmd_check(o);
+  return cmd_run(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  int code = 0;
+  try {
+    code = dispatch(argc, argv);
+  } catch (const ccdm::Error& e) {
+    // Input errors arise identically on every rank (same file, same validation): collective.
+    print_error(e.what());
+    code = static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    print_error(e.what());
+    code = static_cast<int>(ccdm::ExitCode::other);
+  }
+  MPI_Finalize();
+  return code;
+}
