@@ -20,6 +20,9 @@ constexpr int tag_ghost = 7102;
 constexpr int tag_forward = 7103;
 constexpr int tag_migrate = 7104;
 constexpr int tag_history = 7105;
+constexpr int tag_reverse = 7106;
+
+bool finite(const Vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 bool mpi_alive() {
   int fin = 0;
@@ -111,9 +114,11 @@ void ParticleExchange::set_partition(Partition partition) {
 }
 
 void ParticleExchange::free_requests() {
-  for (auto& r : fwd_requests_)
-    if (r != MPI_REQUEST_NULL) MPI_Request_free(&r);
-  fwd_requests_.clear();
+  for (auto* v : {&fwd_requests_, &rev_requests_}) {
+    for (auto& r : *v)
+      if (r != MPI_REQUEST_NULL) MPI_Request_free(&r);
+    v->clear();
+  }
 }
 
 void ParticleExchange::invalidate() {
@@ -210,14 +215,16 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
     bool operator==(const Target& o) const { return rank == o.rank && k == o.k; }
   };
   std::vector<Target> targets;
+  std::int64_t misplaced = -1;  // a particle outside this rank's cells (collective error below)
   for (std::size_t i = 0; i < s.n_owned; ++i) {
     const Vec3& x = s.x[i];
+    if (!finite(x)) continue;  // left to the health check
     const auto ic = g.ijk_of(x);
     const std::int64_t c = g.index(ic[0], ic[1], ic[2]);
-    if (part_.owner[std::size_t(c)] != rank_)
-      throw Error(ExitCode::other,
-                  "build_ghosts: owned particle " + std::to_string(s.id[i]) +
-                      " lies outside this rank's cells (call migrate before build_ghosts)");
+    if (part_.owner[std::size_t(c)] != rank_) {
+      misplaced = s.id[i];
+      continue;
+    }
     if (!boundary_cell_[std::size_t(c)]) continue;
     std::array<int, 3> u0{}, u1{};
     for (int a = 0; a < 3; ++a) {
@@ -252,6 +259,16 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
       SendLink& l = t.rank == rank_ ? self_send_ : send_[std::size_t(link_of[std::size_t(t.rank)])];
       l.idx.push_back(std::uint32_t(i));
       l.shift.push_back(shift);
+    }
+  }
+
+  {
+    std::int64_t worst = -1;
+    MPI_Allreduce(&misplaced, &worst, 1, MPI_INT64_T, MPI_MAX, comm_);
+    if (worst >= 0) {
+      invalidate();
+      throw Error(ExitCode::other, "build_ghosts: owned particle " + std::to_string(worst) +
+                                       " lies outside its rank's cells (call migrate before build_ghosts)");
     }
   }
 
@@ -322,8 +339,9 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
   for (std::size_t k = 0; k < recv_.size(); ++k)
     unpack_fields(s, field_ghost, n_owned + recv_[k].first, recv_[k].count, rbuf[k].data());
 
-  // Persistent forward requests: receives first, then sends.
-  const std::size_t fbpp = s.bytes_per_particle(field_forward);
+  // Persistent forward requests (receives first, then sends) and reverse requests (the same
+  // buffers, opposite direction: ghost force and torque back to the owner).
+  const std::size_t fbpp = std::max(s.bytes_per_particle(field_forward), 2 * sizeof(Vec3));
   fwd_requests_.assign(recv_.size() + send_.size(), MPI_REQUEST_NULL);
   for (std::size_t k = 0; k < recv_.size(); ++k) {
     recv_[k].buf.resize(recv_[k].count * fbpp);
@@ -336,6 +354,13 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
                   &fwd_requests_[recv_.size() + k]);
   }
   self_send_.buf.resize(self_send_.idx.size() * fbpp);
+  rev_requests_.assign(send_.size() + recv_.size(), MPI_REQUEST_NULL);
+  for (std::size_t k = 0; k < send_.size(); ++k)
+    MPI_Recv_init(send_[k].buf.data(), checked_int(send_[k].idx.size() * 2 * sizeof(Vec3)), MPI_BYTE, send_[k].rank,
+                  tag_reverse, comm_, &rev_requests_[k]);
+  for (std::size_t k = 0; k < recv_.size(); ++k)
+    MPI_Send_init(recv_[k].buf.data(), checked_int(recv_[k].count * 2 * sizeof(Vec3)), MPI_BYTE, recv_[k].rank,
+                  tag_reverse, comm_, &rev_requests_[send_.size() + k]);
 
   n_owned_at_build_ = n_owned;
   n_ghost_at_build_ = off;
@@ -364,6 +389,50 @@ void ParticleExchange::forward(ParticleStore& s) {
   stats_.n_forward += 1;
 }
 
+void ParticleExchange::reverse_forces(ParticleStore& s) {
+  CCDM_CHECK(ghosts_valid_, "reverse_forces: no ghosts (call build_ghosts after migrate)");
+  CCDM_CHECK(s.n_owned == n_owned_at_build_ && s.size() == n_owned_at_build_ + n_ghost_at_build_,
+             "reverse_forces: the particle store changed since build_ghosts");
+  const std::size_t n_owned = s.n_owned;
+  const int nr = int(send_.size()), ns = int(recv_.size());
+  if (nr > 0) MPI_Startall(nr, rev_requests_.data());
+  for (auto& l : recv_) {
+    const std::size_t b = l.count * sizeof(Vec3);
+    if (l.count == 0) continue;
+    std::memcpy(l.buf.data(), &s.f[n_owned + l.first], b);
+    std::memcpy(l.buf.data() + b, &s.torque[n_owned + l.first], b);
+    stats_.bytes_sent += 2 * b;
+    stats_.reverse_bytes += 2 * b;
+  }
+  stats_.messages_sent += std::uint64_t(ns);
+  if (ns > 0) MPI_Startall(ns, rev_requests_.data() + nr);
+  if (nr + ns > 0) MPI_Waitall(nr + ns, rev_requests_.data(), MPI_STATUSES_IGNORE);
+  // Sum in increasing source rank order (this rank's periodic images at its place).
+  auto add_self = [&] {
+    for (std::size_t k = 0; k < self_send_.idx.size(); ++k) {
+      const std::size_t i = self_send_.idx[k], gs = n_owned + self_recv_.first + k;
+      s.f[i] += s.f[gs];
+      s.torque[i] += s.torque[gs];
+    }
+  };
+  bool self_done = false;
+  for (const auto& l : send_) {
+    if (!self_done && l.rank > rank_) {
+      add_self();
+      self_done = true;
+    }
+    const std::size_t n = l.idx.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      Vec3 f, t;
+      std::memcpy(&f, l.buf.data() + k * sizeof(Vec3), sizeof(Vec3));
+      std::memcpy(&t, l.buf.data() + (n + k) * sizeof(Vec3), sizeof(Vec3));
+      s.f[l.idx[k]] += f;
+      s.torque[l.idx[k]] += t;
+    }
+  }
+  if (!self_done) add_self();
+}
+
 void ParticleExchange::migrate(ParticleStore& s, std::vector<ContactHistoryEntry>& history) {
   invalidate();
   s.clear_ghosts();
@@ -388,7 +457,8 @@ void ParticleExchange::migrate(ParticleStore& s, std::vector<ContactHistoryEntry
   std::vector<std::size_t> stay;
   stay.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const int d = part_.owner_of_point(s.x[i]);
+    // A non-finite position stays where it is, for the health check to report.
+    const int d = finite(s.x[i]) ? part_.owner_of_point(s.x[i]) : rank_;
     dest[i] = d;
     if (d == rank_) {
       stay.push_back(i);

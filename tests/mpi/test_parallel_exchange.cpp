@@ -371,6 +371,32 @@ std::int64_t check_ghosts(const Config& cfg) {
     EXPECT_TRUE(same_bits(s.v[k], gb.all.v[j]));
     EXPECT_TRUE(same_bits(s.omega[k], gb.all.omega[j]));
   }
+
+  // reverse_forces(): every ghost's force and torque is added to its owner exactly once.
+  for (std::size_t i = 0; i < s.n_owned; ++i) s.f[i] = s.torque[i] = Vec3{};
+  for (std::size_t k = s.n_owned; k < s.size(); ++k) {
+    s.f[k] = Vec3{1.0, 0.0, 0.0};
+    s.torque[k] = Vec3{0.0, 0.5, 0.0};
+  }
+  ex.reverse_forces(s);
+  std::vector<std::int64_t> my_ghost_ids(s.id.begin() + std::ptrdiff_t(s.n_owned), s.id.end());
+  int ng = int(my_ghost_ids.size());
+  const int np = world_size();
+  std::vector<int> counts(static_cast<std::size_t>(np)), displ(static_cast<std::size_t>(np) + 1, 0);
+  MPI_Allgather(&ng, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 0; r < np; ++r) displ[std::size_t(r) + 1] = displ[std::size_t(r)] + counts[std::size_t(r)];
+  std::vector<std::int64_t> all_ghost_ids(static_cast<std::size_t>(displ.back()));
+  MPI_Allgatherv(my_ghost_ids.data(), ng, MPI_INT64_T, all_ghost_ids.data(), counts.data(), displ.data(),
+                 MPI_INT64_T, MPI_COMM_WORLD);
+  std::unordered_map<std::int64_t, int> copies;
+  for (auto id : all_ghost_ids) ++copies[id];
+  for (std::size_t i = 0; i < s.n_owned; ++i) {
+    const auto it = copies.find(s.id[i]);
+    const double n = it == copies.end() ? 0.0 : double(it->second);
+    EXPECT_EQ(s.f[i].x, n) << s.id[i];
+    EXPECT_EQ(s.torque[i].y, 0.5 * n) << s.id[i];
+    EXPECT_EQ(s.f[i].y, 0.0);
+  }
   return sum(needed, MPI_COMM_WORLD);
 }
 
@@ -393,17 +419,17 @@ TEST(ParallelExchange, ForwardBeforeBuildThrows) {
                       MPI_COMM_WORLD);
   ParticleStore s = random_store(world_rank(), 10, g.lo, g.hi, 5, false);
   EXPECT_THROW(ex.forward(s), ccdm::Error);
-  // build_ghosts before migrate: particles are not on their owners (with several ranks).
+  EXPECT_THROW(ex.reverse_forces(s), ccdm::Error);
+  // build_ghosts before migrate: particles are not on their owners (with several ranks), an
+  // error on every rank; afterwards the exchange still works.
   if (world_size() > 1) {
-    EXPECT_TRUE(any([&] {
-      try {
-        ex.build_ghosts(s, 0.1);
-      } catch (const ccdm::Error&) {
-        return true;
-      }
-      return false;
-    }(), MPI_COMM_WORLD));
+    EXPECT_THROW(ex.build_ghosts(s, 0.1), ccdm::Error);
   }
+  std::vector<ContactHistoryEntry> hist;
+  ex.migrate(s, hist);
+  ex.build_ghosts(s, 0.3);
+  ex.forward(s);
+  EXPECT_EQ(sum(std::int64_t(s.n_owned), MPI_COMM_WORLD), 10 * world_size());
 }
 
 TEST(ParallelExchange, TwoRunsGiveIdenticalStores) {

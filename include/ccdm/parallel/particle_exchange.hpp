@@ -25,6 +25,7 @@ struct ExchangeStats {
   std::uint64_t migrate_bytes = 0;  // particles + contact history
   std::uint64_t ghost_bytes = 0;    // build_ghosts
   std::uint64_t forward_bytes = 0;  // forward
+  std::uint64_t reverse_bytes = 0;  // reverse_forces
   std::uint64_t particles_migrated = 0;  // particles this rank sent away
   std::uint64_t ghosts_last_build = 0;   // ghosts received at the last build (incl. self images)
   std::uint64_t n_migrate = 0, n_build = 0, n_forward = 0;
@@ -48,7 +49,8 @@ class ParticleExchange {
   // sorted by (id_lo, id_hi), no duplicates (the copy from the old owner of id_lo wins).
   void migrate(ParticleStore& store, std::vector<ContactHistoryEntry>& history);
 
-  // Collective. Call right after migrate (owned particles must lie in owned cells). Appends a
+  // Collective. Call right after migrate (owned particles must lie in owned cells, else
+  // ccdm::Error on all ranks; non-finite positions are skipped). Appends a
   // ghost (field_ghost fields) for every (particle, periodic shift) whose shifted position's
   // box [x - cutoff, x + cutoff] meets a cell of this rank, excluding the unshifted owned
   // particles; ghosts are ordered by source rank, then source order. n_owned is unchanged.
@@ -58,6 +60,11 @@ class ParticleExchange {
   // velocity, angular velocity) of the ghosts of the last build_ghosts. Neighbour-only,
   // persistent requests, O(ghosts).
   void forward(ParticleStore& store);
+
+  // Collective over neighbours, for half neighbour lists. Adds the force `f` and torque of every
+  // ghost of the last build_ghosts to its owned particle (periodic images included), summed in
+  // increasing source rank order (deterministic). Ghost values are left as they are.
+  void reverse_forces(ParticleStore& store);
 
   // Replace the partition (same comm). Invalidates the ghosts; call migrate next.
   void set_partition(Partition partition);
@@ -111,6 +118,7 @@ class ParticleExchange {
   SendLink self_send_;
   RecvLink self_recv_;
   std::vector<MPI_Request> fwd_requests_;
+  std::vector<MPI_Request> rev_requests_;  // reverse_forces: recv from send_, send to recv_
 
   ExchangeStats stats_;
 };
