@@ -118,19 +118,23 @@ double sphere_corner_volume(double R, double a, double b, double c, int n_gauss)
   bp[nb++] = xa;
   for (int i = 1; i < nb; ++i)  // insertion sort of at most 8 values
     for (int j = i; j > 0 && bp[j - 1] > bp[j]; --j) std::swap(bp[j - 1], bp[j]);
+  // Integrate in theta, x = R sin(theta), r = R cos(theta): removes the branch points of r(x)
+  // at x = +-R, which otherwise slow the convergence of pieces that end near them.
   const GaussRule& g = gauss_rule(n_gauss);
   double vol = 0.0;
   for (int s = 0; s + 1 < nb; ++s) {
-    const double x0 = bp[s], len = bp[s + 1] - bp[s];
+    const double t0 = std::asin(std::clamp(bp[s] / R, -1.0, 1.0));
+    const double t1 = std::asin(std::clamp(bp[s + 1] / R, -1.0, 1.0));
+    const double len = t1 - t0;
     if (len <= 0.0) continue;
     double acc = 0.0;
     for (std::size_t q = 0; q < g.x.size(); ++q) {
       const double u = g.x[q];
       const double tt = u * u * (3.0 - 2.0 * u);
       const double jac = 6.0 * u * (1.0 - u);
-      const double x = x0 + len * tt;
-      const double r = std::sqrt(std::max(0.0, R * R - x * x));
-      acc += g.w[q] * jac * disk_lower_area(r, yb, zc);
+      const double th = t0 + len * tt;
+      const double r = R * std::cos(th);
+      acc += g.w[q] * jac * r * disk_lower_area(r, yb, zc);  // dx = R cos(theta) dtheta = r dtheta
     }
     vol += acc * len;
   }

@@ -10,11 +10,13 @@
 //   - two or three cuts: G = integral over x of the EXACT area of the disk of radius
 //     r(x) = sqrt(R^2 - x^2) cut by the quadrant {y < b, z < c} (closed form with acos/asin).
 //     The integrand is piecewise analytic with breakpoints where r(x) = |b|, |c| or
-//     sqrt(b^2 + c^2); each piece is mapped by the smoothstep t = 3s^2 - 2s^3 (which turns
-//     the (r - |b|)^{1/2,3/2} endpoint behaviour into integer powers) and integrated with
-//     16-point Gauss-Legendre. Accuracy: relative error below 1e-13 of the sphere volume
-//     (checked by the unit tests against exact octants, quadrants, caps, reflection
-//     identities and a 48-point rule).
+//     sqrt(b^2 + c^2). It is integrated in theta (x = R sin theta, so r = R cos theta has no
+//     branch point at x = +-R); each piece is mapped by the smoothstep t = 3s^2 - 2s^3 (which
+//     turns the (r - |b|)^{1/2, 3/2} endpoint behaviour into integer powers) and integrated
+//     with 32-point Gauss-Legendre. Accuracy: absolute error below 1e-14 of the sphere volume
+//     (worst case of 20000 random cuts against a 64-point rule: 6e-15); the unit tests check
+//     exact octants, quadrants and caps, reflection identities, the 64-point rule and a
+//     brute-force integration.
 // Note the product of the three 1D cap fractions is NOT the volume of a sphere in a box (it
 // is exact only when at most one axis is cut).
 #pragma once
@@ -27,7 +29,7 @@ namespace ccdm::coupling {
 inline constexpr double inf = std::numeric_limits<double>::infinity();
 
 // vol{ball(0, R), x < a, y < b, z < c}; n_gauss points per smooth piece (16 by default).
-double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 16);
+double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 32);
 
 // vol{ball(centre, R) ∩ [lo, hi]} (components of lo/hi may be -inf/+inf).
 double sphere_box_volume(const Vec3& centre, double R, const Vec3& lo, const Vec3& hi);

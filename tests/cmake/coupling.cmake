@@ -1,0 +1,12 @@
+# Coupling layer tests (all fast, label unit). Drag laws: one test per law (STYLE.md).
+set(ccdm_coupling_test_defs CCDM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+foreach(law di_felice ergun_wen_yu koch_hill beetstra schiller_naumann)
+  ccdm_add_test(NAME coupling_drag_${law} SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_drag_${law}.cpp
+                LIBS ccdm_coupling nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
+  target_compile_definitions(coupling_drag_${law} PRIVATE ${ccdm_coupling_test_defs})
+endforeach()
+foreach(what sphere_box voidage interpolation forces)
+  ccdm_add_test(NAME coupling_${what} SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_coupling_${what}.cpp
+                LIBS ccdm_coupling nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
+  target_compile_definitions(coupling_${what} PRIVATE ${ccdm_coupling_test_defs})
+endforeach()

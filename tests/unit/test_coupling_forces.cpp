@@ -1,0 +1,207 @@
+// Formulations A / A-surface / B and schemes 1 / 2 / 3 (coupling.hpp), Figure 9 reconstruction
+// (PHYSICS.md 5.7) and momentum conservation.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "ccdm/coupling/coupling.hpp"
+#include "ccdm/coupling/uniform_bed.hpp"
+#include "test_coupling_util.hpp"
+
+using namespace ccdm;
+using namespace ccdm::coupling;
+using namespace ccdm::coupling::test;
+
+namespace {
+struct Fig9Row {
+  double eps;
+  DiFeliceForm form;
+  double b1, b2, av1, av2, as1, as2;
+};
+// PHYSICS.md 5.7 table (3 digits).
+const Fig9Row fig9_rows[] = {
+    {0.40, DiFeliceForm::original, 2.300, 0.915, 1.885, 1.330, 2.206, 1.009},
+    {0.40, DiFeliceForm::feng2004, 0.920, 0.366, 0.754, 0.532, 0.882, 0.404},
+    {0.50, DiFeliceForm::original, 0.925, 0.361, 0.784, 0.502, 0.891, 0.395},
+    {0.50, DiFeliceForm::feng2004, 0.462, 0.181, 0.392, 0.251, 0.446, 0.197},
+};
+}  // namespace
+
+TEST(CouplingForces, Figure9Reconstruction) {
+  for (const Fig9Row& r : fig9_rows) {
+    const DragLawVariant law = DiFelice{rho_g, mu, r.form};
+    UniformBedSpec spec;
+    spec.eps = r.eps;
+    const auto b = uniform_binary_bed(law, Formulation::B, spec);
+    const auto av = uniform_binary_bed(law, Formulation::A, spec);
+    const auto as = uniform_binary_bed(law, Formulation::A_surface, spec);
+    EXPECT_NEAR(b.cell_eps, r.eps, 1e-14);
+    const double tol = 0.0005 + 1e-9;  // the table's printed precision
+    EXPECT_NEAR(b.force_over_weight_1, r.b1, tol) << r.eps;
+    EXPECT_NEAR(b.force_over_weight_2, r.b2, tol) << r.eps;
+    EXPECT_NEAR(av.force_over_weight_1, r.av1, tol) << r.eps;
+    EXPECT_NEAR(av.force_over_weight_2, r.av2, tol) << r.eps;
+    EXPECT_NEAR(as.force_over_weight_1, r.as1, tol) << r.eps;
+    EXPECT_NEAR(as.force_over_weight_2, r.as2, tol) << r.eps;
+    // the sum over all particles is the same for the three rules (= (1 - eps) dV -dp/dz / ...)
+    EXPECT_NEAR(av.dynamic_force_sum, b.dynamic_force_sum, 1e-12 * b.dynamic_force_sum);
+    EXPECT_NEAR(as.dynamic_force_sum, b.dynamic_force_sum, 1e-12 * b.dynamic_force_sum);
+    // scheme 3 with cell interpolation: particle drag == gas sink, to round-off
+    for (const auto* x : {&b, &av, &as})
+      EXPECT_LT(ForceReport::mismatch(x->report.particle_drag, x->report.gas_drag), 1e-13);
+    // the ordering of the paper's statements
+    EXPECT_GT(b.force_over_weight_1 - b.force_over_weight_2, av.force_over_weight_1 - av.force_over_weight_2);
+  }
+}
+
+TEST(CouplingForces, Figure9ErgunIsUnambiguous) {
+  // Ergun-Wen-Yu: model B force/weight = f^B / (m g) straight from the law.
+  UniformBedSpec spec;
+  spec.eps = 0.45;
+  const ErgunWenYu law{rho_g, mu};
+  const auto b = uniform_binary_bed(law, Formulation::B, spec);
+  EXPECT_NEAR(b.force_over_weight_1, fb_bed(law, 1e-3, 0.45, 1.0) / (rho_p * sphere_volume(1e-3) * grav), 1e-12);
+}
+
+namespace {
+// A random non-uniform state: binary particles with random velocities in a 4 x 1 x 5 grid,
+// random cell gas velocity and pressure gradient.
+struct RandomState {
+  CellGrid grid{{0, 0, 0}, {0.013, 0.0081, 0.01625}, {4, 1, 5}};
+  ParticleStore store;
+  std::vector<Vec3> u, grad_p;
+  explicit RandomState(unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    const int n = 300;
+    store.resize(n);
+    store.n_owned = n;
+    for (int p = 0; p < n; ++p) {
+      const double d = p % 3 ? 1e-3 : 2e-3;
+      store.radius[p] = 0.5 * d;
+      store.inv_mass[p] = 1.0 / (rho_p * sphere_volume(d));
+      store.x[p] = {0.013 * U(rng), 0.0081 * U(rng), 0.01625 * U(rng)};
+      store.v[p] = {U(rng) - 0.5, 0.2 * (U(rng) - 0.5), U(rng) - 0.5};
+    }
+    const std::size_t nc = std::size_t(grid.count());
+    for (std::size_t c = 0; c < nc; ++c) {
+      u.push_back({U(rng) - 0.5, 0.0, 1.0 + U(rng)});
+      grad_p.push_back({100 * (U(rng) - 0.5), 0.0, -5000 * U(rng)});
+    }
+  }
+};
+
+ForceReport run_step(const CouplingParams& P, RandomState& s, CellFields& f, CellForces& cf) {
+  const CellMap map = CellMap::serial(s.grid);
+  Coupling c(P, DiFelice{rho_g, mu, DiFeliceForm::original});
+  CellMoments m;
+  deposit(c, s.store, map, PreviousField{}, m);
+  cell_fields(c, m, map, nullptr, f);
+  deposit(c, s.store, map, PreviousField{f.eps.data(), s.u.data(), f.d_mean.data()}, m);
+  cell_fields(c, m, map, s.u.data(), f);
+  return particle_forces(c, s.store, map, f, s.u.data(), s.grad_p.data(), cf);
+}
+}  // namespace
+
+TEST(CouplingForces, MomentumConservationBySchemes) {
+  for (Formulation form : {Formulation::B, Formulation::A, Formulation::A_surface}) {
+    CouplingParams P;
+    P.formulation = form;
+    P.voidage = VoidageMethod::divided;
+    CellFields f;
+    CellForces cf;
+    // scheme 3, cell values: exact (round-off)
+    RandomState s(11);
+    P.scheme = 3;
+    auto rep = run_step(P, s, f, cf);
+    EXPECT_LT(ForceReport::mismatch(rep.particle_drag, rep.gas_drag), 1e-13);
+    EXPECT_GT(norm(rep.gas_drag), 0.0);
+    // the per-cell drag output equals each cell's gas sink
+    const double dv = s.grid.cell_volume();
+    for (std::size_t c = 0; c < f.beta.size(); ++c) {
+      const Vec3 sink = (f.beta[c] * dv) * (s.u[c] - f.u_s[c]);
+      EXPECT_LT(norm(cf.drag[c] - sink), 1e-12 * (norm(sink) + 1e-30));
+    }
+    // the per-cell totals add up to the particle totals
+    Vec3 tot{};
+    for (const Vec3& t : cf.total) tot += t;
+    EXPECT_LT(norm(tot - rep.particle_total), 1e-12 * norm(rep.particle_total));
+    // scheme 2: conservative by construction
+    P.scheme = 2;
+    rep = run_step(P, s, f, cf);
+    EXPECT_LT(ForceReport::mismatch(rep.particle_drag, rep.gas_drag), 1e-13);
+    // scheme 1: not conservative, and the mismatch is reported
+    P.scheme = 1;
+    rep = run_step(P, s, f, cf);
+    EXPECT_GT(ForceReport::mismatch(rep.particle_drag, rep.gas_drag), 1e-3);
+    // scheme 3 with trilinear interpolation: close, not exact
+    P.scheme = 3;
+    P.interpolation = Interpolation::trilinear;
+    rep = run_step(P, s, f, cf);
+    const double mm = ForceReport::mismatch(rep.particle_drag, rep.gas_drag);
+    EXPECT_GT(mm, 1e-12);
+    EXPECT_LT(mm, 0.5);
+    EXPECT_EQ(rep.n_interp_missing, 0u);
+  }
+}
+
+TEST(CouplingForces, PressureRules) {
+  // The cell totals of the pressure force are the same for A (volume) and A-surface, and
+  // equal -(sum V_p) grad p per cell; B has none. Buoyancy is -rho_g V g for every particle.
+  RandomState s(5);
+  CouplingParams P;
+  P.voidage = VoidageMethod::divided;
+  CellFields f;
+  CellForces ca, cs, cb;
+  P.formulation = Formulation::A;
+  run_step(P, s, f, ca);
+  P.formulation = Formulation::A_surface;
+  run_step(P, s, f, cs);
+  P.formulation = Formulation::B;
+  run_step(P, s, f, cb);
+  for (std::size_t c = 0; c < f.eps.size(); ++c) {
+    const Vec3 pa = ca.total[c] - ca.drag[c], ps = cs.total[c] - cs.drag[c];
+    EXPECT_LT(norm(pa - ps), 1e-12 * (norm(pa) + 1e-30));
+    const Vec3 buoy = (-rho_g * f.solid_volume[c]) * P.gravity;
+    EXPECT_LT(norm(cb.total[c] - cb.drag[c] - buoy), 1e-12 * (norm(buoy) + 1e-30));
+    EXPECT_LT(norm(pa - buoy + f.solid_volume[c] * s.grad_p[c]), 1e-12 * (norm(pa) + 1e-30));
+  }
+}
+
+TEST(CouplingForces, SurfaceRuleEqualsVolumeRuleForMonosized) {
+  RandomState s(9);
+  for (std::size_t p = 0; p < s.store.size(); ++p) {
+    s.store.radius[p] = 0.5e-3;
+    s.store.inv_mass[p] = 1.0 / (rho_p * sphere_volume(1e-3));
+  }
+  CouplingParams P;
+  CellFields f;
+  CellForces cf;
+  P.formulation = Formulation::A;
+  run_step(P, s, f, cf);
+  const auto fa = s.store.fluid_force;
+  P.formulation = Formulation::A_surface;
+  run_step(P, s, f, cf);
+  for (std::size_t p = 0; p < fa.size(); ++p) EXPECT_LT(norm(fa[p] - s.store.fluid_force[p]), 1e-12 * norm(fa[p]));
+}
+
+TEST(CouplingForces, VoidageClipIsCounted) {
+  // centroid voidage with many particles in one small cell
+  const CellGrid g{{0, 0, 0}, {0.003, 0.003, 0.003}, {1, 1, 1}};
+  const CellMap map = CellMap::serial(g);
+  ParticleStore st;
+  st.resize(20);
+  st.n_owned = 20;
+  for (int p = 0; p < 20; ++p) {
+    st.radius[p] = 1e-3;
+    st.x[p] = {0.0015, 0.0015, 0.0015};
+  }
+  CouplingParams P;
+  Coupling c(P, ErgunWenYu{rho_g, mu});
+  CellMoments m;
+  CellFields f;
+  deposit(c, st, map, PreviousField{}, m);
+  cell_fields(c, m, map, nullptr, f);
+  EXPECT_EQ(f.n_clipped, 1u);
+  EXPECT_EQ(f.eps[0], P.eps_min);
+}

@@ -1,0 +1,141 @@
+// Particle-to-cell weights (voidage.hpp): conservation and exactness.
+#include "ccdm/coupling/voidage.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
+#include "ccdm/coupling/sphere_box.hpp"
+
+using namespace ccdm;
+using namespace ccdm::coupling;
+
+namespace {
+constexpr double pi = std::numbers::pi;
+double vol(double r) { return 4.0 / 3.0 * pi * r * r * r; }
+
+ParticleStore make_store(const std::vector<Vec3>& x, const std::vector<double>& r) {
+  ParticleStore s;
+  s.resize(x.size());
+  s.n_owned = x.size();
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    s.x[p] = x[p];
+    s.radius[p] = r[p];
+    s.id[p] = std::int64_t(p);
+  }
+  return s;
+}
+
+std::vector<double> deposit_volume(const ParticleStore& s, const CellMap& map, const ParticleWeights& w) {
+  std::vector<double> v(map.n_local, 0.0);
+  for (std::size_t p = 0; p < w.size(); ++p)
+    for (auto e = w.offset[p]; e < w.offset[p + 1]; ++e) v[w.cell[e]] += w.w[e] * vol(s.radius[p]);
+  return v;
+}
+}  // namespace
+
+TEST(CouplingVoidage, TotalVolumeConserved) {
+  // 3D grid of 3.25 mm cells; random particles plus ones at corners, on faces and at walls.
+  const CellGrid g{{0, 0, 0}, {0.013, 0.00975, 0.013}, {4, 3, 4}};
+  const CellMap map = CellMap::serial(g);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> ux(0.0, 0.013), uy(0.0, 0.00975);
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  for (int p = 0; p < 400; ++p) {
+    x.push_back({ux(rng), uy(rng), ux(rng)});
+    r.push_back(p % 2 ? 0.5e-3 : 1e-3);
+  }
+  const double h = 0.00325;
+  x.push_back({h, h, h}), r.push_back(1e-3);                      // on a cell corner
+  x.push_back({h + 1e-4, 2 * h - 2e-4, h}), r.push_back(1e-3);    // near a corner
+  x.push_back({2 * h, 0.5 * h, 0.5 * h}), r.push_back(1e-3);      // on a face
+  x.push_back({0.0, 0.0, 0.0}), r.push_back(1e-3);                // at the domain corner
+  x.push_back({0.013 - 1e-4, 0.00975, 2e-4}), r.push_back(1e-3);  // beyond walls
+  const ParticleStore s = make_store(x, r);
+  double vtot = 0.0;
+  for (double rr : r) vtot += vol(rr);
+  for (VoidageMethod m : {VoidageMethod::divided, VoidageMethod::centroid}) {
+    ParticleWeights w;
+    compute_weights(s, map, m, w);
+    double sum = 0.0;
+    for (double v : deposit_volume(s, map, w)) sum += v;
+    EXPECT_NEAR(sum, vtot, 1e-14 * vtot);
+    for (std::size_t p = 0; p < w.size(); ++p) {
+      double ws = 0.0;
+      for (auto e = w.offset[p]; e < w.offset[p + 1]; ++e) {
+        EXPECT_GT(w.w[e], 0.0);
+        ws += w.w[e];
+      }
+      EXPECT_NEAR(ws, 1.0, 1e-15);
+    }
+  }
+}
+
+TEST(CouplingVoidage, DividedWeightsAreExactVolumes) {
+  const CellGrid g{{0, 0, 0}, {0.01, 0.01, 0.01}, {4, 4, 4}};  // 2.5 mm cells
+  const CellMap map = CellMap::serial(g);
+  const Vec3 c{0.0051, 0.0046, 0.0049};  // near the corner (2.5, 2.5, 2.5) mm * 2
+  const double R = 1e-3;
+  ParticleWeights w;
+  sphere_weights(map, VoidageMethod::divided, c, R, w);
+  EXPECT_EQ(w.offset[1] - w.offset[0], 8u);
+  for (auto e = w.offset[0]; e < w.offset[1]; ++e) {
+    const auto ijk = g.ijk(w.cell[e]);
+    const Vec3 lo{ijk[0] * 0.0025, ijk[1] * 0.0025, ijk[2] * 0.0025};
+    const Vec3 hi = lo + Vec3{0.0025, 0.0025, 0.0025};
+    EXPECT_NEAR(w.w[e], sphere_box_volume(c, R, lo, hi) / vol(R), 1e-13);
+  }
+}
+
+TEST(CouplingVoidage, CentredParticleHasWeightOne) {
+  const CellGrid g{{0, 0, 0}, {0.013, 0.00325, 0.013}, {4, 1, 4}};
+  const CellMap map = CellMap::serial(g);
+  ParticleWeights w;
+  sphere_weights(map, VoidageMethod::divided, g.centre(1, 0, 2), 1e-3, w);
+  ASSERT_EQ(w.offset[1], 1u);
+  EXPECT_EQ(w.w[0], 1.0);
+  EXPECT_EQ(w.cell[0], int(g.index(1, 0, 2)));
+}
+
+TEST(CouplingVoidage, OneCellAxisTakesWholeExtent) {
+  // The paper's quasi-2D bed: one cell through the thickness. A sphere sticking out of the
+  // thin slab keeps its whole volume; only x and z cuts share it.
+  const CellGrid g{{0, 0, 0}, {0.0065, 0.0081, 0.0065}, {2, 1, 2}};
+  const CellMap map = CellMap::serial(g);
+  const double R = 1e-3, h = 0.00325;
+  ParticleWeights w;
+  sphere_weights(map, VoidageMethod::divided, {h + 0.3e-3, 0.0002, h - 0.5e-3}, R, w);
+  double sum = 0.0;
+  for (auto e = w.offset[0]; e < w.offset[1]; ++e) sum += w.w[e];
+  EXPECT_NEAR(sum, 1.0, 1e-15);
+  EXPECT_EQ(w.offset[1], 4u);
+  // cell (1, 0, 0) holds vol{x > h, z < h} = (relative to the centre) vol{x > -0.3, z < 0.5} mm,
+  // i.e. by reflection G(0.3, inf, 0.5) mm, with no y cut
+  for (auto e = w.offset[0]; e < w.offset[1]; ++e)
+    if (w.cell[e] == int(g.index(1, 0, 0))) {
+      EXPECT_NEAR(w.w[e], sphere_corner_volume(R, 0.3e-3, inf, 0.5e-3) / vol(R), 1e-13);
+    }
+}
+
+TEST(CouplingVoidage, PeriodicWrapAndMissingCellsFold) {
+  const CellGrid g{{0, 0, 0}, {0.01, 0.01, 0.01}, {4, 1, 1}};
+  CellMap map = CellMap::serial(g, {true, false, false});
+  ParticleWeights w;
+  sphere_weights(map, VoidageMethod::divided, {0.0002, 0.005, 0.005}, 1e-3, w);
+  double w_last = 0.0;
+  for (auto e = w.offset[0]; e < w.offset[1]; ++e)
+    if (w.cell[e] == 3) w_last = w.w[e];
+  EXPECT_NEAR(w_last, sphere_corner_volume(1e-3, -0.2e-3, inf, inf) / vol(1e-3), 1e-14);
+  // a rank holding only cells 0 and 1: the part in cell 3 folds into the home cell 0
+  const std::vector<int> lg{0, 1, -1, -1};
+  map.local_of_global = lg.data();
+  map.n_local = map.n_owned = 2;
+  ParticleWeights w2;
+  sphere_weights(map, VoidageMethod::divided, {0.0002, 0.005, 0.005}, 1e-3, w2);
+  EXPECT_EQ(w2.n_folded, 1u);
+  double sum = 0.0;
+  for (auto e = w2.offset[0]; e < w2.offset[1]; ++e) sum += w2.w[e];
+  EXPECT_NEAR(sum, 1.0, 1e-15);
+}
