@@ -161,12 +161,16 @@ void read_contact(const Reader& r, const MapView& root, Case& c) {
           m.number("tangential_stiffness", detail::non_negative("N/m"), k.normal_stiffness * 2.0 / 7.0);
       break;
   }
+  // Validate ignored values too, then keep the Case canonical: a key the model ignores holds its
+  // default, so the resolved YAML (which leaves ignored keys out) loads back to the same Case.
   if (k.model != ContactModel::linear_spring_dashpot) {
-    // Validate the values even when ignored, so a later switch of model keeps a valid case.
-    if (m.has("normal_stiffness")) k.normal_stiffness = m.number("normal_stiffness", detail::positive("N/m"), 0.0);
-    if (m.has("tangential_stiffness"))
-      k.tangential_stiffness = m.number("tangential_stiffness", detail::non_negative("N/m"), 0.0);
+    if (m.has("normal_stiffness")) m.number("normal_stiffness", detail::positive("N/m"), 0.0);
+    if (m.has("tangential_stiffness")) m.number("tangential_stiffness", detail::non_negative("N/m"), 0.0);
+    k.normal_stiffness = Contact{}.normal_stiffness;
+    k.tangential_stiffness = Contact{}.tangential_stiffness;
   }
+  if (k.model != ContactModel::hertz_mindlin) k.damping_prefactor = Contact{}.damping_prefactor;
+  if (k.model == ContactModel::hertz_mindlin) k.restitution = Contact{}.restitution;
 }
 
 std::string resolve_file(const Reader& r, const YAML::Node& n, const std::string& path, const std::string& case_file) {
@@ -243,7 +247,7 @@ void read_insertion_rest(const Reader& r, const MapView& root, Case& c, const st
   ins.region_hi = c.domain.hi;
   YAML::Node where = root.get("species");
   std::string where_path = "species";
-  if (root.has("insertion")) {
+  if (root.has("insertion") && ins.method == InsertionMethod::random) {
     MapView m(r, root.get("insertion"), "insertion", {"method", "region", "seed", "file"});
     if (m.has("seed"))
       ins.seed = static_cast<std::uint64_t>(m.integer("seed", 0, std::numeric_limits<std::int64_t>::max(), 1));
@@ -354,11 +358,13 @@ void read_gas(const Reader& r, const MapView& root, Case& c) {
       if (!n.IsNull()) g.solver.petsc_options = r.string(n, "gas.solver.petsc_options", "a string of PETSc options");
     }
   }
-  for (int a = 0; a < 3; ++a)
-    if (c.domain.boundaries[static_cast<std::size_t>(a)] == BoundaryKind::periodic && a == 2)
-      r.fail(m.node(), "domain.boundaries.z",
+  if (c.domain.boundaries[2] == BoundaryKind::periodic) {
+    const YAML::Node domain = root.get("domain");
+    const YAML::Node& cdomain = domain;  // const access: never inserts
+    r.fail(cdomain["boundaries"]["z"], "domain.boundaries.z",
              "periodic, but the gas enters at the bottom face and leaves at the top face; expected z: wall when "
              "there is a gas block");
+  }
   c.gas = g;
 }
 
