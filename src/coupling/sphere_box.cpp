@@ -74,6 +74,29 @@ double cap_volume_below(double R, double a) {  // vol{ball, x < a}
   return pi * (R + a) * (R + a) * (2 * R - a) / 3.0;
 }
 
+// vol{unit ball, x > p, y > q} for p, q >= 0 (closed form, see the header).
+double wedge_unit_pos(double p, double q) {
+  const double q2 = 1.0 - p * p - q * q;
+  if (q2 <= 0.0) return 0.0;
+  const double sq = std::sqrt(q2);
+  const double ca = std::acos(std::clamp(q / std::sqrt(1.0 - p * p), -1.0, 1.0));
+  const double cb = std::acos(std::clamp(p / std::sqrt(1.0 - q * q), -1.0, 1.0));
+  return (2.0 / 3.0) * (0.5 * pi - std::atan(p * q / sq)) + (2.0 / 3.0) * p * q * sq -
+         (p - p * p * p / 3.0) * ca - (q - q * q * q / 3.0) * cb;
+}
+// vol{unit ball, x > p} (cap above p).
+double cap_unit_above(double p) {
+  if (p >= 1.0) return 0.0;
+  if (p <= -1.0) return 4.0 / 3.0 * pi;
+  return pi * (1.0 - p) * (1.0 - p) * (2.0 + p) / 3.0;
+}
+// vol{unit ball, x > p, y > q}, any signs, by reflection onto p, q >= 0.
+double wedge_unit(double p, double q) {
+  if (p < 0.0) return cap_unit_above(q) - wedge_unit(-p, q);
+  if (q < 0.0) return cap_unit_above(p) - wedge_unit(p, -q);
+  return wedge_unit_pos(p, q);
+}
+
 }  // namespace
 
 double disk_quadrant_area(double r, double p, double q) {
@@ -87,6 +110,20 @@ double disk_quadrant_area(double r, double p, double q) {
 }
 
 double sphere_corner_volume(double R, double a, double b, double c, int n_gauss) {
+  std::array<double, 3> t{a, b, c};
+  int finite = 0;
+  for (double& v : t) {
+    if (v <= -R) return 0.0;
+    if (v >= R) v = inf;
+    if (!std::isinf(v)) ++finite;
+  }
+  if (finite != 2) return sphere_corner_volume_quadrature(R, a, b, c, n_gauss);
+  std::sort(t.begin(), t.end());
+  // vol{x < a, y < b} = vol{x > -a, y > -b} (reflection), closed form
+  return R * R * R * wedge_unit(-t[0] / R, -t[1] / R);
+}
+
+double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss) {
   std::array<double, 3> t{a, b, c};
   int finite = 0;
   for (double& v : t) {

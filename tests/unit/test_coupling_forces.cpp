@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "ccdm/core/error.hpp"
 #include "ccdm/coupling/coupling.hpp"
 #include "ccdm/coupling/uniform_bed.hpp"
 #include "test_coupling_util.hpp"
@@ -18,12 +19,24 @@ struct Fig9Row {
   DiFeliceForm form;
   double b1, b2, av1, av2, as1, as2;
 };
-// PHYSICS.md 5.7 table (3 digits).
+// PHYSICS.md 5.7 / targets_output.txt "Fig. 9 reconstruction" (3 digits), eps 0.35 ... 0.90.
 const Fig9Row fig9_rows[] = {
+    {0.35, DiFeliceForm::original, 3.968, 1.595, 3.197, 2.367, 3.800, 1.764},
     {0.40, DiFeliceForm::original, 2.300, 0.915, 1.885, 1.330, 2.206, 1.009},
-    {0.40, DiFeliceForm::feng2004, 0.920, 0.366, 0.754, 0.532, 0.882, 0.404},
+    {0.45, DiFeliceForm::original, 1.422, 0.560, 1.185, 0.797, 1.367, 0.615},
     {0.50, DiFeliceForm::original, 0.925, 0.361, 0.784, 0.502, 0.891, 0.395},
+    {0.60, DiFeliceForm::original, 0.439, 0.169, 0.385, 0.223, 0.426, 0.182},
+    {0.70, DiFeliceForm::original, 0.234, 0.089, 0.212, 0.111, 0.228, 0.095},
+    {0.80, DiFeliceForm::original, 0.136, 0.051, 0.127, 0.059, 0.133, 0.053},
+    {0.90, DiFeliceForm::original, 0.084, 0.031, 0.081, 0.034, 0.083, 0.032},
+    {0.35, DiFeliceForm::feng2004, 1.389, 0.558, 1.119, 0.828, 1.330, 0.617},
+    {0.40, DiFeliceForm::feng2004, 0.920, 0.366, 0.754, 0.532, 0.882, 0.404},
+    {0.45, DiFeliceForm::feng2004, 0.640, 0.252, 0.533, 0.359, 0.615, 0.277},
     {0.50, DiFeliceForm::feng2004, 0.462, 0.181, 0.392, 0.251, 0.446, 0.197},
+    {0.60, DiFeliceForm::feng2004, 0.264, 0.101, 0.231, 0.134, 0.255, 0.109},
+    {0.70, DiFeliceForm::feng2004, 0.164, 0.062, 0.149, 0.077, 0.160, 0.066},
+    {0.80, DiFeliceForm::feng2004, 0.109, 0.041, 0.102, 0.048, 0.107, 0.043},
+    {0.90, DiFeliceForm::feng2004, 0.075, 0.028, 0.073, 0.030, 0.075, 0.029},
 };
 }  // namespace
 
@@ -204,4 +217,30 @@ TEST(CouplingForces, VoidageClipIsCounted) {
   cell_fields(c, m, map, nullptr, f);
   EXPECT_EQ(f.n_clipped, 1u);
   EXPECT_EQ(f.eps[0], P.eps_min);
+}
+
+TEST(CouplingForces, FromCaseAndRegistry) {
+  Case cs;
+  cs.domain.gravity = {0.0, 0.0, -9.81};
+  Gas g;
+  g.formulation = Formulation::A_surface;
+  g.drag = DragLaw::ergun_wen_yu;
+  g.coupling_scheme = 2;
+  g.voidage = VoidageMethod::centroid;
+  cs.gas = g;
+  const Coupling c(cs);
+  EXPECT_EQ(c.params.scheme, 2);
+  EXPECT_EQ(c.params.formulation, Formulation::A_surface);
+  EXPECT_EQ(c.params.voidage, VoidageMethod::centroid);
+  EXPECT_TRUE(std::holds_alternative<ErgunWenYu>(c.law));
+  EXPECT_NE(describe(c).find("ergun-wen-yu"), std::string::npos);
+  // registry rows, in variant order, each with a name, description and reference
+  for (std::size_t i = 0; i < drag_registry.size(); ++i) {
+    EXPECT_EQ(make_drag_law(drag_registry[i].law, rho_g, mu).index(), i);
+    EXPECT_FALSE(drag_registry[i].description.empty());
+    EXPECT_FALSE(drag_registry[i].reference.empty());
+    EXPECT_EQ(drag_row(drag_registry[i].law).name, drag_registry[i].name);
+  }
+  cs.gas->coupling_scheme = 4;
+  EXPECT_THROW({ const Coupling bad(cs); }, ccdm::Error);
 }

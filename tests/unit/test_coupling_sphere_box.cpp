@@ -60,8 +60,11 @@ TEST(CouplingSphereBox, ReflectionAndPermutationIdentities) {
     // vol{x < a} + vol{x > a} with the same y, z cuts = vol{y < b, z < c}
     EXPECT_NEAR(g + sphere_corner_volume(R, -a, b, c), sphere_corner_volume(R, inf, b, c), 1e-13 * ball(R));
     EXPECT_NEAR(g, sphere_corner_volume(R, c, a, b), 1e-13 * ball(R));
+    // the two-cut closed form against the quadrature
+    EXPECT_NEAR(sphere_corner_volume(R, a, inf, c), sphere_corner_volume_quadrature(R, a, inf, c, 64), 1e-14 * ball(R));
+    EXPECT_NEAR(sphere_corner_volume(R, inf, b, c), sphere_corner_volume_quadrature(R, inf, b, c, 64), 1e-14 * ball(R));
     // convergence of the quadrature: 32 (default) against 64 Gauss points per piece
-    EXPECT_NEAR(g, sphere_corner_volume(R, a, b, c, 64), 1e-13 * ball(R));
+    EXPECT_NEAR(g, sphere_corner_volume_quadrature(R, a, b, c, 64), 1e-13 * ball(R));
   }
 }
 

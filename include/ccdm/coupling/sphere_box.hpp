@@ -7,7 +7,13 @@
 // lattice of cell edges, so their sum telescopes to the sphere volume (conserved to
 // round-off, whatever G's accuracy). G itself:
 //   - no finite cut: 4/3 pi R^3; one cut: the cap pi (R + a)^2 (2R - a) / 3 (exact);
-//   - two or three cuts: G = integral over x of the EXACT area of the disk of radius
+//   - two cuts (the quasi-2D bed's only case): closed form, for the unit ball and p, q >= 0
+//       W(p, q) = vol{x > p, y > q} = (2/3)(pi/2 - atan(p q / s)) + (2/3) p q s
+//                 - (p - p^3/3) acos(q / sqrt(1 - p^2)) - (q - q^3/3) acos(p / sqrt(1 - q^2)),
+//       s = sqrt(1 - p^2 - q^2) (0 when p^2 + q^2 >= 1); other signs by reflection
+//       (W(-p, q) = cap(q) - W(p, q)); derived by integrating the exact disk segment area by
+//       parts; round-off accuracy (checked against the quadrature below);
+//   - three cuts: G = integral over x of the EXACT area of the disk of radius
 //     r(x) = sqrt(R^2 - x^2) cut by the quadrant {y < b, z < c} (closed form with acos/asin).
 //     The integrand is piecewise analytic with breakpoints where r(x) = |b|, |c| or
 //     sqrt(b^2 + c^2). It is integrated in theta (x = R sin theta, so r = R cos theta has no
@@ -30,6 +36,9 @@ inline constexpr double inf = std::numeric_limits<double>::infinity();
 
 // vol{ball(0, R), x < a, y < b, z < c}; n_gauss points per smooth piece (16 by default).
 double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 32);
+
+// The same by quadrature for any number of cuts (tests compare it with the closed form).
+double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss = 32);
 
 // vol{ball(centre, R) ∩ [lo, hi]} (components of lo/hi may be -inf/+inf).
 double sphere_box_volume(const Vec3& centre, double R, const Vec3& lo, const Vec3& hi);
