@@ -48,7 +48,8 @@ inline Case make_case(std::vector<double> diameters, double mu = 0.3, double dam
   c.materials = {glass(mu, damping)};
   for (std::size_t s = 0; s < diameters.size(); ++s) {
     Species sp;
-    sp.name = "s" + std::to_string(s);
+    sp.name = "s";
+    sp.name += std::to_string(s);
     sp.diameter = diameters[s];
     sp.count = 0;
     sp.material = 0;

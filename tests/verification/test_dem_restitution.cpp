@@ -32,7 +32,8 @@ Impact run_impact(const Case& base, double d1, double d2, double v, double dt) {
   c.species.clear();
   for (double d : wall ? std::vector<double>{d1} : std::vector<double>{d1, d2}) {
     Species sp;
-    sp.name = "s" + std::to_string(c.species.size());
+    sp.name = "s";
+    sp.name += std::to_string(c.species.size());
     sp.diameter = d;
     c.species.push_back(sp);
   }

@@ -1,0 +1,111 @@
+// Velocity Verlet (exact for constant forces) and the health checks.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "test_dem_common.hpp"
+#include "ccdm/dem/health.hpp"
+
+using namespace ccdm;
+using namespace ccdm::dem;
+using namespace ccdm::dem::test;
+
+namespace {
+ParticleStore one_particle() {
+  ParticleStore s;
+  s.resize(2);
+  s.n_owned = 1;  // slot 1 is a ghost: never integrated
+  s.id = {3, 4};
+  s.species = {0, 0};
+  s.inv_mass = {2.0, 2.0};
+  s.inv_inertia = {10.0, 10.0};
+  s.radius = {0.001, 0.001};
+  return s;
+}
+}  // namespace
+
+TEST(DemIntegrator, ExactForConstantForces) {
+  ParticleStore s = one_particle();
+  const Vec3 g{0, 0, -9.81}, f{0.3, 0, 0}, ff{0, 0.1, 0}, tq{0, 0, 0.01};
+  const Vec3 x0{1, 2, 3}, v0{0.5, -0.5, 1};
+  s.x[0] = x0;
+  s.v[0] = v0;
+  s.fluid_force[0] = ff;
+  s.x[1] = {7, 7, 7};
+  const double dt = 1e-3;
+  const int n = 1000;
+  for (int k = 0; k < n; ++k) {
+    s.f[0] = f;
+    s.torque[0] = tq;
+    integrate_first_half(s, dt, g);
+    s.f[0] = f;  // "recomputed" forces
+    integrate_second_half(s, dt, g);
+  }
+  const double t = n * dt;
+  const Vec3 a = (f + ff) * 2.0 + g;
+  const Vec3 x = x0 + v0 * t + a * (0.5 * t * t), v = v0 + a * t;
+  EXPECT_NEAR(norm(s.x[0] - x), 0.0, 1e-12);
+  EXPECT_NEAR(norm(s.v[0] - v), 0.0, 1e-12);
+  EXPECT_NEAR(norm(s.omega[0] - tq * (10.0 * t)), 0.0, 1e-12);
+  EXPECT_TRUE(s.x[1] == (Vec3{7, 7, 7}));  // ghost untouched
+  EXPECT_TRUE(s.v[1] == Vec3{});
+}
+
+TEST(DemIntegrator, FixedParticleFeelsNoGravity) {
+  ParticleStore s = one_particle();
+  s.inv_mass[0] = 0.0;
+  s.x[0] = {1, 1, 1};
+  integrate_first_half(s, 1e-3, {0, 0, -9.81});
+  integrate_second_half(s, 1e-3, {0, 0, -9.81});
+  EXPECT_TRUE(s.x[0] == (Vec3{1, 1, 1}));
+  EXPECT_TRUE(s.v[0] == Vec3{});
+}
+
+TEST(DemHealth, FindsNonFiniteAndEscapedParticles) {
+  ParticleStore s;
+  s.resize(4);
+  s.n_owned = 3;
+  s.id = {10, 11, 12, 13};
+  for (std::size_t i = 0; i < 4; ++i) s.x[i] = {0.5, 0.5, 0.5};
+  const Vec3 lo{0, 0, 0}, hi{1, 1, 1};
+  std::string msg;
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg), -1);
+  s.x[3].z = -5;  // ghosts are not checked
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg), -1);
+  s.v[1].y = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg), 1);
+  EXPECT_NE(msg.find("id 11"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("velocity"), std::string::npos) << msg;
+  s.v[1].y = 0;
+  s.x[2].z = -0.01;
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg), 2);
+  EXPECT_NE(msg.find("id 12"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("z-"), std::string::npos) << msg;
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg, {true, true, false}), -1);  // z periodic
+  s.omega[0].x = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(find_unhealthy(s, lo, hi, &msg), 0);
+  EXPECT_NE(msg.find("angular velocity"), std::string::npos) << msg;
+}
+
+TEST(DemHealth, OverlapLimitFromSweep) {
+  Case c = make_case({0.001}, 0.3);
+  Sim sim(c, 1e-4);
+  sim.add(0, {0, 0, 0}, {}, {}, 21);
+  sim.add(0, {0.0009, 0, 0}, {}, {}, 22);                 // 10 % overlap with 21
+  sim.add(0, {0, 0, c.domain.lo.z + 0.00049}, {}, {}, 23);  // 1 % of d into the z- wall
+  sim.start();
+  EXPECT_NEAR(sim.stats.max_overlap_ratio, 0.1, 1e-9);
+  EXPECT_EQ(sim.stats.n_contacts, 1);
+  EXPECT_EQ(sim.stats.n_wall_contacts, 1);
+  std::string msg;
+  EXPECT_FALSE(overlap_exceeded(sim.stats, 0.2, &msg));
+  EXPECT_TRUE(overlap_exceeded(sim.stats, 0.05, &msg));
+  EXPECT_NE(msg.find("id 21"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("id 22"), std::string::npos) << msg;
+  ContactStats w;
+  w.max_overlap_ratio = 0.3;
+  w.max_overlap_id_a = 5;
+  w.max_overlap_id_b = -1 - 4;  // z- face
+  EXPECT_TRUE(overlap_exceeded(w, 0.1, &msg));
+  EXPECT_NE(msg.find("z- wall"), std::string::npos) << msg;
+}

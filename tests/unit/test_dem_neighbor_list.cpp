@@ -1,0 +1,167 @@
+// NeighborList: pairs against brute force (size ratio 2 and 10, with ghosts), the rebuild
+// criterion, and tangential history preserved exactly across rebuilds and reordering.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include "test_dem_common.hpp"
+
+using namespace ccdm;
+using namespace ccdm::dem;
+using namespace ccdm::dem::test;
+
+namespace {
+
+ParticleStore random_cloud(std::size_t n, std::size_t n_owned, double r_small, double ratio, std::uint64_t seed) {
+  ParticleStore s;
+  s.resize(n);
+  s.n_owned = n_owned;
+  std::mt19937_64 rng(seed);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.id[i] = std::int64_t(1000 + 7 * i);
+    s.species[i] = 0;
+    s.radius[i] = uniform01(rng()) < 0.1 ? ratio * r_small : r_small;
+    s.x[i] = Vec3{uniform01(rng()), uniform01(rng()), uniform01(rng())} * 0.015;
+  }
+  return s;
+}
+
+using PairSet = std::set<std::pair<std::size_t, std::size_t>>;
+
+PairSet list_pairs(const NeighborList& nl) {
+  PairSet p;
+  for (std::size_t i = 0; i < nl.n_rows(); ++i)
+    for (std::uint32_t k = nl.offsets()[i]; k < nl.offsets()[i + 1]; ++k) {
+      const std::size_t j = nl.neighbors()[k];
+      EXPECT_TRUE(p.insert({std::min(i, j), std::max(i, j)}).second) << "pair listed twice";
+    }
+  return p;
+}
+
+PairSet brute_pairs(const ParticleStore& s, double skin) {
+  PairSet p;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      if (i >= s.n_owned && j >= s.n_owned) continue;  // ghost-ghost
+      const double cut = s.radius[i] + s.radius[j] + skin;
+      if (norm2(s.x[j] - s.x[i]) < cut * cut) p.insert({i, j});
+    }
+  return p;
+}
+
+}  // namespace
+
+TEST(DemNeighborList, MatchesBruteForceRatio2And10) {
+  for (double ratio : {2.0, 10.0}) {
+    SCOPED_TRACE("ratio " + std::to_string(ratio));
+    const ParticleStore s = random_cloud(3000, 2400, 0.00025, ratio, 42);
+    NeighborList nl(0.0001, false);
+    nl.build(s);
+    const PairSet a = list_pairs(nl), b = brute_pairs(s, 0.0001);
+    EXPECT_GT(b.size(), 1000u);
+    EXPECT_EQ(a, b);
+    // rows sorted, owned neighbours before ghost_begin, ghosts after
+    for (std::size_t i = 0; i < nl.n_rows(); ++i) {
+      for (std::uint32_t k = nl.offsets()[i]; k < nl.offsets()[i + 1]; ++k) {
+        const bool ghost = nl.neighbors()[k] >= s.n_owned;
+        EXPECT_EQ(ghost, k >= nl.ghost_begin()[i]);
+        if (k > nl.offsets()[i]) {
+          EXPECT_LT(nl.neighbors()[k - 1], nl.neighbors()[k]);
+        }
+      }
+    }
+  }
+}
+
+TEST(DemNeighborList, RebuildCriterionIsHalfSkin) {
+  ParticleStore s = random_cloud(200, 200, 0.0005, 2, 1);
+  NeighborList nl(0.0002, false);
+  EXPECT_TRUE(nl.needs_rebuild(s));  // never built
+  nl.build(s);
+  EXPECT_FALSE(nl.needs_rebuild(s));
+  s.x[17].y += 0.49 * 0.0002;
+  EXPECT_FALSE(nl.needs_rebuild(s));
+  s.x[17].y += 0.02 * 0.0002;
+  EXPECT_TRUE(nl.needs_rebuild(s));
+  // the list built with a skin stays complete while nothing moves more than skin/2:
+  ParticleStore t = random_cloud(2000, 2000, 0.0005, 2, 9);
+  NeighborList nl2(0.0002, false);
+  nl2.build(t);
+  std::mt19937_64 rng(4);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    Vec3 d{uniform01(rng()) - 0.5, uniform01(rng()) - 0.5, uniform01(rng()) - 0.5};
+    t.x[i] += d * (0.499 * 0.0002 / norm(d));  // every particle moves just under skin/2
+  }
+  ASSERT_FALSE(nl2.needs_rebuild(t));
+  const PairSet listed = list_pairs(nl2), touching = brute_pairs(t, 0.0);
+  for (const auto& p : touching) EXPECT_TRUE(listed.count(p)) << p.first << " " << p.second;
+}
+
+TEST(DemNeighborList, HistoryPreservedAcrossRebuildAndPermutation) {
+  // a settling pile with friction: many contacts with non-zero history
+  Case c = make_case({0.001, 0.002}, 0.3, 0.2, 0.004);
+  c.domain.gravity = {0, 0, -9.81};
+  c.species[0].count = 150;
+  c.species[1].count = 20;
+  const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, 3);
+  Sim sim(c, 2e-4);
+  for (const auto& p : ins) sim.add(p.species, p.x, {0, 0, -0.5});
+  sim.start();
+  for (int k = 0; k < 10000; ++k) sim.step();
+  const auto h1 = sim.nl.extract_history();
+  ASSERT_GT(h1.size(), 50u);
+  ASSERT_TRUE(std::is_sorted(h1.begin(), h1.end(), [](const auto& a, const auto& b) {
+    return a.id_lo != b.id_lo ? a.id_lo < b.id_lo : a.id_hi < b.id_hi;
+  }));
+  // reference: forces after a plain rebuild
+  Sim ref = sim;
+  ref.nl.build(ref.s, h1);
+  EXPECT_TRUE(ref.nl.extract_history().size() == h1.size());
+  ref.stats = compute_contact_forces(ref.s, ref.nl, ref.model, ref.walls, ref.dt);
+  // random permutation of the owned particles, then rebuild with the extracted history
+  std::vector<std::size_t> perm(sim.s.n_owned);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(8));
+  sim.s.permute(perm);
+  sim.nl.build(sim.s, h1);
+  const auto h2 = sim.nl.extract_history();
+  ASSERT_EQ(h1.size(), h2.size());
+  for (std::size_t k = 0; k < h1.size(); ++k) {
+    EXPECT_EQ(h1[k].id_lo, h2[k].id_lo);
+    EXPECT_EQ(h1[k].id_hi, h2[k].id_hi);
+    EXPECT_TRUE(h1[k].delta_t == h2[k].delta_t);
+  }
+  // the next sweep gives the same forces per id (pair forces are bitwise equal; sums may
+  // differ by round-off in their order) and the same wall history
+  sim.stats = compute_contact_forces(sim.s, sim.nl, sim.model, sim.walls, sim.dt);
+  for (std::size_t i = 0; i < sim.s.n_owned; ++i) {
+    const std::size_t o = perm[i];
+    ASSERT_EQ(sim.s.id[i], ref.s.id[o]);
+    EXPECT_NEAR(norm(sim.s.f[i] - ref.s.f[o]), 0.0, 1e-12 * (norm(ref.s.f[o]) + 1e-9));
+    for (int w = 0; w < 6; ++w) EXPECT_TRUE(sim.s.wall_history[i][w] == ref.s.wall_history[o][w]);
+  }
+  EXPECT_EQ(sim.stats.n_contacts, ref.stats.n_contacts);
+  // and through sort_by_bin
+  sim.nl.sort_by_bin(sim.s);
+  sim.nl.build(sim.s, h2);
+  const auto h3 = sim.nl.extract_history();
+  ASSERT_EQ(h3.size(), h1.size());
+  for (std::size_t k = 0; k < h1.size(); ++k) EXPECT_TRUE(h1[k].delta_t == h3[k].delta_t);
+}
+
+TEST(DemNeighborList, NoHistoryWithoutFriction) {
+  Case c = make_case({0.001}, 0.0);
+  Sim sim(c, 2e-4);
+  EXPECT_FALSE(sim.nl.keeps_history());
+  sim.add(0, {0, 0, 0});
+  sim.add(0, {0.00099, 0, 0}, {-0.1, 0.1, 0});
+  sim.start();
+  EXPECT_EQ(sim.stats.n_contacts, 1);
+  for (int k = 0; k < 20; ++k) sim.step();
+  EXPECT_TRUE(sim.nl.history().empty());
+  EXPECT_TRUE(sim.nl.extract_history().empty());
+  EXPECT_FALSE(sim.s.has_wall_history);
+}
