@@ -1,1 +1,148 @@
-int main(){return 0;}
+// bench_gas: cost per gas step and KSP iterations of ccdm::gas::GasSolver.
+//   bench_gas [--out FILE] [--max-cells N] [--steps S] [PETSc options...]
+// 1. The paper's 20 x 1 x 80 bed (0.065 x 0.0081 x 0.26 m): lower 0.08 m packed at eps ~ 0.4
+//    with the Ergun beta of 2 mm particles (model B), voidage perturbed every step so the
+//    pressure matrix changes every step as in a fluidized bed; U = 1.3 m/s; gas steps 2.5e-6,
+//    1e-4 and 1e-3 s. Reports the mean wall time per step and KSP iterations.
+// 2. 3D boxes of n^3 cells (n = 20, 50, 100 -> 8 k, 125 k, 1 M cells) with the same bed in the
+//    lower third: KSP iterations per step (bounded iterations = scalable preconditioner).
+// Numbers go to stdout and to FILE (default bench_gas.txt).
+#include <mpi.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "ccdm/gas/gas_solver.hpp"
+#include "ccdm/parallel/cell_halo.hpp"
+
+using namespace ccdm;
+
+namespace {
+
+struct Result {
+  double ms_per_step = 0;
+  double mean_its = 0;
+  int max_its = 0;
+  double max_rel_mass = 0;
+  double dp = 0;
+};
+
+double ergun_beta_b(double eps, double d, double mu, double rho, double w) {
+  const double es = 1 - eps;
+  const double beta_a = 150 * es * es * mu / (eps * d * d) + 1.75 * es * rho * w / d;
+  return beta_a / eps;
+}
+
+Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int steps, MPI_Comm comm) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  Partition part;
+  part.grid.lo = {0, 0, 0};
+  part.grid.hi = hi;
+  part.grid.n = n;
+  part.rank = rank;
+  part.size = size;
+  part.owner.resize(std::size_t(part.grid.count()));
+  for (std::int64_t c = 0; c < part.grid.count(); ++c)
+    part.owner[std::size_t(c)] = int(std::int64_t(part.grid.ijk(c)[2]) * size / n[2]);
+  parallel::CellHalo halo(part, 1, comm);
+  gas::GasParams prm;
+  prm.grid = part.grid;
+  prm.formulation = Formulation::B;
+  gas::GasSolver g(prm, halo, comm);
+  const double U = 1.3, d = 0.002;
+  Result r;
+  double t_total = 0;
+  int timed = 0;
+  const int warm = std::min(5, steps / 5);
+  for (int s = 0; s < steps; ++s) {
+    for (int c = 0; c < halo.n_owned(); ++c) {
+      const auto ijk = part.grid.ijk(halo.global_of_local(c));
+      const double z = (ijk[2] + 0.5) * hi.z / n[2];
+      double eps = 1.0;
+      if (z < bed_height) eps = 0.4 + 0.05 * (0.5 + 0.5 * std::sin(0.7 * ijk[0] + 1.3 * ijk[2] + 1e-3 * s));
+      g.voidage()[std::size_t(c)] = eps;
+      g.beta()[std::size_t(c)] = eps < 1 ? ergun_beta_b(eps, d, prm.viscosity, prm.density, U / eps) : 0.0;
+    }
+    MPI_Barrier(comm);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto st = g.step(dt, U);
+    MPI_Barrier(comm);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s >= warm) {
+      t_total += el;
+      ++timed;
+      r.mean_its += st.ksp_iterations;
+      r.max_its = std::max(r.max_its, st.ksp_iterations);
+      r.max_rel_mass = std::max(r.max_rel_mass, st.relative_mass_residual);
+    }
+  }
+  r.ms_per_step = 1e3 * t_total / std::max(timed, 1);
+  r.mean_its /= std::max(timed, 1);
+  r.dp = g.pressure_drop();
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  std::string out = "bench_gas.txt";
+  long max_cells = 1000000;
+  int steps = 400;
+  std::vector<std::string> petsc_args;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--max-cells") && i + 1 < argc) max_cells = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
+    else petsc_args.push_back(argv[i]);
+  }
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  std::string report;
+  char line[512];
+  try {
+    gas::petsc_initialize(petsc_args);
+    std::snprintf(line, sizeof line, "# bench_gas: ranks %d; PETSc options:", size);
+    report += line;
+    for (auto& a : petsc_args) report += " " + a;
+    report += "\n# grid            cells     dt[s]   steps  ms/step  KSP-its(mean)  KSP-its(max)  max-rel-mass-res  dp[Pa]\n";
+    auto emit = [&](const char* name, long cells, double dt, int nsteps, const Result& r) {
+      std::snprintf(line, sizeof line, "%-14s %9ld  %8.1e  %5d  %7.3f  %13.2f  %12d  %16.2e  %8.2f\n", name, cells, dt,
+                    nsteps, r.ms_per_step, r.mean_its, r.max_its, r.max_rel_mass, r.dp);
+      report += line;
+      if (rank == 0) std::fputs(line, stdout), std::fflush(stdout);
+    };
+    for (double dt : {2.5e-6, 1e-4, 1e-3}) {
+      const auto r = run({20, 1, 80}, {0.065, 0.0081, 0.26}, 0.08, dt, steps, MPI_COMM_WORLD);
+      emit("20x1x80", 1600, dt, steps, r);
+    }
+    for (int nn : {20, 50, 100}) {
+      const long cells = long(nn) * nn * nn;
+      if (cells > max_cells) break;
+      const int s3 = nn <= 20 ? 50 : (nn <= 50 ? 12 : 6);
+      const auto r = run({nn, nn, nn}, {0.2, 0.2, 0.2}, 0.2 / 3, 1e-4, s3, MPI_COMM_WORLD);
+      char name[32];
+      std::snprintf(name, sizeof name, "%dx%dx%d", nn, nn, nn);
+      emit(name, cells, 1e-4, s3, r);
+    }
+    gas::petsc_finalize();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_gas: %s\n", e.what());
+    MPI_Abort(MPI_COMM_WORLD, 1);
+  }
+  if (rank == 0) {
+    if (FILE* f = std::fopen(out.c_str(), "w")) {
+      std::fputs(report.c_str(), f);
+      std::fclose(f);
+    }
+  }
+  MPI_Finalize();
+  return 0;
+}

@@ -59,7 +59,11 @@ struct GasSolver::Impl {
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
   bool first_step = true;
   // work
-  std::vector<Vec3> ustar, dcoef;
+  std::vector<Vec3> ustar, dcoef, adiag, rfix;
+  std::vector<double> knb;  // per owned face (c, a): 6 neighbour coefficients
+  detail::PressureRows mrows;
+  std::vector<double> mrhs;
+  std::array<std::unique_ptr<detail::PressureSolver>, 3> msolver;
   std::vector<double> xbuf, rhs, mass_res;
   std::vector<double> pack;
   detail::PressureRows rows;
@@ -179,6 +183,10 @@ void GasSolver::Impl::setup() {
   flux.assign(std::size_t(nl), Vec3{});
   ustar.assign(std::size_t(nl), Vec3{});
   dcoef.assign(std::size_t(nl), Vec3{});
+  adiag.assign(std::size_t(no), Vec3{});
+  rfix.assign(std::size_t(no), Vec3{});
+  knb.assign(std::size_t(no) * 18, 0.0);
+  mrhs.assign(std::size_t(no), 0.0);
   ucell.assign(std::size_t(nl), Vec3{});
   gradp.assign(std::size_t(nl), Vec3{});
   xbuf.assign(std::size_t(no), 0.0);
@@ -206,8 +214,27 @@ void GasSolver::Impl::setup() {
     rows.ptr.push_back(int(rows.col.size()));
   }
   rows.val.assign(rows.col.size(), 0.0);
-  const bool singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
-  psolver = std::make_unique<detail::PressureSolver>(halo, singular, prm.rtol, prm.atol, prm.petsc_options);
+  detail::LinearSolverConfig pc;
+  pc.symmetric = true;
+  pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
+  pc.rtol = prm.rtol;
+  pc.atol = prm.atol;
+  pc.pc_lag = prm.pc_lag;
+  // The pressure solver first: it inserts gas.solver.petsc_options into the database.
+  psolver = std::make_unique<detail::PressureSolver>(halo, pc, prm.petsc_options);
+  if (prm.implicit_momentum) {
+    mrows = rows;
+    detail::LinearSolverConfig mc;
+    mc.symmetric = false;
+    mc.prefix = "gas_momentum_";
+    mc.rtol = prm.momentum_rtol;
+    mc.atol = prm.atol;
+    mc.pc_lag = 1;
+    mc.check_options = false;  // the pressure solver checks the whole database
+    for (int a = 0; a < 3; ++a)
+      if (active[std::size_t(a)]) msolver[std::size_t(a)] = std::make_unique<detail::PressureSolver>(halo, mc, "");
+  }
+
 }
 
 void GasSolver::Impl::exchange_inputs() {
@@ -262,16 +289,21 @@ void GasSolver::Impl::check_inputs() const {
 }
 
 // Momentum predictor on every owned high face: u** (velocity without the new pressure gradient)
-// and d = theta / a_f, so that u^{n+1} = u** - d grad p^{n+1}.
+// and d = theta / a_f, so that u^{n+1} = u** - d grad p^{n+1}. Each face equation reads
+//   a_f u_f = r_f + sum_d k_d u_{nb(d)},
+// with the neighbour faces (same component, 6 directions) lagged at time level n (default) or
+// implicit (implicit_momentum: one linear solve per component, incremental in p).
 void GasSolver::Impl::predict(double dt, double uin_new) {
   const double rho = prm.density, mu = prm.viscosity;
   const Vec3 G = prm.driving_pressure_gradient;
   for (int c = 0; c < no; ++c) {
     for (int a = 0; a < 3; ++a) {
+      double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+      std::fill(kn, kn + 6, 0.0);
       const int N = nbr(2 * a + 1, c);
       if (!active[std::size_t(a)] || N == kWall) {
-        ustar[std::size_t(c)][a] = 0;
-        dcoef[std::size_t(c)][a] = 0;
+        adiag[std::size_t(c)][a] = 1.0;
+        rfix[std::size_t(c)][a] = 0.0;
         continue;
       }
       const bool outlet = N == kOutlet;
@@ -284,71 +316,65 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       const double sf = outlet ? src[std::size_t(c)][a] : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
       double diag = rho * ef / dt + bf;
       double r = rho * ef * uo / dt + bf * usf + sf + theta(ef) * G[a];
+      const int M = nbr(2 * a, c);
+      // boundary value of the low face (wall 0, inlet U / eps) when M is not a cell
+      const double ulo_bc = M >= 0 ? 0.0 : u_lo(c, a, uin_new, eps);
 
       // --- convection (upwind, inflow coefficients implicit); mass fluxes m = rho * volume flux
-      // back face (centre of c), outward -a
-      {
+      {  // back face (centre of c), outward -a
         const double m = -0.5 * rho * (flux_lo_old(c, a) + flux_hi_old(c, a));
         if (m < 0) {
           diag += -m / vol;
-          r += -m * u_lo(c, a, uin_new, eps) / vol;
+          if (M >= 0) kn[2 * a] += -m / vol;
+          else r += -m * ulo_bc / vol;
         }
       }
-      // front face (centre of N), outward +a; the outlet's virtual cell is zero-gradient
-      if (!outlet) {
+      if (!outlet) {  // front face (centre of N), outward +a; the outlet is zero-gradient
         const double m = 0.5 * rho * (flux_hi_old(c, a) + flux_hi_old(N, a));
         if (m < 0) {
-          const double unb = uf[std::size_t(N)][a];  // 0 on a wall
           diag += -m / vol;
-          r += -m * unb / vol;
+          kn[2 * a + 1] += -m / vol;
         }
       }
       for (int b = 0; b < 3; ++b) {
         if (b == a || !active[std::size_t(b)]) continue;
-        // +b edge
-        {
-          const int Pp = nbr(2 * b + 1, c);
-          if (Pp >= 0) {
-            const double fN = outlet ? flux_hi_old(c, b) : flux_hi_old(N, b);
-            const double m = 0.5 * rho * (flux_hi_old(c, b) + fN);
-            if (m < 0) {
-              diag += -m / vol;
-              r += -m * uf[std::size_t(Pp)][a] / vol;
-            }
-          }
-          // wall / outlet: no inflow of a-momentum (walls carry no flux; the outlet is zero-gradient)
-        }
-        // -b edge
-        {
-          const int Pm = nbr(2 * b, c);
-          if (Pm >= 0) {
-            const int Nm = outlet ? Pm : nbr(2 * b, N);
-            const double m = -0.5 * rho * (flux_hi_old(Pm, b) + (Nm >= 0 ? flux_hi_old(Nm, b) : 0.0));
-            if (m < 0) {
-              diag += -m / vol;
-              r += -m * uf[std::size_t(Pm)][a] / vol;
-            }
-          } else if (Pm == kInlet) {
-            const double m = -rho * u_in * area[std::size_t(b)];  // inflow with zero tangential velocity
+        const int Pp = nbr(2 * b + 1, c);
+        if (Pp >= 0) {  // +b edge (walls carry no flux; the outlet is zero-gradient)
+          const double fN = outlet ? flux_hi_old(c, b) : flux_hi_old(N, b);
+          const double m = 0.5 * rho * (flux_hi_old(c, b) + fN);
+          if (m < 0) {
             diag += -m / vol;
+            kn[2 * b + 1] += -m / vol;
           }
+        }
+        const int Pm = nbr(2 * b, c);
+        if (Pm >= 0) {  // -b edge
+          const int Nm = outlet ? Pm : nbr(2 * b, N);
+          const double m = -0.5 * rho * (flux_hi_old(Pm, b) + (Nm >= 0 ? flux_hi_old(Nm, b) : 0.0));
+          if (m < 0) {
+            diag += -m / vol;
+            kn[2 * b] += -m / vol;
+          }
+        } else if (Pm == kInlet) {
+          diag += rho * u_in * area[std::size_t(b)] / vol;  // inflow with zero tangential velocity
         }
       }
 
-      // --- viscous term div(eps tau): normal part along a, at the centres of c and N
+      // --- viscous term div(eps tau)
       if (mu > 0) {
-        const double ulo = u_lo(c, a, uin_new, eps);
-        // centre of c: eps_c mu (u_f - u_lo)/h (implicit in u_f), plus the explicit
-        // transpose and dilatation parts eps mu d_a u_a - (2/3) eps mu div u.
+        // normal part along a at the centres of c and N: eps mu d_a u_a implicit (neighbours
+        // lagged or implicit), plus the explicit transpose and dilatation parts
+        // eps mu d_a u_a - (2/3) eps mu div u.
         diag += ec * mu / (ha * ha);
-        r += ec * mu * ulo / (ha * ha);
+        if (M >= 0) kn[2 * a] += ec * mu / (ha * ha);
+        else r += ec * mu * ulo_bc / (ha * ha);
         const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) / ha;
         double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * div_u(c));
         double tau_N = 0;
         if (!outlet) {
           const double uNN = uf[std::size_t(N)][a];  // 0 on a wall
           diag += eN * mu / (ha * ha);
-          r += eN * mu * uNN / (ha * ha);
+          kn[2 * a + 1] += eN * mu / (ha * ha);
           tau_N = eN * mu * ((uNN - uo) / ha - (2.0 / 3.0) * div_u(N));
         } else {
           tau_c = 0;  // traction-free outlet for the explicit parts
@@ -367,7 +393,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
               const double eQN = outlet ? eQ : (QN >= 0 ? eps[std::size_t(QN)] : eQ);
               const double ee = 0.25 * (ec + eN + eQ + eQN);
               diag += ee * mu / (hb * hb);
-              r += ee * mu * uf[std::size_t(Q)][a] / (hb * hb);
+              kn[2 * b + s] += ee * mu / (hb * hb);
               // transpose part eps mu d_a u_b at the edge (explicit): u_b on the b-faces between
               // (c, Q) and (N, QN); zero-gradient across the outlet
               if (!outlet) {
@@ -385,8 +411,74 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
           }
         }
       }
-      ustar[std::size_t(c)][a] = r / diag;
+      adiag[std::size_t(c)][a] = diag;
+      rfix[std::size_t(c)][a] = r;
       dcoef[std::size_t(c)][a] = theta(ef) / diag;
+    }
+  }
+  // Wall faces and inactive components: u** = 0, d = 0.
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a)
+      if (!active[std::size_t(a)] || nbr(2 * a + 1, c) == kWall) dcoef[std::size_t(c)][a] = 0.0;
+
+  if (prm.implicit_momentum) {
+    // SIMPLEC: d = theta / (a_f - sum k), the row sum of the implicit operator, so that the
+    // incremental pressure correction is consistent with the implicit neighbours (with d =
+    // theta / a_f the pressure would be amplified at steps beyond the viscous time h^2 rho / mu).
+    for (int c = 0; c < no; ++c)
+      for (int a = 0; a < 3; ++a) {
+        if (dcoef[std::size_t(c)][a] == 0.0) continue;
+        const double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+        double ks = 0;
+        for (int d = 0; d < 6; ++d) {
+          const int q = nbr(d, c);
+          if (q >= 0 && nbr(2 * a + 1, q) != kWall) ks += kn[d];
+        }
+        dcoef[std::size_t(c)][a] *= adiag[std::size_t(c)][a] / (adiag[std::size_t(c)][a] - ks);
+      }
+  }
+  if (!prm.implicit_momentum) {
+    for (int c = 0; c < no; ++c)
+      for (int a = 0; a < 3; ++a) {
+        const double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+        double r = rfix[std::size_t(c)][a];
+        for (int d = 0; d < 6; ++d) {
+          const int q = kn[d] != 0.0 ? nbr(d, c) : -1;
+          if (q >= 0) r += kn[d] * uf[std::size_t(q)][a];
+        }
+        ustar[std::size_t(c)][a] = r / adiag[std::size_t(c)][a];
+      }
+  } else {
+    // a_f u* - sum k u*_nb = r_f - theta_f grad p^n, then u** = u* + d grad p^n.
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      auto& rw = mrows;
+      std::fill(rw.val.begin(), rw.val.end(), 0.0);
+      for (int c = 0; c < no; ++c) {
+        const double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+        rw.val[std::size_t(rw.ptr[std::size_t(c)])] = adiag[std::size_t(c)][a];
+        for (int d = 0; d < 6; ++d)
+          if (kn[d] != 0.0) rw.val[std::size_t(slot[std::size_t(c) * 6 + std::size_t(d)])] -= kn[d];
+        const int N = nbr(2 * a + 1, c);
+        const double gp = N >= 0 ? (p[std::size_t(N)] - p[std::size_t(c)]) / h[std::size_t(a)]
+                                 : (N == kOutlet ? -2.0 * p[std::size_t(c)] / h[std::size_t(a)] : 0.0);
+        const double th = dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(face_eps(eps, c, a, uf_prev[std::size_t(c)][a]));
+        mrhs[std::size_t(c)] = rfix[std::size_t(c)][a] - th * gp;
+        xbuf[std::size_t(c)] = uf[std::size_t(c)][a];
+      }
+      msolver[std::size_t(a)]->set_matrix(rw);
+      const auto res = msolver[std::size_t(a)]->solve(mrhs.data(), xbuf.data());
+      if (res.reason < 0 || !std::isfinite(res.residual_norm)) {
+        const std::int64_t g = first_bad_global(halo.n_owned() > 0, halo.n_owned() > 0 ? halo.global_of_local(0) : 0);
+        fail_cell(g < 0 ? 0 : g, "implicit momentum solve (component " + std::to_string(a) + ") diverged (KSP reason " +
+                                     std::to_string(res.reason) + ", residual norm " + std::to_string(res.residual_norm) + ")");
+      }
+      for (int c = 0; c < no; ++c) {
+        const int N = nbr(2 * a + 1, c);
+        const double gp = N >= 0 ? (p[std::size_t(N)] - p[std::size_t(c)]) / h[std::size_t(a)]
+                                 : (N == kOutlet ? -2.0 * p[std::size_t(c)] / h[std::size_t(a)] : 0.0);
+        ustar[std::size_t(c)][a] = xbuf[std::size_t(c)] + dcoef[std::size_t(c)][a] * gp;
+      }
     }
   }
   // Ghost copies of u** and d for the rows of the pressure equation.

@@ -21,13 +21,19 @@ void petsc_check(PetscErrorCode ierr, const char* what) {
   }
 }
 #define CCDM_PETSC(call) petsc_check((call), #call)
+constexpr std::int64_t kSmallDirect = 20000;  // cells: direct factor below this on one rank
 }  // namespace
 
 struct PressureSolver::Impl {
   const parallel::CellHalo& halo;
   bool singular = false;
+  bool symmetric = true;
   bool have_matrix = false;
   bool options_checked = false;
+  int pc_lag = 1;             // max matrix updates between preconditioner rebuilds
+  int since_rebuild = 0;      // matrix updates since the last rebuild
+  int base_iterations = -1;   // KSP iterations of the first solve after a rebuild
+  int last_iterations = 0;
   Mat A = nullptr;
   Vec x = nullptr, b = nullptr, r = nullptr;
   KSP ksp = nullptr;
@@ -35,14 +41,17 @@ struct PressureSolver::Impl {
   explicit Impl(const parallel::CellHalo& h) : halo(h) {}
 };
 
-PressureSolver::PressureSolver(const parallel::CellHalo& halo, bool singular, double rtol, double atol,
+PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolverConfig& cfg,
                                const std::string& petsc_options)
     : impl_(new Impl(halo)) {
   PetscBool initialized = PETSC_FALSE;
   CCDM_PETSC(PetscInitialized(&initialized));
   CCDM_CHECK(initialized, "the gas solver needs PETSc: call ccdm::gas::petsc_initialize first");
   auto& m = *impl_;
-  m.singular = singular;
+  m.singular = cfg.singular;
+  m.symmetric = cfg.symmetric;
+  m.options_checked = !cfg.check_options;
+  m.pc_lag = std::max(1, cfg.pc_lag);
   if (!petsc_options.empty()) CCDM_PETSC(PetscOptionsInsertString(nullptr, petsc_options.c_str()));
   const PetscInt n = halo.n_owned();
   const PetscInt N = PetscInt(halo.n_global());
@@ -50,12 +59,23 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, bool singular, do
   CCDM_PETSC(VecDuplicate(m.x, &m.b));
   CCDM_PETSC(VecDuplicate(m.x, &m.r));
   CCDM_PETSC(KSPCreate(halo.comm(), &m.ksp));
-  CCDM_PETSC(KSPSetType(m.ksp, KSPCG));
+  if (cfg.prefix) CCDM_PETSC(KSPSetOptionsPrefix(m.ksp, cfg.prefix));
+  CCDM_PETSC(KSPSetType(m.ksp, cfg.symmetric ? KSPCG : KSPBCGS));
   PC pc = nullptr;
   CCDM_PETSC(KSPGetPC(m.ksp, &pc));
-  CCDM_PETSC(PCSetType(pc, PCGAMG));
-  CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
-  CCDM_PETSC(KSPSetTolerances(m.ksp, rtol, atol, PETSC_DEFAULT, PETSC_DEFAULT));
+  // Default preconditioner: algebraic multigrid (GAMG, scalable: bounded iterations on large
+  // grids); on one rank with a small grid a sparse Cholesky factor, which, lagged over several
+  // matrix updates, leaves CG 2-3 iterations and is several times cheaper per step there.
+  // -pc_type (or any other option) overrides.
+  if (!cfg.symmetric) {
+    CCDM_PETSC(PCSetType(pc, halo.size() == 1 ? PCILU : PCBJACOBI));
+  } else if (halo.size() == 1 && halo.n_global() <= kSmallDirect && !cfg.singular) {
+    CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
+  } else {
+    CCDM_PETSC(PCSetType(pc, PCGAMG));
+    CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
+  }
+  CCDM_PETSC(KSPSetTolerances(m.ksp, cfg.rtol, cfg.atol, PETSC_DEFAULT, PETSC_DEFAULT));
   CCDM_PETSC(KSPSetInitialGuessNonzero(m.ksp, PETSC_TRUE));
   CCDM_PETSC(KSPSetFromOptions(m.ksp));
   // CG monitors the true (unpreconditioned) residual, so rtol bounds the mass-balance
@@ -64,7 +84,7 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, bool singular, do
   CCDM_PETSC(KSPGetType(m.ksp, &type));
   PetscBool is_cg = PETSC_FALSE, user_norm = PETSC_FALSE;
   CCDM_PETSC(PetscStrcmp(type, KSPCG, &is_cg));
-  CCDM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &user_norm));
+  CCDM_PETSC(PetscOptionsHasName(nullptr, cfg.prefix, "-ksp_norm_type", &user_norm));
   if (is_cg && !user_norm) CCDM_PETSC(KSPSetNormType(m.ksp, KSP_NORM_UNPRECONDITIONED));
 }
 
@@ -95,8 +115,10 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     const PetscInt N = PetscInt(halo.n_global());
     CCDM_PETSC(MatCreateAIJ(halo.comm(), n, n, N, N, 0, d_nnz.data(), 0, o_nnz.data(), &m.A));
     CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
-    CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRIC, PETSC_TRUE));
-    CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+    if (m.symmetric) {
+      CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRIC, PETSC_TRUE));
+      CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+    }
     if (m.singular) {
       CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
       CCDM_PETSC(MatSetNullSpace(m.A, m.nullspace));
@@ -115,6 +137,16 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_LOCATIONS, PETSC_FALSE));
     m.have_matrix = true;
   }
+  // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
+  // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
+  // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up.
+  bool rebuild = m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag ||
+                 m.last_iterations > (3 * m.base_iterations) / 2 + 2;
+  if (rebuild) {
+    m.since_rebuild = 0;
+    m.base_iterations = -1;
+  }
+  CCDM_PETSC(KSPSetReusePreconditioner(m.ksp, rebuild ? PETSC_FALSE : PETSC_TRUE));
   CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
 }
 
@@ -160,6 +192,8 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x) {
   CCDM_PETSC(KSPGetIterationNumber(m.ksp, &its));
   CCDM_PETSC(KSPGetConvergedReason(m.ksp, &reason));
   res.iterations = int(its);
+  m.last_iterations = res.iterations;
+  if (m.base_iterations < 0) m.base_iterations = res.iterations;
   res.reason = int(reason);
   // True residual r = b - A x.
   CCDM_PETSC(MatMult(m.A, m.x, m.r));

@@ -1,7 +1,9 @@
 // PressureSolver: the PETSc adapter of the gas layer (the only gas code that sees PETSc).
 // One MPIAIJ matrix over the partitioned cells (row = the halo's packed, rank-contiguous index
 // of the partition cell), assembled with a fixed nonzero pattern (values only change), and one
-// KSP (default CG + GAMG, every option from the options database honoured).
+// KSP. The pressure system: no options prefix, default CG + GAMG (a Cholesky factor on one rank
+// with a small non-singular grid); every option from the options database honoured. The same
+// class solves the optional implicit momentum systems (prefix gas_momentum_, BiCGStab + ILU).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -28,10 +30,18 @@ struct PressureSolveResult {
   double worst_residual = 0;
 };
 
+struct LinearSolverConfig {
+  bool symmetric = true;   // SPD (pressure): CG + GAMG; otherwise BiCGStab + (block) ILU
+  bool singular = false;   // constant null space (no Dirichlet boundary)
+  const char* prefix = nullptr;  // PETSc options prefix (nullptr: none)
+  double rtol = 1e-8, atol = 1e-50;
+  int pc_lag = 1;
+  bool check_options = true;  // report unused options after the first solve
+};
+
 class PressureSolver {
  public:
-  PressureSolver(const parallel::CellHalo& halo, bool singular, double rtol, double atol,
-                 const std::string& petsc_options);
+  PressureSolver(const parallel::CellHalo& halo, const LinearSolverConfig& cfg, const std::string& petsc_options);
   ~PressureSolver();
   PressureSolver(const PressureSolver&) = delete;
   PressureSolver& operator=(const PressureSolver&) = delete;

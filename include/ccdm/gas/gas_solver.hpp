@@ -67,6 +67,14 @@ struct GasParams {
   std::string petsc_options;  // inserted into the PETSc options database (e.g. "-pc_type hypre")
   Vec3 driving_pressure_gradient{};  // G = imposed mean -grad p (Pa/m), applied as theta G
   double inlet_ramp_time = 5e-3;     // s; 0 = jump to a new inlet velocity at once
+  // Preconditioner set-up at most every pc_lag matrix updates (sooner if the KSP iterations grow
+  // by half); the matrix itself is always current, so accuracy is unaffected. 1 = every step.
+  int pc_lag = 20;
+  // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
+  // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
+  // Both are stable at any step; implicit reaches a steady state in a few large steps.
+  bool implicit_momentum = false;
+  double momentum_rtol = 1e-10;  // KSP relative tolerance of the implicit momentum solves
 
   // The case's gas block: grid over the domain box, periodic axes from domain.boundaries.
   static GasParams from_case(const Case& c);
