@@ -181,6 +181,58 @@ std::vector<std::string> child_names(hid_t g) {
 }
 }  // namespace
 
+namespace {
+void read_state(hid_t file, SimState& state) {
+  H5 g = open_group(file, "state");
+  state.phase_index = int(read_attr_ints(g, "phase_index").at(0));
+  state.step = read_attr_ints(g, "step").at(0);
+  state.time_in_phase = read_attr_doubles(g, "time_in_phase").at(0);
+  state.total_time = read_attr_doubles(g, "total_time").at(0);
+  state.next_timeseries_time = read_attr_doubles(g, "next_timeseries_time").at(0);
+  state.next_snapshot_time = read_attr_doubles(g, "next_snapshot_time").at(0);
+  state.next_checkpoint_time = read_attr_doubles(g, "next_checkpoint_time").at(0);
+  state.rng_state = read_string_dataset(g, "rng_state");
+  state.case_yaml = read_string_dataset(g, "case_yaml");
+  const auto shape = shape_of(g, "partition_owner");
+  state.partition_owner.assign(std::size_t(shape.at(0)), 0);
+  read_rows(g, "partition_owner", H5T_NATIVE_INT, state.partition_owner.data(), std::int64_t(shape[0]), 0, {});
+  state.extra.clear();
+  H5 e = open_group(g, "extra");
+  H5O_info_t oinfo;
+  h5_check_err(H5Oget_info2(e, &oinfo, H5O_INFO_NUM_ATTRS), "H5Oget_info");
+  for (hsize_t k = 0; k < oinfo.num_attrs; ++k) {
+    H5 a(H5Aopen_by_idx(e, ".", H5_INDEX_NAME, H5_ITER_INC, k, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Aopen_by_idx");
+    const ssize_t len = H5Aget_name(a, 0, nullptr);
+    std::string name(std::size_t(len), '\0');
+    H5Aget_name(a, std::size_t(len) + 1, name.data());
+    state.extra[name] = read_attr_doubles(e, name).at(0);
+  }
+}
+
+CheckpointReadInfo read_header(hid_t file, const std::string& path) {
+  CCDM_CHECK(read_attr_string(file, "format") == "ccdm-checkpoint", path + " is not a ccdm checkpoint");
+  CCDM_CHECK(read_attr_ints(file, "version").at(0) == checkpoint_version,
+             path + ": unsupported checkpoint version");
+  CheckpointReadInfo info;
+  info.ranks_written = int(read_attr_ints(file, "ranks").at(0));
+  H5 gp = open_group(file, "particles");
+  H5 gh = open_group(file, "history");
+  const auto pcounts = read_attr_ints(gp, "rank_counts");
+  const auto hcounts = read_attr_ints(gh, "rank_counts");
+  info.n_particles = std::accumulate(pcounts.begin(), pcounts.end(), std::int64_t(0));
+  info.n_history = std::accumulate(hcounts.begin(), hcounts.end(), std::int64_t(0));
+  return info;
+}
+}  // namespace
+
+CheckpointReadInfo read_checkpoint_header(const std::string& path, MPI_Comm comm, SimState& state) {
+  CCDM_CHECK(fs::exists(path), "checkpoint " + path + " does not exist");
+  H5 file = open_file(path, comm);
+  CheckpointReadInfo info = read_header(file, path);
+  read_state(file, state);
+  return info;
+}
+
 CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const OwnerFn& owner_of,
                                    ParticleStore& store, std::vector<ContactHistoryEntry>& history,
                                    std::span<const std::int64_t> owned_cells,
@@ -188,20 +240,12 @@ CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const
   const int rank = comm_rank(comm), size = comm_size(comm);
   CCDM_CHECK(fs::exists(path), "checkpoint " + path + " does not exist");
   H5 file = open_file(path, comm);
-  CCDM_CHECK(read_attr_string(file, "format") == "ccdm-checkpoint", path + " is not a ccdm checkpoint");
-  CCDM_CHECK(read_attr_ints(file, "version").at(0) == checkpoint_version,
-             path + ": unsupported checkpoint version");
-  CheckpointReadInfo info;
-  info.ranks_written = int(read_attr_ints(file, "ranks").at(0));
-
+  CheckpointReadInfo info = read_header(file, path);
   H5 gp = open_group(file, "particles");
   H5 gh = open_group(file, "history");
   const auto pcounts = read_attr_ints(gp, "rank_counts");
   const auto hcounts = read_attr_ints(gh, "rank_counts");
-  const std::int64_t n_total = std::accumulate(pcounts.begin(), pcounts.end(), std::int64_t(0));
-  const std::int64_t m_total = std::accumulate(hcounts.begin(), hcounts.end(), std::int64_t(0));
-  info.n_particles = n_total;
-  info.n_history = m_total;
+  const std::int64_t n_total = info.n_particles, m_total = info.n_history;
   history.clear();
 
   // 1. Same rank count: try reading back my own block, in order.
@@ -323,33 +367,7 @@ CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const
     }
   }
 
-  // 4. Replicated state.
-  {
-    H5 g = open_group(file, "state");
-    state.phase_index = int(read_attr_ints(g, "phase_index").at(0));
-    state.step = read_attr_ints(g, "step").at(0);
-    state.time_in_phase = read_attr_doubles(g, "time_in_phase").at(0);
-    state.total_time = read_attr_doubles(g, "total_time").at(0);
-    state.next_timeseries_time = read_attr_doubles(g, "next_timeseries_time").at(0);
-    state.next_snapshot_time = read_attr_doubles(g, "next_snapshot_time").at(0);
-    state.next_checkpoint_time = read_attr_doubles(g, "next_checkpoint_time").at(0);
-    state.rng_state = read_string_dataset(g, "rng_state");
-    state.case_yaml = read_string_dataset(g, "case_yaml");
-    const auto shape = shape_of(g, "partition_owner");
-    state.partition_owner.assign(std::size_t(shape.at(0)), 0);
-    read_rows(g, "partition_owner", H5T_NATIVE_INT, state.partition_owner.data(), std::int64_t(shape[0]), 0, {});
-    state.extra.clear();
-    H5 e = open_group(g, "extra");
-    H5O_info_t oinfo;
-    h5_check_err(H5Oget_info2(e, &oinfo, H5O_INFO_NUM_ATTRS), "H5Oget_info");
-    for (hsize_t k = 0; k < oinfo.num_attrs; ++k) {
-      H5 a(H5Aopen_by_idx(e, ".", H5_INDEX_NAME, H5_ITER_INC, k, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, "H5Aopen_by_idx");
-      const ssize_t len = H5Aget_name(a, 0, nullptr);
-      std::string name(std::size_t(len), '\0');
-      H5Aget_name(a, std::size_t(len) + 1, name.data());
-      state.extra[name] = read_attr_doubles(e, name).at(0);
-    }
-  }
+  read_state(file, state);
   return info;
 }
 

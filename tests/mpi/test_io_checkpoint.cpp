@@ -82,6 +82,12 @@ TEST(IoCheckpoint, SameRankCountIsBitIdentical) {
     }
   }
   expect_state_equal(st, make_state());
+  io::SimState hs;
+  const auto hinfo = io::read_checkpoint_header(path, comm, hs);
+  EXPECT_EQ(hinfo.ranks_written, size);
+  EXPECT_EQ(hinfo.n_particles, n_global);
+  EXPECT_EQ(hinfo.n_history, info.n_history);
+  expect_state_equal(hs, make_state());
 }
 
 TEST(IoCheckpoint, OtherLayoutAndOneRankGiveTheSameSet) {

@@ -80,6 +80,11 @@ CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const
                                    std::span<const std::int64_t> owned_cells,
                                    std::vector<GasFieldValues>& gas_fields, SimState& state);
 
+// Collective, cheap: the replicated state and the counts of a checkpoint without reading the
+// particles (e.g. to take state.partition_owner before choosing the restart partition).
+// same_layout is false here (unknown until read_checkpoint).
+CheckpointReadInfo read_checkpoint_header(const std::string& path, MPI_Comm comm, SimState& state);
+
 // Sorted list of the complete checkpoints `<dir>/checkpoint_*.h5` (never a .tmp).
 std::vector<std::string> list_checkpoints(const std::string& dir);
 // The newest complete checkpoint of dir, or "" when there is none.
