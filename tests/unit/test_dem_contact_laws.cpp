@@ -8,6 +8,7 @@
 #include <set>
 
 #include "test_dem_common.hpp"
+#include "ccdm/dem/time_scales.hpp"
 
 using namespace ccdm;
 using namespace ccdm::dem;
@@ -177,4 +178,15 @@ TEST(DemContactLaws, RegistryAndFactory) {
   // restitution -> beta -> zeta (restitution_targets.json lsd.zeta_of_e)
   for (const auto& row : load_reference("restitution_targets.json")["lsd"]["zeta_of_e"])
     EXPECT_NEAR(-restitution_beta(row["e"]), row["zeta"].get<double>(), 1e-12);
+}
+
+TEST(DemContactLaws, TimeScales) {
+  const auto ref = load_reference("restitution_targets.json");
+  const Case c = make_case({0.001});
+  const TimeScales ts = time_scales(c, 1.0);
+  EXPECT_NEAR(ts.rayleigh, ref["rayleigh_time_1mm"].get<double>(), 1e-6 * ref["rayleigh_time_1mm"].get<double>());
+  // shortest contact at 1 m/s is the 1 mm pair (the wall contact has twice the m* and R*)
+  const double tc = ref["hertz_elastic_1mm_pair_v1"]["t_c"];
+  EXPECT_NEAR(ts.contact, tc, 1e-6 * tc);
+  EXPECT_NEAR(default_skin(make_case({0.002, 0.001})), 0.00025, 1e-15);
 }
