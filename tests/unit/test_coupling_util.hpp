@@ -51,6 +51,20 @@ double terminal_velocity(const Law& law, double d) {
   return 0.5 * (lo + hi);
 }
 
+// Minimum fluidization velocity of a monosized bed at eps (PHYSICS.md 5.3): the superficial U
+// with f^B(d, eps, U/eps) = (rho_p - rho_g) V_p g (bisection on [1e-4, 50]).
+template <class Law>
+double u_mf(const Law& law, double d, double eps) {
+  const double wb = (rho_p - rho_g) * sphere_volume(d) * grav;
+  auto f = [&](double U) { return law.k_b(DragInput{d, eps, U / eps, 0.0}) * (U / eps) - wb; };
+  double lo = 1e-4, hi = 50.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (f(mid) > 0) == (f(lo) > 0) ? lo = mid : hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 // Model-B drag per particle f^B and -dP/dz = n f^B of a packed bed at rest (U superficial).
 template <class Law>
 double fb_bed(const Law& law, double d, double eps, double U) {

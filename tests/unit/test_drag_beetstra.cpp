@@ -41,3 +41,9 @@ TEST(DragBeetstra, PackedBedTable52) {
   EXPECT_NEAR(n_per_volume(1e-3, 0.4) * fb_bed(law, 1e-3, 0.4, 0.5), 13519.5, 0.05);
   EXPECT_NEAR(n_per_volume(2e-3, 0.4) * fb_bed(law, 2e-3, 0.4, 0.5), 4468.6, 0.05);
 }
+
+TEST(DragBeetstra, MinimumFluidizationTable53) {
+  // PHYSICS.md 5.3, eps_mf = 0.40, printed to 4 decimals.
+  EXPECT_NEAR(u_mf(Beetstra{rho_g, mu}, 0.001, 0.4), 0.5321, 0.5e-4);
+  EXPECT_NEAR(u_mf(Beetstra{rho_g, mu}, 0.002, 0.4), 1.0886, 0.5e-4);
+}

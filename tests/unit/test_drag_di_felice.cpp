@@ -58,3 +58,11 @@ TEST(DragDiFelice, FiniteAtZeroSlip) {
   EXPECT_GT(k0, 0.0);
   EXPECT_NEAR(df.k_a(in1), k0, 1e-4 * k0);
 }
+
+TEST(DragDiFelice, MinimumFluidizationTable53) {
+  // PHYSICS.md 5.3, eps_mf = 0.40, printed to 4 decimals.
+  EXPECT_NEAR(u_mf(DiFelice{rho_g, mu, DiFeliceForm::original}, 0.001, 0.4), 0.5812, 0.5e-4);
+  EXPECT_NEAR(u_mf(DiFelice{rho_g, mu, DiFeliceForm::original}, 0.002, 0.4), 1.0523, 0.5e-4);
+  EXPECT_NEAR(u_mf(DiFelice{rho_g, mu, DiFeliceForm::feng2004}, 0.001, 0.4), 1.0530, 0.5e-4);
+  EXPECT_NEAR(u_mf(DiFelice{rho_g, mu, DiFeliceForm::feng2004}, 0.002, 0.4), 1.7579, 0.5e-4);
+}

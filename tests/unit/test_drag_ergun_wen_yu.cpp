@@ -43,3 +43,9 @@ TEST(DragErgunWenYu, SwitchAtPoint8) {
   EXPECT_GT(std::abs(below - at), 1e-3 * at);  // documented discontinuity
   EXPECT_TRUE(std::isfinite(law.k_b(DragInput{1e-3, 1.0, 0.0, 0.0})));
 }
+
+TEST(DragErgunWenYu, MinimumFluidizationTable53) {
+  // PHYSICS.md 5.3, eps_mf = 0.40, printed to 4 decimals.
+  EXPECT_NEAR(u_mf(ErgunWenYu{rho_g, mu}, 0.001, 0.4), 0.5601, 0.5e-4);
+  EXPECT_NEAR(u_mf(ErgunWenYu{rho_g, mu}, 0.002, 0.4), 1.0428, 0.5e-4);
+}

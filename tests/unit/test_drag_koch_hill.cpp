@@ -24,3 +24,9 @@ TEST(DragKochHill, StokesLimitAtEps1) {
   const double d = 1e-3;
   EXPECT_NEAR(law.k_b(DragInput{d, 1.0, 0.0, 0.0}), 3 * pi * mu * d, 1e-15);
 }
+
+TEST(DragKochHill, MinimumFluidizationTable53) {
+  // PHYSICS.md 5.3, eps_mf = 0.40, printed to 4 decimals.
+  EXPECT_NEAR(u_mf(KochHill{rho_g, mu}, 0.001, 0.4), 0.5456, 0.5e-4);
+  EXPECT_NEAR(u_mf(KochHill{rho_g, mu}, 0.002, 0.4), 1.1005, 0.5e-4);
+}
