@@ -35,3 +35,8 @@ foreach(np 1 2)
   set_tests_properties(io_checkpoint_stage_read_np${np} PROPERTIES LABELS "unit;mpi" PROCESSORS ${np} TIMEOUT 120
                        ENVIRONMENT "${CCDM_TEST_ENV}" FIXTURES_REQUIRED io_checkpoint_np4_file)
 endforeach()
+
+# tools/plot_run.py on a synthetic run folder in the SPEC layout.
+add_test(NAME io_plot_run COMMAND /usr/bin/python3 ${io_test_dir}/test_plot_run.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(io_plot_run PROPERTIES LABELS unit TIMEOUT 240)
