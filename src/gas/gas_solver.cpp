@@ -68,6 +68,7 @@ struct GasSolver::Impl {
   std::vector<double> pack;
   detail::PressureRows rows;
   std::vector<double> prev_vals;
+  double gross_norm = 0;  // 2-norm over cells of the gross (absolute) volume flux per cell
   std::unique_ptr<detail::PressureSolver> psolver;
   // outputs
   std::vector<Vec3> ucell, gradp;
@@ -501,11 +502,13 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 // matrix value changed (collective).
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   std::fill(rows.val.begin(), rows.val.end(), 0.0);
+  double gross2 = 0;
   for (int c = 0; c < no; ++c) {
     const int r0 = rows.ptr[std::size_t(c)], r1 = rows.ptr[std::size_t(c) + 1];
     (void)r1;
     auto add = [&](int d, double v) { rows.val[std::size_t(slot[std::size_t(c) * 6 + std::size_t(d)])] -= v; };
     double b = -vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
+    double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
     double dsum = 0;
     for (int a = 0; a < 3; ++a) {
       if (!active[std::size_t(a)]) continue;
@@ -515,6 +518,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         const double ef = face_eps(eps, c, a, uf_prev[std::size_t(c)][a]);
         const double cf = ef * Aa * dcoef[std::size_t(c)][a] / ha;
         b -= ef * Aa * ustar[std::size_t(c)][a];
+        gross += std::abs(ef * Aa * ustar[std::size_t(c)][a]);
         if (N >= 0) {
           dsum += cf;
           add(2 * a + 1, cf);
@@ -527,17 +531,22 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         const double ef = face_eps(eps, M, a, uf_prev[std::size_t(M)][a]);
         const double cf = ef * Aa * dcoef[std::size_t(M)][a] / ha;
         b += ef * Aa * ustar[std::size_t(M)][a];
+        gross += std::abs(ef * Aa * ustar[std::size_t(M)][a]);
         dsum += cf;
         add(2 * a, cf);
       } else if (M == kInlet) {
         b += uin_new * Aa;
+        gross += std::abs(uin_new * Aa);
       }
     }
     rows.val[std::size_t(r0)] = dsum;
     rhs[std::size_t(c)] = b;
+    gross2 += gross * gross;
   }
-  int changed = prev_vals != rows.val ? 1 : 0, any = 0;
-  MPI_Allreduce(&changed, &any, 1, MPI_INT, MPI_MAX, comm);
+  double loc[2] = {prev_vals != rows.val ? 1.0 : 0.0, gross2}, glob[2];
+  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, comm);
+  gross_norm = std::sqrt(glob[1]);
+  const int any = glob[0] > 0 ? 1 : 0;
   if (any) prev_vals = rows.val;
   return any != 0;
 }
@@ -674,11 +683,13 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
   if (st.matrix_rebuilt) m.psolver->set_matrix(m.rows);
   std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
-  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data());
+  // Mass-balance tolerance relative to the throughput: ||r|| <= rtol max(||b||, ||gross flux||).
+  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm);
   st.ksp_iterations = res.iterations;
   st.ksp_reason = res.reason;
   st.residual_norm = res.residual_norm;
   st.rhs_norm = res.rhs_norm;
+  st.tolerance = res.tolerance;
   st.converged = res.reason > 0;
   if (!st.converged || !std::isfinite(res.residual_norm)) {
     // Name the cell with the largest residual (the owner of that packed row reports it).

@@ -34,6 +34,7 @@ struct PressureSolver::Impl {
   int since_rebuild = 0;      // matrix updates since the last rebuild
   int base_iterations = -1;   // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
+  double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
   Mat A = nullptr;
   Vec x = nullptr, b = nullptr, r = nullptr;
   KSP ksp = nullptr;
@@ -75,9 +76,21 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
     CCDM_PETSC(PCSetType(pc, PCGAMG));
     CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
   }
-  CCDM_PETSC(KSPSetTolerances(m.ksp, cfg.rtol, cfg.atol, PETSC_DEFAULT, PETSC_DEFAULT));
+  // No divergence tolerance: a warm start far from a tiny right-hand side is legitimate (steady
+  // flow); failures show as NaN or the iteration limit.
+  m.rtol = cfg.rtol;
+  m.atol = cfg.atol;
+  CCDM_PETSC(KSPSetTolerances(m.ksp, cfg.rtol, cfg.atol, m.dtol, PETSC_DEFAULT));
   CCDM_PETSC(KSPSetInitialGuessNonzero(m.ksp, PETSC_TRUE));
   CCDM_PETSC(KSPSetFromOptions(m.ksp));
+  {  // the user's -ksp_rtol / -ksp_atol / -ksp_divtol win over the case values
+    PetscReal rt = 0, at = 0, dt = 0;
+    PetscInt mi = 0;
+    CCDM_PETSC(KSPGetTolerances(m.ksp, &rt, &at, &dt, &mi));
+    m.rtol = double(rt);
+    m.atol = double(at);
+    m.dtol = double(dt);
+  }
   // CG monitors the true (unpreconditioned) residual, so rtol bounds the mass-balance
   // residual itself; other methods keep their default norm.
   KSPType type = nullptr;
@@ -150,8 +163,9 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
 }
 
-PressureSolveResult PressureSolver::solve(const double* b, double* x) {
+PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol) {
   auto& m = *impl_;
+  if (atol >= 0) CCDM_PETSC(KSPSetTolerances(m.ksp, m.rtol, PetscReal(std::max(atol, m.atol)), m.dtol, PETSC_DEFAULT));
   CCDM_CHECK(m.have_matrix, "pressure solve before the matrix was set");
   const PetscInt n = m.halo.n_owned();
   PetscScalar* pb = nullptr;
@@ -203,6 +217,12 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x) {
   CCDM_PETSC(VecNorm(m.b, NORM_2, &bn));
   res.residual_norm = double(rn);
   res.rhs_norm = double(bn);
+  {
+    PetscReal rt = 0, at = 0, dt = 0;
+    PetscInt mi = 0;
+    CCDM_PETSC(KSPGetTolerances(m.ksp, &rt, &at, &dt, &mi));
+    res.tolerance = std::max(double(rt) * double(bn), double(at));
+  }
   if (reason < 0 || !std::isfinite(rn)) {
     PetscInt loc = -1;
     PetscReal mx = 0;

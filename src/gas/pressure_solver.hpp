@@ -26,6 +26,7 @@ struct PressureSolveResult {
   int reason = 0;
   double residual_norm = 0;
   double rhs_norm = 0;
+  double tolerance = 0;  // max(rtol ||b||, atol) of this solve
   std::int64_t worst_packed_row = -1;  // row of the largest |residual| (only if diverged)
   double worst_residual = 0;
 };
@@ -49,7 +50,8 @@ class PressureSolver {
   // New matrix values (the first call fixes the pattern). Collective.
   void set_matrix(const PressureRows& rows);
   // Solve A x = b over the owned cells; x holds the initial guess (warm start) on entry.
-  PressureSolveResult solve(const double* b, double* x);
+  // Converged when ||b - A x|| <= max(rtol ||b||, atol); atol < 0 keeps the configured one.
+  PressureSolveResult solve(const double* b, double* x, double atol = -1);
 
  private:
   struct Impl;
