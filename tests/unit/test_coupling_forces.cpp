@@ -241,6 +241,14 @@ TEST(CouplingForces, FromCaseAndRegistry) {
     EXPECT_FALSE(drag_registry[i].reference.empty());
     EXPECT_EQ(drag_row(drag_registry[i].law).name, drag_registry[i].name);
   }
+  cs.domain.lo = {0, 0, 0};
+  cs.domain.hi = {0.065, 0.0081, 0.26};
+  cs.domain.boundaries[1] = BoundaryKind::periodic;
+  const CellGrid gg = gas_grid(cs);
+  EXPECT_EQ(gg.n[2], 80);
+  EXPECT_NEAR(gg.cell_volume(), 8.555625e-08, 1e-20);  // PHYSICS.md 3.2
+  EXPECT_TRUE(periodic_axes(cs)[1]);
+  EXPECT_FALSE(periodic_axes(cs)[0]);
   cs.gas->coupling_scheme = 4;
   EXPECT_THROW({ const Coupling bad(cs); }, ccdm::Error);
 }

@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "ccdm/case/case.hpp"
+#include "ccdm/core/error.hpp"
 #include "ccdm/coupling/cell_map.hpp"
 #include "ccdm/coupling/drag/drag_law.hpp"
 #include "ccdm/coupling/interpolation.hpp"
@@ -159,6 +160,17 @@ void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, co
 ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map,
                             const CellFields& fields, const Vec3* u, const Vec3* grad_p,
                             CellForces& out);
+
+// The CFD grid of a case (domain box, gas.cells) and its periodic axes, for building a CellMap.
+inline CellGrid gas_grid(const Case& c) {
+  CCDM_CHECK(c.gas.has_value(), "coupling: the case has no gas block");
+  return CellGrid{c.domain.lo, c.domain.hi, c.gas->cells};
+}
+inline std::array<bool, 3> periodic_axes(const Case& c) {
+  std::array<bool, 3> p{};
+  for (int a = 0; a < 3; ++a) p[a] = c.domain.boundaries[a] == BoundaryKind::periodic;
+  return p;
+}
 
 // One-line description of the chosen coupling (for `ccdm check` and the log).
 std::string describe(const Coupling& c);
