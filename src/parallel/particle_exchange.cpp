@@ -549,11 +549,6 @@ void ParticleExchange::migrate(ParticleStore& s, std::vector<ContactHistoryEntry
     std::size_t pos = 0;
     for (int k = 0; k < rcounts[2 * std::size_t(r)]; ++k) s.unpack(slot++, field_state, buf.data(), pos);
   }
-  // Per-step accumulators of arriving particles start from zero.
-  for (std::size_t i = n_stay; i < s.size(); ++i) {
-    s.f[i] = Vec3{};
-    s.torque[i] = Vec3{};
-  }
   s.n_owned = n_stay + n_recv;
 
   // History: kept + received, sorted, one entry per pair (old owner of id_lo wins).

@@ -153,7 +153,7 @@ TEST(ParallelExchange, MigrationRoundTripIsBitExactAndOrdered) {
   EXPECT_EQ(std::vector<std::int64_t>(s.id.begin(), s.id.begin() + std::ptrdiff_t(s.n_owned)), order2);
   expect_all_on_owner(s, p2);
   expect_same_set(g0, gather_all(s));
-  // Per-step accumulators of arriving particles are zero; nothing moved when one rank.
+  // Nothing moved on one rank; something moved on several.
   if (world_size() == 1) {
     EXPECT_EQ(ex.stats().particles_migrated, 0u);
   }
