@@ -129,6 +129,17 @@ std::vector<int> partition_cells(const CellGrid& grid, const std::vector<double>
     ++cells_per_part[std::size_t(p)];
   }
   if (std::count(cells_per_part.begin(), cells_per_part.end(), 0) > 0) return slab_partition(grid, cell_weight, nparts);
+  // Coarse cells (few per part) can defeat METIS's balance: keep slabs if they balance better.
+  auto imb = [&](const std::vector<int>& o) {
+    const auto pw = part_weights(o, cell_weight, nparts);
+    const double mean = wsum / nparts;
+    return mean > 0 ? *std::max_element(pw.begin(), pw.end()) / mean : 1.0;
+  };
+  const double metis_imbalance = imb(owner);
+  if (metis_imbalance > 1.1) {
+    auto slabs = slab_partition(grid, cell_weight, nparts);
+    if (imb(slabs) < metis_imbalance) return slabs;
+  }
   return owner;
 }
 

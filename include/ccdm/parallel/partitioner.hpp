@@ -19,8 +19,10 @@ namespace ccdm::parallel {
 // identical on all ranks. Throws ccdm::Error (on all ranks) if METIS fails. 1 rank: all zero.
 Partition make_partition(const CellGrid& grid, const std::vector<double>& cell_weight, MPI_Comm comm);
 
-// Serial core of make_partition: METIS_PartGraphKway into `nparts` parts; falls back to
-// slab_partition if a part would be empty. Throws ccdm::Error if METIS fails.
+// Serial core of make_partition: METIS_PartGraphKway (contiguous parts, 2 % imbalance
+// allowed, fixed seed) into `nparts` parts; falls back to slab_partition if a part would be
+// empty, or if METIS's weight imbalance exceeds 1.1 and the slabs balance better. Throws
+// ccdm::Error if METIS fails.
 std::vector<int> partition_cells(const CellGrid& grid, const std::vector<double>& cell_weight, int nparts);
 
 // Slabs along the physically longest axis, contiguous runs of cells (axis-major order) with
