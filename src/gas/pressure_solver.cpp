@@ -4,6 +4,7 @@
 #include <petscksp.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <string>
 
@@ -35,6 +36,7 @@ struct PressureSolver::Impl {
   int base_iterations = -1;   // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
   double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
+  std::vector<std::string> inserted;  // option names this solver put into the database
   Mat A = nullptr;
   Vec x = nullptr, b = nullptr, r = nullptr;
   KSP ksp = nullptr;
@@ -53,7 +55,19 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   m.symmetric = cfg.symmetric;
   m.options_checked = !cfg.check_options;
   m.pc_lag = std::max(1, cfg.pc_lag);
-  if (!petsc_options.empty()) CCDM_PETSC(PetscOptionsInsertString(nullptr, petsc_options.c_str()));
+  if (!petsc_options.empty()) {
+    CCDM_PETSC(PetscOptionsInsertString(nullptr, petsc_options.c_str()));
+    // remember the names, to take them out of the database again when this solver goes
+    std::size_t i = 0;
+    while (i < petsc_options.size()) {
+      while (i < petsc_options.size() && std::isspace((unsigned char)petsc_options[i])) ++i;
+      std::size_t j = i;
+      while (j < petsc_options.size() && !std::isspace((unsigned char)petsc_options[j])) ++j;
+      if (j > i + 1 && petsc_options[i] == '-' && std::isalpha((unsigned char)petsc_options[i + 1]))
+        m.inserted.push_back(petsc_options.substr(i, j - i));
+      i = j;
+    }
+  }
   const PetscInt n = halo.n_owned();
   const PetscInt N = PetscInt(halo.n_global());
   CCDM_PETSC(VecCreateMPI(halo.comm(), n, N, &m.x));
@@ -74,7 +88,9 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
     CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));
-    CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
+    // reusing the interpolation makes the preconditioner depend on history; pc_lag = 1 asks for
+    // a history-free solver (bitwise-exact restarts)
+    CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, cfg.pc_lag > 1 ? PETSC_TRUE : PETSC_FALSE));
   }
   // No divergence tolerance: a warm start far from a tiny right-hand side is legitimate (steady
   // flow); failures show as NaN or the iteration limit.
@@ -109,6 +125,7 @@ PressureSolver::~PressureSolver() {
   if (m.x) VecDestroy(&m.x);
   if (m.b) VecDestroy(&m.b);
   if (m.r) VecDestroy(&m.r);
+  for (const auto& o : m.inserted) PetscOptionsClearValue(nullptr, o.c_str());
   delete impl_;
 }
 

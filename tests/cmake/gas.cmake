@@ -11,3 +11,7 @@ if(TARGET ccdm_gas)
   ccdm_add_mpi_test(NAME gas_porous SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/verification/test_gas_porous.cpp
                     LIBS ccdm_gas LABELS verification RANKS 1 2 4)
 endif()
+if(TARGET ccdm_gas)
+  ccdm_add_mpi_test(NAME gas_parallel SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_gas_parallel.cpp
+                    LIBS ccdm_gas LABELS unit RANKS 1 2 4)
+endif()

@@ -69,7 +69,10 @@ struct GasParams {
   Vec3 driving_pressure_gradient{};  // G = imposed mean -grad p (Pa/m), applied as theta G
   double inlet_ramp_time = 5e-3;     // s; 0 = jump to a new inlet velocity at once
   // Preconditioner set-up at most every pc_lag matrix updates (sooner if the KSP iterations grow
-  // by half); the matrix itself is always current, so accuracy is unaffected. 1 = every step.
+  // by half); the matrix itself is always current, so accuracy is unaffected. 1 = every step
+  // and no reuse of multigrid interpolation: the solver is then history-free, and a restart from
+  // state() continues to rounding (bitwise where PETSc's set-up is deterministic, e.g. one rank
+  // with the default direct factor); otherwise a restart agrees to the KSP tolerance.
   int pc_lag = 20;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.

@@ -1,0 +1,182 @@
+// Gas solver in parallel: the same answers on any rank count and partition shape (against a
+// serial solve of the same problem on each rank), checkpoint state round trip, PETSc options
+// honoured and misspelled options reported.
+#include <cmath>
+
+#include "ccdm/core/error.hpp"
+#include "test_gas_common.hpp"
+
+namespace ccdm::gas::test {
+namespace {
+
+const auto* const petsc_env = ::testing::AddGlobalTestEnvironment(new PetscEnvironment);
+
+const CellGrid kBed = make_grid({0, 0, 0}, {0.065, 0.0081, 0.13}, {20, 1, 40});
+
+// A bed-like problem: a packed region with a moving bump, drag, particle velocity, a source.
+void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step) {
+  for (int c = 0; c < halo.n_owned(); ++c) {
+    const auto ijk = kBed.ijk(halo.global_of_local(c));
+    const double z = (ijk[2] + 0.5) * 0.13 / 40, x = (ijk[0] + 0.5) * 0.065 / 20;
+    double eps = z < 0.04 ? 0.42 + 0.1 * std::sin(60 * x + 30 * z + 0.05 * step) : 1.0;
+    eps = std::min(eps, 1.0);
+    g.voidage()[std::size_t(c)] = eps;
+    g.beta()[std::size_t(c)] = eps < 1 ? 3000.0 * (1 - eps) / (eps * eps) : 0.0;
+    g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0, 0.05 * std::cos(80 * x)};
+    g.source()[std::size_t(c)] = {0.5 * std::sin(50 * z), 0, 0};
+  }
+}
+
+GasParams bed_params(Formulation f) {
+  GasParams prm;
+  prm.grid = kBed;
+  prm.formulation = f;
+  prm.rtol = 1e-12;
+  prm.inlet_ramp_time = 2e-3;
+  return prm;
+}
+
+void compare_with_serial(Formulation f, bool irregular) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition pw = irregular ? irregular_partition(kBed, world) : slab_partition(kBed, world);
+  const Partition ps = slab_partition(kBed, MPI_COMM_SELF);
+  parallel::CellHalo hw(pw, 1, world), hs(ps, 1, MPI_COMM_SELF);
+  GasSolver gw(bed_params(f), hw, world), gs(bed_params(f), hs, MPI_COMM_SELF);
+  for (int s = 0; s < 25; ++s) {
+    fill_inputs(gw, hw, s);
+    fill_inputs(gs, hs, s);
+    const auto a = gw.step(2e-4, 1.3), b = gs.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    EXPECT_NEAR(gw.pressure_drop(), gs.pressure_drop(), 1e-8 * std::abs(gs.pressure_drop()) + 1e-10);
+  }
+  double pscale = 0, uscale = 0;
+  for (int c = 0; c < hs.n_owned(); ++c) {
+    pscale = std::max(pscale, std::abs(gs.pressure()[std::size_t(c)]));
+    uscale = std::max(uscale, norm(gs.face_velocity()[std::size_t(c)]));
+  }
+  ASSERT_GT(pscale, 100.0);  // a real bed pressure drop
+  for (int c = 0; c < hw.n_local(); ++c) {  // owned and ghost values
+    const int l = hs.local_of_global(hw.global_of_local(c));
+    EXPECT_NEAR(gw.pressure()[std::size_t(c)], gs.pressure()[std::size_t(l)], 1e-8 * pscale);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(gw.face_velocity()[std::size_t(c)][a], gs.face_velocity()[std::size_t(l)][a], 1e-8 * uscale);
+      EXPECT_NEAR(gw.cell_velocity()[std::size_t(c)][a], gs.cell_velocity()[std::size_t(l)][a], 1e-8 * uscale);
+      EXPECT_NEAR(gw.pressure_gradient()[std::size_t(c)][a], gs.pressure_gradient()[std::size_t(l)][a],
+                  1e-7 * pscale / 0.13);
+    }
+  }
+}
+
+TEST(GasParallel, SameAnswerAsSerialModelBSlabs) { compare_with_serial(Formulation::B, false); }
+TEST(GasParallel, SameAnswerAsSerialModelAIrregular) { compare_with_serial(Formulation::A, true); }
+
+// pc_lag = 1: history-free solver, so the restart agrees to rounding; otherwise to the tolerance.
+void state_round_trip(int pc_lag) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = irregular_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasParams prm = bed_params(Formulation::B);
+  prm.pc_lag = pc_lag;
+  GasSolver a(prm, h, world);
+  for (int s = 0; s < 8; ++s) {
+    fill_inputs(a, h, s);
+    a.step(2e-4, s < 4 ? 1.0 : 1.4);  // restart in the middle of a ramp
+  }
+  const GasState st = a.state();
+  GasSolver b(prm, h, world);
+  b.set_state(st);
+  EXPECT_EQ(b.time(), a.time());
+  for (int s = 8; s < 12; ++s) {
+    fill_inputs(a, h, s);
+    fill_inputs(b, h, s);
+    const auto ra = a.step(2e-4, 1.4), rb = b.step(2e-4, 1.4);
+    EXPECT_EQ(ra.inlet_velocity, rb.inlet_velocity);
+  }
+  double ps = 0, us = 0;
+  for (int c = 0; c < h.n_owned(); ++c) {
+    ps = std::max(ps, std::abs(a.pressure()[std::size_t(c)]));
+    us = std::max(us, norm(a.face_velocity()[std::size_t(c)]));
+  }
+  for (int c = 0; c < h.n_local(); ++c) {
+    // history-free: rounding level only (PETSc's parallel multigrid set-up sums in message
+    // arrival order); lagged preconditioner: the solver tolerance
+    const double tol = pc_lag == 1 ? 1e-12 : 1e-9;
+    EXPECT_NEAR(a.pressure()[std::size_t(c)], b.pressure()[std::size_t(c)], tol * ps);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(a.face_velocity()[std::size_t(c)][k], b.face_velocity()[std::size_t(c)][k], tol * us);
+  }
+}
+
+TEST(GasParallel, StateRoundTripExact) { state_round_trip(1); }
+TEST(GasParallel, StateRoundTripLaggedPc) { state_round_trip(20); }
+
+TEST(GasParallel, MisspelledPetscOptionIsAnError) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = slab_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasParams prm = bed_params(Formulation::B);
+  prm.petsc_options = "-ksp_rtoll 1e-3";
+  {
+    GasSolver g(prm, h, world);
+    fill_inputs(g, h, 0);
+    try {
+      g.step(1e-4, 1.0);
+      FAIL() << "an unused PETSc option must be reported";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("ksp_rtoll"), std::string::npos) << e.what();
+    }
+  }
+  // it does not linger: the next solver runs clean
+  GasSolver g2(bed_params(Formulation::B), h, world);
+  fill_inputs(g2, h, 0);
+  EXPECT_TRUE(g2.step(1e-4, 1.0).converged);
+}
+
+TEST(GasParallel, PetscOptionsAreHonoured) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = slab_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasParams prm = bed_params(Formulation::B);
+  // an unpreconditioned CG limited to 2 iterations cannot reach 1e-12: the step must throw
+  // a NumericalError naming a cell
+  prm.petsc_options = "-pc_type none -ksp_max_it 2";
+  {
+    GasSolver g(prm, h, world);
+    fill_inputs(g, h, 0);
+    try {
+      g.step(1e-4, 1.0);
+      FAIL() << "the iteration limit from the options was not applied";
+    } catch (const NumericalError& e) {
+      EXPECT_NE(std::string(e.what()).find("in cell"), std::string::npos) << e.what();
+    }
+  }
+  // hypre BoomerAMG, as the documentation promises
+  prm.petsc_options = "-pc_type hypre";
+  GasSolver g(prm, h, world);
+  for (int s = 0; s < 3; ++s) {
+    fill_inputs(g, h, s);
+    const auto st = g.step(1e-4, 1.0);
+    EXPECT_TRUE(st.converged);
+    EXPECT_LT(st.relative_mass_residual, 1e-9);
+  }
+}
+
+TEST(GasParallel, InvalidVoidageNamesTheCell) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = irregular_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasSolver g(bed_params(Formulation::B), h, world);
+  fill_inputs(g, h, 0);
+  const std::int64_t bad = kBed.index(7, 0, 11);
+  const int l = h.local_of_global(bad);
+  if (l >= 0 && l < h.n_owned()) g.voidage()[std::size_t(l)] = std::nan("");
+  try {
+    g.step(1e-4, 1.0);
+    FAIL() << "NaN voidage accepted";
+  } catch (const NumericalError& e) {
+    EXPECT_NE(std::string(e.what()).find("(7, 0, 11)"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ccdm::gas::test
