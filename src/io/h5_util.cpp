@@ -2,6 +2,7 @@
 #include "h5_util.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 
 namespace ccdm::io::detail {
@@ -32,7 +33,8 @@ H5 open_file_serial(const std::string& path) {
 }
 H5 collective_dxpl() {
   H5 dxpl(H5Pcreate(H5P_DATASET_XFER), H5Pclose, "H5Pcreate(xfer)");
-  h5_check_err(H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
+  static const bool indep = std::getenv("CCDM_IO_INDEPENDENT") != nullptr;
+  h5_check_err(H5Pset_dxpl_mpio(dxpl, indep ? H5FD_MPIO_INDEPENDENT : H5FD_MPIO_COLLECTIVE), "H5Pset_dxpl_mpio");
   return dxpl;
 }
 H5 make_group(hid_t loc, const std::string& name) {

@@ -2,6 +2,10 @@
 // fields_NNNNNN.h5. Every rank writes its own part collectively (MPI-IO); nothing is gathered
 // to rank 0. The particle datasets are the ParticleStore fields with role field_output
 // (plus `diameter` = 2 radius), so a new output field needs no change here.
+// Raw data goes through collective MPI-IO transfers; setting the environment variable
+// CCDM_IO_INDEPENDENT makes them independent (a tuning knob for file systems where that is
+// faster; every rank's part is one contiguous block, or a few for fields). With Open MPI,
+// ROMIO (`OMPI_MCA_io=romio321`) was measured faster than the default OMPIO (tools/bench_io.cpp).
 #pragma once
 #include <mpi.h>
 
