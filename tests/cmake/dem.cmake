@@ -14,3 +14,7 @@ foreach(t restitution friction momentum)
     target_compile_definitions(dem_${t} PRIVATE ${dem_test_defs})
   endif()
 endforeach()
+# Benchmark of a 25 000-particle settling bed (minutes; label long, not in CI).
+ccdm_add_test(NAME dem_bench_settling SOURCES ${PROJECT_SOURCE_DIR}/tests/verification/test_dem_bench_settling.cpp
+              LIBS ccdm_dem nlohmann_json::nlohmann_json LABELS long TIMEOUT 3600)
+target_compile_definitions(dem_bench_settling PRIVATE ${dem_test_defs})

@@ -103,6 +103,19 @@ TEST(DemRestitution, Yu6PairsAndWallAllSpeeds) {
   }
 }
 
+TEST(DemRestitution, Yu8SameForAllPairsAndSpeeds) {
+  // e depends on Gamma only (PHYSICS.md 1.3): the YU8 value holds for every pair and speed
+  const auto ref = load_reference("restitution_targets.json");
+  const double e_ref = ref["yu_cn0.2_1mm_pair_v1"]["YU8"]["e_overlap"];
+  const Case c = yu_case(8, 0.2);
+  for (const auto& row : ref["yu6_contact_times"]) {
+    const double d1 = row["d_i"], d2 = row["wall"].get<bool>() ? 0.0 : row["d_j"].get<double>();
+    const double v = row["v"], tc_yu6 = row["t_c"];
+    SCOPED_TRACE("d1=" + std::to_string(d1) + " d2=" + std::to_string(d2) + " v=" + std::to_string(v));
+    EXPECT_NEAR(run_impact(c, d1, d2, v, fine_dt(tc_yu6)).e, e_ref, 0.01 * e_ref);
+  }
+}
+
 TEST(DemRestitution, Yu6AndYu8AtPaperTimeStep) {
   const auto ref = load_reference("restitution_targets.json")["yu_cn0.2_1mm_pair_v1"];
   for (const char* variant : {"YU6", "YU8"}) {

@@ -87,16 +87,17 @@ struct HertzMindlin {
       if (dtmax > 0.0) {
         const double hl2 = norm2(h);
         const double mu_fcn = c.mu * fcn;
-        if (hl2 >= dtmax * dtmax) {  // gross sliding: Coulomb, |dt| := dt_max
-          const double hl = std::sqrt(hl2);
-          out.ft = h * (-mu_fcn / hl);
-          h *= dtmax / hl;
+        const double hl = std::sqrt(hl2);
+        const double inv_hl = hl > 0.0 ? 1.0 / hl : 0.0;
+        if (hl >= dtmax) {  // gross sliding: Coulomb, |dt| := dt_max
+          out.ft = h * (-mu_fcn * inv_hl);
+          h *= dtmax * inv_hl;
         } else {
-          const double hl = std::sqrt(hl2);
-          const double one_m_xi = 1.0 - hl / dtmax;
+          const double inv_dtmax = 1.0 / dtmax;
+          const double one_m_xi = 1.0 - hl * inv_dtmax;
           const double sq1 = std::sqrt(one_m_xi);
-          const double fel_over_hl = hl > 0.0 ? mu_fcn * (1.0 - one_m_xi * sq1) / hl : 0.0;
-          const double ct = c.c_t * std::sqrt(6.0 * c.mu * s.m_star * fcn * sq1 / dtmax);
+          const double fel_over_hl = mu_fcn * (1.0 - one_m_xi * sq1) * inv_hl;
+          const double ct = c.c_t * std::sqrt(6.0 * c.mu * s.m_star * fcn * sq1 * inv_dtmax);
           out.ft = h * (-fel_over_hl) - vt * ct;
         }
       } else {
