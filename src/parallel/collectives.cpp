@@ -54,14 +54,16 @@ void max_in_place(std::vector<double>& values, MPI_Comm comm) {
 HealthRecord reduce_health(const HealthRecord& local, MPI_Comm comm, int* n_bad_ranks) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  // One reduction finds the lowest bad rank and the number of bad ranks.
-  int in[2] = {local.bad ? rank : INT_MAX, local.bad ? -1 : 0};
-  int out[2] = {0, 0};
-  MPI_Allreduce(&in[0], &out[0], 1, MPI_INT, MPI_MIN, comm);
-  MPI_Allreduce(&in[1], &out[1], 1, MPI_INT, MPI_SUM, comm);
-  if (n_bad_ranks) *n_bad_ranks = -out[1];
-  if (out[0] == INT_MAX) return HealthRecord{};
-  const int root = out[0];
+  // The healthy path is one reduction (lowest bad rank); the rest only runs on failure.
+  int in = local.bad ? rank : INT_MAX, root = INT_MAX;
+  MPI_Allreduce(&in, &root, 1, MPI_INT, MPI_MIN, comm);
+  if (root == INT_MAX) {
+    if (n_bad_ranks) *n_bad_ranks = 0;
+    return HealthRecord{};
+  }
+  int bad = local.bad ? 1 : 0, n_bad = 0;
+  MPI_Allreduce(&bad, &n_bad, 1, MPI_INT, MPI_SUM, comm);
+  if (n_bad_ranks) *n_bad_ranks = n_bad;
   HealthRecord r = local;
   std::int64_t head[2] = {r.bad, r.particle_id};
   double t = r.step_time;

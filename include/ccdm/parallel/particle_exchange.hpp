@@ -5,6 +5,17 @@
 // owning a cell within the cutoff. Between rebuilds forward() refreshes the field_forward
 // fields of the ghosts with persistent non-blocking messages to neighbour ranks only.
 // The DEM kernels never call MPI; they see owned particles then ghosts in one ParticleStore.
+//
+// Sequence per neighbour-list rebuild and per step:
+//   ex.migrate(store, history);        // owners + history; ghosts dropped
+//   (optionally reorder owned particles here, e.g. sort by bin)
+//   ex.build_ghosts(store, cutoff);    // ghosts appended; send lists remembered
+//   each step until the next rebuild:  ex.forward(store);  [ex.reverse_forces(store) for half lists]
+// Owned particles must not be reordered and ghosts not touched between build_ghosts and the
+// last forward. Repartition: repartition(ex, store, history, weights), then build_ghosts.
+// Known limit: with a periodic length below 2 * cutoff one pair (or a particle and itself) can
+// meet through several images; each image is its own ghost, but their contact-history keys
+// (id_lo, id_hi) coincide, which the DEM history must handle.
 #pragma once
 #include <mpi.h>
 
