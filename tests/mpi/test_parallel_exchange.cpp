@@ -360,7 +360,9 @@ std::int64_t check_ghosts(const Config& cfg) {
     s.omega[i] = Vec3{u(rng), u(rng), u(rng)} * 50.0;
   }
   const std::vector<std::int64_t> ids_before(s.id.begin(), s.id.end());
+  const ExchangeStats st0 = ex.stats();
   ex.forward(s);
+  const ExchangeStats st1 = ex.stats();
   ex.forward(s);  // idempotent, persistent requests reusable
   EXPECT_EQ(std::vector<std::int64_t>(s.id.begin(), s.id.end()), ids_before);
   const Gathered gb = gather_all(s);
@@ -390,6 +392,16 @@ std::int64_t check_ghosts(const Config& cfg) {
                  MPI_INT64_T, MPI_COMM_WORLD);
   std::unordered_map<std::int64_t, int> copies;
   for (auto id : all_ghost_ids) ++copies[id];
+  // forward() is neighbour-only: at most one message per neighbour rank, and exactly the
+  // position, velocity and angular velocity of my particles' ghosts on other ranks.
+  EXPECT_LE(st1.messages_sent - st0.messages_sent, nb.size());
+  std::uint64_t remote_copies = 0;
+  for (int r = 0; r < np; ++r) {
+    if (r == me) continue;
+    for (int q = displ[std::size_t(r)]; q < displ[std::size_t(r) + 1]; ++q)
+      remote_copies += own.count(all_ghost_ids[std::size_t(q)]);
+  }
+  EXPECT_EQ(st1.forward_bytes - st0.forward_bytes, remote_copies * 3 * sizeof(Vec3));
   for (std::size_t i = 0; i < s.n_owned; ++i) {
     const auto it = copies.find(s.id[i]);
     const double n = it == copies.end() ? 0.0 : double(it->second);
