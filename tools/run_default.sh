@@ -9,7 +9,7 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 ranks=${CCDM_RANKS:-2}
 out=runs/default-bed
 rm -rf "$out"
-mpirun --oversubscribe -np "$ranks" build/src/app/ccdm run cases/feng2004/reduced.yaml --out "$out"
+mpirun --oversubscribe -np "$ranks" build/bin/ccdm run cases/feng2004/reduced.yaml --out "$out"
 if [ -x tools/plot_run.py ]; then
   /usr/bin/python3 tools/plot_run.py "$out"
 fi

@@ -1,11 +1,581 @@
+// The simulation driver: owns all state of a run and runs the case's phases (SPEC.md).
+//
+// Per DEM step (DESIGN.md):
+//   integrate_first_half -> [rebuild: migrate + ghosts + neighbour list | forward ghosts]
+//   -> contact forces -> [every coupling_interval steps, gas on: deposit, halo sums, gas solve,
+//   particle-fluid forces] -> integrate_second_half -> health check -> outputs
+//
+// Exact restarts: a checkpoint holds the state at the end of a step, including the forces of
+// that step (velocity Verlet's next half kick uses them). After writing a checkpoint the run
+// forces a neighbour rebuild at the next step, and a restarted run does the same, so both
+// continue through the identical sequence of operations.
 #include "ccdm/sim/simulation.hpp"
 
+#include <fmt/format.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
 #include "ccdm/core/error.hpp"
+#include "ccdm/case/load.hpp"
+#include "ccdm/dem/contact_forces.hpp"
+#include "ccdm/dem/contact_model.hpp"
+#include "ccdm/dem/health.hpp"
+#include "ccdm/dem/insertion.hpp"
+#include "ccdm/dem/integrator.hpp"
+#include "ccdm/dem/neighbor_list.hpp"
+#include "ccdm/dem/walls.hpp"
+#include "ccdm/diagnostics/diagnostics.hpp"
+#include "ccdm/io/checkpoint.hpp"
+#include "ccdm/io/run_files.hpp"
+#include "ccdm/io/snapshot.hpp"
+#include "ccdm/io/xdmf.hpp"
+#include "ccdm/parallel/collectives.hpp"
+#include "ccdm/parallel/particle_exchange.hpp"
+#include "ccdm/parallel/partitioner.hpp"
+#include "driver.hpp"
+#include "progress.hpp"
+
+#ifndef CCDM_VERSION
+#define CCDM_VERSION "unknown"
+#endif
+#ifndef CCDM_GIT_REVISION
+#define CCDM_GIT_REVISION "unknown"
+#endif
 
 namespace ccdm {
 
-int run_simulation(const Case&, const RunOptions&) {
-  throw Error(ExitCode::other, "ccdm run: the simulation driver is being integrated (not yet available)");
+namespace {
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+namespace fs = std::filesystem;
+}  // namespace
+
+namespace sim {
+
+Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm_(MPI_COMM_WORLD) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  model_ = dem::make_contact_model(c_);
+  walls_ = dem::make_walls(c_);
+  double d_max = 0, d_min = 1e300;
+  for (const auto& s : c_.species) {
+    d_max = std::max(d_max, s.diameter);
+    d_min = std::min(d_min, s.diameter);
+  }
+  d_max_ = d_max;
+  skin_ = 0.2 * d_min;
+  cutoff_ = d_max + skin_;
+  nlist_ = dem::NeighborList(skin_, dem::has_friction(model_));
+  for (int a = 0; a < 3; ++a) periodic_[a] = c_.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;
+  gas_enabled_ = c_.has_gas();
+  if (gas_enabled_) {
+    grid_ = CellGrid{c_.domain.lo, c_.domain.hi, c_.gas->cells};
+  } else {
+    grid_ = parallel::make_dem_grid(c_, cutoff_);
+  }
+  dt_ = c_.dt;
+  ts_every_ = std::max<long long>(1, std::llround(c_.output.timeseries_every / dt_));
+  snap_every_ = c_.output.snapshot_every > 0 ? std::max<long long>(1, std::llround(c_.output.snapshot_every / dt_)) : 0;
+  ckpt_every_ =
+      c_.output.checkpoint_every > 0 ? std::max<long long>(1, std::llround(c_.output.checkpoint_every / dt_)) : 0;
+  for (const auto& ph : c_.phases) total_steps_ += std::max<long long>(1, std::llround(ph.duration / dt_));
+  out_ = opts_.out_dir.empty() ? "runs/" + c_.name : opts_.out_dir;
+}
+
+
+std::string Driver::phase_name() const {
+  return phase_ < int(c_.phases.size()) ? c_.phases[std::size_t(phase_)].name : std::string("end");
+}
+
+// ---------------------------------------------------------------------------------------
+// Set-up
+
+void Driver::insert_particles() {
+  std::vector<dem::InsertedParticle> all;
+  std::vector<input::PackedParticle> packed;
+  if (c_.insertion.method == InsertionMethod::random) {
+    all = dem::random_insertion(c_, c_.insertion.region_lo, c_.insertion.region_hi, c_.insertion.seed);
+  } else if (c_.insertion.method == InsertionMethod::file) {
+    packed = input::read_packing_csv(c_.insertion.file, c_);
+    all.resize(packed.size());
+    for (std::size_t i = 0; i < packed.size(); ++i) all[i] = {packed[i].species, packed[i].x};
+  }
+  // Partition weighted by the particles per cell (every rank holds the same list).
+  std::vector<double> weight(std::size_t(grid_.count()), 1.0);
+  for (const auto& p : all) weight[std::size_t(grid_.cell_of(p.x))] += 1.0;
+  Partition part = parallel::make_partition(grid_, weight, comm_);
+  std::size_t n = 0;
+  for (const auto& p : all)
+    if (part.owner_of_point(p.x) == rank_) ++n;
+  store_.resize(n);
+  store_.n_owned = n;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (part.owner_of_point(all[i].x) != rank_) continue;
+    store_.id[k] = std::int64_t(i);
+    store_.species[k] = all[i].species;
+    store_.x[k] = all[i].x;
+    if (!packed.empty()) {
+      store_.v[k] = packed[i].v;
+      store_.omega[k] = packed[i].omega;
+    }
+    ++k;
+  }
+  exchange_ = std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_,
+                                                           comm_);
+}
+
+// Reads a checkpoint. continue_phases: --restart (continue the phase list where it stopped);
+// otherwise `insertion: checkpoint` (take the particles only, start the phases anew).
+void Driver::restore(const std::string& path, bool continue_phases) {
+  // Partition weighted uniformly first; particles are read to their owners by position.
+  std::vector<double> weight(std::size_t(grid_.count()), 1.0);
+  Partition part = parallel::make_partition(grid_, weight, comm_);
+  ParticleStore loaded;
+  loaded.has_wall_history = dem::has_friction(model_);
+  std::vector<ContactHistoryEntry> history;
+  std::vector<std::int64_t> owned_cells;
+  for (std::int64_t g = 0; g < grid_.count(); ++g)
+    if (part.owner[std::size_t(g)] == rank_) owned_cells.push_back(g);
+  std::vector<io::GasFieldValues> gas_fields;
+  io::SimState state;
+  const Partition* pp = &part;
+  auto owner_of = [pp](const Vec3& x) { return pp->owner_of_point(x); };
+  // With the same rank count the checkpoint's own partition is reused, so that every rank
+  // reads back its own block in its own order (bit-identical restart).
+  io::CheckpointReadInfo info;
+  {
+    io::SimState probe;
+    info = io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
+    (void)probe;
+  }
+  if (continue_phases && info.ranks_written == size_ && state.partition_owner.size() == part.owner.size() &&
+      !info.same_layout) {
+    part.owner = state.partition_owner;
+    owned_cells.clear();
+    for (std::int64_t g = 0; g < grid_.count(); ++g)
+      if (part.owner[std::size_t(g)] == rank_) owned_cells.push_back(g);
+    loaded = ParticleStore{};
+    loaded.has_wall_history = dem::has_friction(model_);
+    history.clear();
+    gas_fields.clear();
+    info = io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
+  }
+  store_ = std::move(loaded);
+  exchange_ = std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_,
+                                                           comm_);
+  if (!(continue_phases && info.same_layout) && size_ > 1) {
+    // Another rank count, or a new case from a packing: balance the particles per rank.
+    dem::init_particle_properties(store_, c_);
+    const auto w = parallel::particle_cell_weights(grid_, store_, 1.0, comm_);
+    parallel::repartition(*exchange_, store_, history, w);
+  }
+  if (continue_phases) {
+    phase_ = state.phase_index;
+    step_ = state.step;
+    time_ = state.total_time;
+    phase_step_ = std::llround(state.time_in_phase / dt_);
+    if (auto it = state.extra.find("rebuilds"); it != state.extra.end()) n_rebuilds_ = std::llround(it->second);
+    pending_history_ = std::move(history);
+    have_pending_history_ = true;
+    restored_gas_ = std::move(gas_fields);
+    restored_scalars_ = state.extra;
+  } else {
+    // A new case from a packing: velocities kept, history kept, time starts at 0.
+    pending_history_ = std::move(history);
+    have_pending_history_ = true;
+  }
+}
+
+void Driver::setup() {
+  const bool restart = !opts_.restart_file.empty();
+  if (restart) {
+    restore(opts_.restart_file, true);
+  } else if (c_.insertion.method == InsertionMethod::checkpoint) {
+    restore(c_.insertion.file, false);
+  } else {
+    insert_particles();
+  }
+  dem::init_particle_properties(store_, c_);
+  dem::enable_wall_history(store_, model_);
+  n_global_ = parallel::sum(std::int64_t(store_.n_owned), comm_);
+  if (restart) {
+    // The state is that at the end of a step that rebuilt the neighbour list (the run forces a
+    // rebuild in every step that ends with a checkpoint), so every particle lies in its owner's
+    // cells and rebuilding here reproduces that step's ghosts, list and reference positions.
+    rebuild(false);
+    --n_rebuilds_;
+    fluid_force_on_ = true;
+  } else {
+    rebuild(true);
+    last_contact_ = dem::compute_contact_forces(store_, nlist_, model_, walls_, dt_);
+  }
+  setup_gas();
+}
+
+// ---------------------------------------------------------------------------------------
+// Neighbour rebuild: migrate owned particles (with their contact history) to their owners,
+// rebuild ghosts and the neighbour list.
+void Driver::rebuild(bool sort) {
+  std::vector<ContactHistoryEntry> history;
+  {
+    ScopedTimer t(timers_.neighbor);
+    if (have_pending_history_) {
+      history = std::move(pending_history_);
+      pending_history_.clear();
+      have_pending_history_ = false;
+    } else if (nlist_.builds() > 0) {
+      history = nlist_.extract_history();
+    }
+  }
+  {
+    ScopedTimer t(timers_.comm);
+    exchange_->migrate(store_, history);
+  }
+  if (sort) {
+    ScopedTimer t(timers_.neighbor);
+    // Sort owned particles by bin for memory locality (needs a list over owned particles).
+    nlist_.build(store_, {});
+    nlist_.sort_by_bin(store_);
+  }
+  {
+    ScopedTimer t(timers_.comm);
+    exchange_->build_ghosts(store_, cutoff_);
+  }
+  {
+    ScopedTimer t(timers_.neighbor);
+    nlist_.build(store_, history);
+  }
+  ++n_rebuilds_;
+}
+
+// ---------------------------------------------------------------------------------------
+// One DEM step.
+void Driver::step(const Phase& phase, bool gas_on) {
+  const Vec3 g = c_.domain.gravity;
+  {
+    ScopedTimer t(timers_.integrate);
+    dem::integrate_first_half(store_, dt_, g);
+  }
+  bool need = force_rebuild_;
+  if (!need) {
+    ScopedTimer t(timers_.comm);
+    need = parallel::any(nlist_.needs_rebuild(store_), comm_);
+  }
+  force_rebuild_ = false;
+  if (need) {
+    rebuild(n_rebuilds_ % 20 == 0);
+  } else {
+    ScopedTimer t(timers_.comm);
+    exchange_->forward(store_);
+  }
+  {
+    ScopedTimer t(timers_.contact);
+    last_contact_ = dem::compute_contact_forces(store_, nlist_, model_, walls_, dt_);
+  }
+  if (gas_on) {
+    if (step_ % c_.gas->coupling_interval == 0) couple(phase);
+    fluid_force_on_ = true;
+  } else if (fluid_force_on_) {
+    for (std::size_t i = 0; i < store_.n_owned; ++i) store_.fluid_force[i] = Vec3{};
+    fluid_force_on_ = false;
+  }
+  {
+    ScopedTimer t(timers_.integrate);
+    dem::integrate_second_half(store_, dt_, g);
+  }
+  ++step_;
+  ++phase_step_;
+  ++steps_this_run_;
+  time_ = double(step_) * dt_;
+}
+
+// ---------------------------------------------------------------------------------------
+// Health: NaN/Inf, escaped particles, overlap beyond the limit; reduced so that all ranks stop
+// together with one message.
+void Driver::check_health() {
+  parallel::HealthRecord rec;
+  std::string msg;
+  std::array<bool, 3> axes{!periodic_[0], !periodic_[1], !periodic_[2]};
+  const int bad = dem::find_unhealthy(store_, c_.domain.lo, c_.domain.hi, &msg, axes);
+  if (bad >= 0) {
+    rec.bad = 1;
+    rec.particle_id = store_.id[std::size_t(bad)];
+    rec.what = msg;
+  } else if (dem::overlap_exceeded(last_contact_, overlap_limit_, &msg)) {
+    rec.bad = 1;
+    rec.particle_id = last_contact_.max_overlap_id_a;
+    rec.what = msg;
+  }
+  rec.step_time = time_;
+  const parallel::HealthRecord r = parallel::reduce_health(rec, comm_);
+  if (r.bad) {
+    throw NumericalError(fmt::format(
+        "numerical failure at step {} (t = {:.6g} s): {}. Likely remedy: a smaller time.dt (now {:g} s; "
+        "`ccdm check` prints the Rayleigh time of the smallest particle and the Hertz collision time).",
+        step_, time_, r.what, dt_));
+  }
+}
+
+// Keeps a copy of the state that just passed the health check, for the checkpoint written on
+// a numerical failure.
+void Driver::save_last_good() {
+  good_store_ = store_;
+  good_store_.clear_ghosts();
+  good_history_ = nlist_.extract_history();
+  good_step_ = step_;
+  good_phase_ = phase_;
+  good_phase_step_ = phase_step_;
+  good_rebuilds_ = n_rebuilds_;
+  save_gas_good();
+}
+
+// ---------------------------------------------------------------------------------------
+// Outputs
+
+void Driver::write_timeseries_row() {
+  ScopedTimer t(timers_.output);
+  const int ns = int(c_.species.size());
+  std::vector<double> sums;
+  sums.push_back(diagnostics::kinetic_energy(store_));
+  const auto sp = diagnostics::species_sums(store_, ns, c_.domain.gravity);
+  sums.insert(sums.end(), sp.begin(), sp.end());
+  diagnostics::LaceySampling ls{CellGrid{c_.domain.lo, c_.domain.hi, c_.output.lacey.cells},
+                                c_.output.lacey.min_particles};
+  const auto lacey = diagnostics::lacey_local_sums(store_, ls);
+  sums.insert(sums.end(), lacey.begin(), lacey.end());
+  parallel::sum_in_place(sums, comm_);
+  const double max_overlap = parallel::max(last_contact_.max_overlap_ratio, comm_);
+  const double dp = current_pressure_drop();
+  if (rank_ != 0) return;
+  io::TimeseriesRow row;
+  row.time = time_;
+  row.step = step_;
+  row.phase = phase_name();
+  row.n_particles = n_global_;
+  row.kinetic_energy = sums[0];
+  row.max_overlap_ratio = max_overlap;
+  row.pressure_drop = dp;
+  const auto stats =
+      diagnostics::finish_species_stats(std::span<const double>(sums).subspan(1, std::size_t(4 * ns)), ns);
+  row.lacey_index = diagnostics::finish_lacey(std::span<const double>(sums).subspan(std::size_t(1 + 4 * ns)), ls, ns);
+  row.mean_z = stats.mean_z;
+  row.fz_fluid_over_weight = stats.fz_fluid_over_weight;
+  timeseries_->write(row);
+}
+
+void Driver::write_profile(const Phase& phase) {
+  ScopedTimer t(timers_.output);
+  const int ns = int(c_.species.size());
+  auto ext = diagnostics::bed_extent_local(store_);
+  std::vector<double> e{ext[0], ext[1]};
+  MPI_Allreduce(MPI_IN_PLACE, e.data(), 2, MPI_DOUBLE, MPI_MIN, comm_);
+  const double z_lo = e[0], z_hi = -e[1];
+  const int layers = c_.output.profile_layers;
+  auto sums = diagnostics::profile_local_sums(store_, ns, z_lo, z_hi, layers);
+  parallel::sum_in_place(sums, comm_);
+  if (rank_ != 0) return;
+  const auto prof = diagnostics::finish_profile(sums, ns, z_lo, z_hi, layers);
+  std::vector<std::string> names;
+  for (const auto& s : c_.species) names.push_back(s.name);
+  io::write_profile_csv(out_ + "/profile_" + phase.name + ".csv", names, prof.z_edges, prof.count, prof.mass_fraction);
+}
+
+void Driver::write_snapshot() {
+  ScopedTimer t(timers_.output);
+  const auto info = io::write_particles(io::particles_file_name(out_, step_), store_, time_, step_, comm_);
+  if (rank_ == 0) particles_xdmf_->add(info);
+  if (gas_enabled_) {
+    const auto finfo = write_gas_fields();
+    if (rank_ == 0) fields_xdmf_->add(finfo);
+  }
+}
+
+void Driver::write_checkpoint(const std::string& path, bool last_good) {
+  ScopedTimer t(timers_.output);
+  io::SimState st;
+  st.case_yaml = c_.resolved_yaml;
+  st.partition_owner = exchange_->partition().owner;
+  if (last_good) {
+    st.phase_index = good_phase_;
+    st.step = good_step_;
+    st.total_time = double(good_step_) * dt_;
+    st.time_in_phase = double(good_phase_step_) * dt_;
+    st.extra["rebuilds"] = double(good_rebuilds_);
+  } else {
+    st.phase_index = phase_;
+    st.step = step_;
+    st.total_time = time_;
+    st.time_in_phase = double(phase_step_) * dt_;
+    st.extra["rebuilds"] = double(n_rebuilds_);
+  }
+  std::vector<std::int64_t> owned_cells;
+  std::vector<io::CellField> fields;
+  gas_checkpoint_fields(owned_cells, fields, st, last_good);
+  if (last_good) {
+    io::write_checkpoint(path, good_store_, good_history_, grid_, owned_cells, fields, st, comm_);
+  } else {
+    const auto history = nlist_.extract_history();
+    io::write_checkpoint(path, store_, history, grid_, owned_cells, fields, st, comm_);
+  }
+  if (rank_ == 0) io::keep_last_checkpoints(out_, 2);
+}
+
+void Driver::write_run_json(const std::string& status) {
+  ScopedTimer t(timers_.output);
+  double wall = wall_now() - wall_start_;
+  std::vector<double> tm{timers_.contact, timers_.neighbor, timers_.integrate, timers_.gas,
+                         timers_.coupling, timers_.comm,     timers_.output};
+  std::vector<double> tmax = tm;
+  MPI_Allreduce(MPI_IN_PLACE, tmax.data(), int(tmax.size()), MPI_DOUBLE, MPI_MAX, comm_);
+  if (rank_ != 0) return;
+  io::RunInfo info;
+  info.version = CCDM_VERSION;
+  info.git_revision = CCDM_GIT_REVISION;
+  info.ranks = size_;
+  info.resolved_case = c_.resolved_yaml;
+  info.status = status;
+  info.steps = step_;
+  info.simulated_time = time_;
+  info.wall_seconds = wall;
+  info.particle_steps_per_second = wall > 0 ? double(n_global_) * double(steps_this_run_) / wall : 0.0;
+  info.timers = {tmax[0], tmax[1], tmax[2], tmax[3], tmax[4], tmax[5], tmax[6]};
+  auto j = io::make_run_json(info);
+  j["n_particles"] = n_global_;
+  j["neighbor_rebuilds"] = n_rebuilds_;
+  j["command_line"] = opts_.command_line;
+  j["restarted_from"] = opts_.restart_file;
+  add_gas_run_json(j);
+  io::write_run_json(out_ + "/run.json", j);
+}
+
+// ---------------------------------------------------------------------------------------
+int Driver::run() {
+  wall_start_ = wall_now();
+  // The run folder (validation already passed: an invalid case never gets here).
+  int ok = 1;
+  std::string why;
+  if (rank_ == 0) {
+    std::error_code ec;
+    fs::create_directories(out_, ec);
+    if (ec) {
+      ok = 0;
+      why = ec.message();
+    } else {
+      const std::string probe = out_ + "/.ccdm_write_test";
+      FILE* f = std::fopen(probe.c_str(), "w");
+      if (!f) {
+        ok = 0;
+        why = "cannot write into it";
+      } else {
+        std::fclose(f);
+        fs::remove(probe, ec);
+      }
+    }
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm_);
+  if (!ok) throw Error(ExitCode::other, fmt::format("cannot use the run folder '{}': {}", out_, why));
+
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  setup();
+  const bool restart = !opts_.restart_file.empty();
+  std::vector<std::string> names;
+  for (const auto& s : c_.species) names.push_back(s.name);
+  if (rank_ == 0) {
+    timeseries_ = restart ? std::make_unique<io::TimeseriesWriter>(out_ + "/timeseries.csv", names, time_)
+                          : std::make_unique<io::TimeseriesWriter>(out_ + "/timeseries.csv", names);
+    particles_xdmf_ = std::make_unique<io::XdmfSeries>(out_ + "/particles.xdmf", io::XdmfSeries::Kind::particles);
+    fields_xdmf_ = std::make_unique<io::XdmfSeries>(out_ + "/fields.xdmf", io::XdmfSeries::Kind::fields);
+    if (restart) {
+      particles_xdmf_->rebuild_from_files(out_, time_);
+      if (gas_enabled_) fields_xdmf_->rebuild_from_files(out_, time_);
+    }
+  }
+  write_run_json("running");
+  if (!restart) {
+    write_timeseries_row();
+    if (snap_every_ > 0) write_snapshot();
+  }
+
+  Progress progress(rank_ == 0 && !opts_.quiet, double(total_steps_) * dt_);
+  try {
+    for (std::size_t p = std::size_t(phase_); p < c_.phases.size(); ++p) {
+      const Phase& ph = c_.phases[p];
+      phase_ = int(p);
+      const long long n = std::max<long long>(1, std::llround(ph.duration / dt_));
+      const bool gas_on = gas_enabled_ && ph.gas;
+      while (phase_step_ < n) {
+        // A step that ends with a checkpoint rebuilds its neighbour list, so that a restart
+        // from it continues exactly (see the comment at the top).
+        const bool last_step = phase_step_ + 1 >= n && p + 1 == c_.phases.size();
+        const bool ckpt_due = (ckpt_every_ > 0 && (step_ + 1) % ckpt_every_ == 0) || last_step || stop_pending_;
+        if (ckpt_due) force_rebuild_ = true;
+        step(ph, gas_on);
+        if (step_ % health_every_ == 0 || ckpt_due) {
+          check_health();
+          if (step_ % (10 * health_every_) == 0) save_last_good();
+        }
+        if (step_ % ts_every_ == 0) write_timeseries_row();
+        if (snap_every_ > 0 && step_ % snap_every_ == 0) write_snapshot();
+        if (ckpt_due && !last_step) {
+          const std::string path = io::checkpoint_file_name(out_, step_);
+          write_checkpoint(path, false);
+          if (stop_pending_) {
+            progress.finish();
+            const std::string msg = fmt::format(
+                "stopped by signal {} at step {} (t = {:.6g} s); checkpoint written: {}; continue with "
+                "`ccdm run CASE --out {} --restart {}`",
+                int(g_stop_signal), step_, time_, path, out_, path);
+            write_run_json("failed: " + msg);
+            throw Error(ExitCode::other, msg);
+          }
+          write_run_json("running");
+        }
+        progress.update(ph.name, time_, step_);
+        if (step_ % health_every_ == 0 && parallel::any(g_stop_signal != 0, comm_)) stop_pending_ = true;
+      }
+      write_profile(ph);
+      phase_step_ = 0;
+    }
+    phase_ = int(c_.phases.size());
+  } catch (const NumericalError& e) {
+    progress.finish();
+    std::string where = "(no healthy state was recorded yet)";
+    if (good_step_ >= 0) {
+      const std::string path = io::checkpoint_file_name(out_, good_step_);
+      write_checkpoint(path, true);
+      where = "checkpoint of the last good state (step " + std::to_string(good_step_) + "): " + path;
+    }
+    write_run_json(std::string("failed: ") + e.what());
+    throw NumericalError(std::string(e.what()) + "\n" + where);
+  }
+  progress.finish();
+  if (step_ % ts_every_ != 0) write_timeseries_row();
+  if (snap_every_ > 0 && step_ % snap_every_ != 0) write_snapshot();
+  write_checkpoint(io::checkpoint_file_name(out_, step_), false);
+  wall_seconds_ = wall_now() - wall_start_;
+  write_run_json("completed");
+  if (rank_ == 0 && !opts_.quiet) {
+    std::fprintf(stderr, "ccdm: finished %lld steps, %.6g s simulated, %.1f s wall, %.3g particle-steps/s; run folder %s\n",
+                 step_, time_, wall_seconds_,
+                 double(n_global_) * double(steps_this_run_) / std::max(wall_seconds_, 1e-9), out_.c_str());
+  }
+  return 0;
+}
+
+}  // namespace sim
+
+int run_simulation(const Case& c, const RunOptions& opts) {
+  sim::Driver d(c, opts);
+  return d.run();
 }
 
 }  // namespace ccdm

@@ -34,9 +34,10 @@ struct ParticleStore {
   std::vector<Vec3> omega;           // angular velocity, rad/s
   std::vector<Vec3> fluid_force;     // particle-fluid force held between gas steps, N
   std::vector<WallHistory> wall_history;  // optional (friction > 0): tangential wall springs
-  // --- per-step accumulators (not state) ---
-  std::vector<Vec3> f;       // total force of this step, N
-  std::vector<Vec3> torque;  // total torque of this step, N m
+  // --- per-step accumulators: state too, because velocity Verlet's next half kick uses the
+  // forces of the last step (a checkpoint must carry them for an exact restart) ---
+  std::vector<Vec3> f;       // total contact force of the last step, N
+  std::vector<Vec3> torque;  // total contact torque of the last step, N m
 
   std::size_t n_owned = 0;
   bool has_wall_history = false;  // set once at set-up; when false wall_history stays empty
@@ -57,8 +58,8 @@ struct ParticleStore {
     fn("angular_velocity", omega, field_state | field_ghost | field_forward | field_output);
     fn("fluid_force", fluid_force, field_state | field_output);
     if (has_wall_history) fn("wall_history", wall_history, field_state);
-    fn("force", f, 0u);
-    fn("torque", torque, 0u);
+    fn("force", f, field_state);
+    fn("torque", torque, field_state);
   }
 
   void resize(std::size_t n) {

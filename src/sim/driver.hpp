@@ -1,0 +1,146 @@
+// sim::Driver: the one object that owns all state of a run (particles, neighbour list,
+// partition and exchange, gas and coupling state, outputs, timers) and runs the phases.
+#pragma once
+#include <mpi.h>
+
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ccdm/case/case.hpp"
+#include "ccdm/core/cell_grid.hpp"
+#include "ccdm/dem/contact_forces.hpp"
+#include "ccdm/dem/contact_model.hpp"
+#include "ccdm/dem/neighbor_list.hpp"
+#include "ccdm/dem/walls.hpp"
+#include "ccdm/coupling/coupling.hpp"
+#include "ccdm/gas/gas_solver.hpp"
+#include "ccdm/io/checkpoint.hpp"
+#include "ccdm/io/run_files.hpp"
+#include "ccdm/parallel/cell_halo.hpp"
+#include "ccdm/io/xdmf.hpp"
+#include "ccdm/particles/particle_store.hpp"
+#include "ccdm/sim/simulation.hpp"
+#include "timers.hpp"
+
+namespace ccdm::parallel {
+class ParticleExchange;
+}
+
+namespace ccdm::sim {
+
+class Driver {
+ public:
+  Driver(const Case& c, const RunOptions& opts);
+  ~Driver();
+  Driver(const Driver&) = delete;
+  Driver& operator=(const Driver&) = delete;
+
+  int run();
+
+ private:
+  void setup();
+  void insert_particles();
+  void rebuild(bool sort);
+  void step(const Phase& phase, bool gas_on);
+  void couple(const Phase& phase);
+  void check_health();
+  void write_timeseries_row();
+  void write_profile(const Phase& phase);
+  void write_snapshot();
+  void write_checkpoint(const std::string& path, bool last_good);
+  void save_last_good();
+  void write_run_json(const std::string& status);
+  void restore(const std::string& path, bool continue_phases);
+  std::string phase_name() const;
+
+  Case c_;
+  RunOptions opts_;
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+
+  // particles
+  ParticleStore store_;
+  dem::ContactModel model_;
+  dem::Walls walls_;
+  dem::NeighborList nlist_;
+  dem::ContactStats last_contact_;
+  double d_max_ = 0, skin_ = 0, cutoff_ = 0;
+  std::array<bool, 3> periodic_{};
+  std::int64_t n_global_ = 0;
+  long long n_rebuilds_ = 0;
+  bool fluid_force_on_ = false;
+
+  // partition
+  CellGrid grid_;
+  std::unique_ptr<parallel::ParticleExchange> exchange_;
+
+  // gas and coupling (src/sim/gas_part.cpp); none of it is built without a gas block
+  bool gas_enabled_ = false;
+  std::unique_ptr<parallel::CellHalo> halo_;
+  std::unique_ptr<gas::GasSolver> gas_;
+  std::unique_ptr<coupling::Coupling> coupling_;
+  coupling::CellMap map_;
+  std::vector<int> local_of_global_;
+  coupling::CellMoments moments_;
+  coupling::CellFields fields_;
+  coupling::CellForces forces_;
+  std::vector<double> eps_prev_, dmean_prev_;  // previous coupling field (local cells)
+  bool have_prev_ = false;
+  std::vector<io::GasFieldValues> restored_gas_;
+  std::map<std::string, double> restored_scalars_;
+  gas::GasState good_gas_;
+  std::vector<double> good_eps_prev_, good_dmean_prev_;
+  bool good_have_prev_ = false;
+  gas::GasStepStats last_gas_;
+  long long gas_steps_ = 0, ksp_iterations_ = 0;
+  double max_rel_mass_residual_ = 0;
+  std::size_t clipped_cells_ = 0;
+  coupling::ForceReport last_report_;
+  bool petsc_started_ = false;
+
+  void setup_gas();
+  void update_cell_fields(bool with_prev);
+  double current_pressure_drop();
+  io::SnapshotInfo write_gas_fields();
+  void gas_checkpoint_fields(std::vector<std::int64_t>& owned_cells, std::vector<io::CellField>& fields,
+                             io::SimState& st, bool last_good);
+  void save_gas_good();
+  void add_gas_run_json(nlohmann::json& j);
+  std::vector<std::vector<double>> ckpt_buffers_;  // storage behind the CellFields of a checkpoint
+
+  // time
+  double dt_ = 0;
+  long long step_ = 0;
+  double time_ = 0;
+  int phase_ = 0;
+  long long total_steps_ = 0;
+  long long ts_every_ = 1, snap_every_ = 0, ckpt_every_ = 0;
+  long long health_every_ = 10;
+  double overlap_limit_ = 0.1;
+
+  // outputs
+  std::string out_;
+  std::unique_ptr<io::TimeseriesWriter> timeseries_;
+  std::unique_ptr<io::XdmfSeries> particles_xdmf_, fields_xdmf_;
+  long long phase_step_ = 0;       // steps done in the current phase
+  bool force_rebuild_ = false;     // rebuild in the next step (it ends with a checkpoint)
+  bool stop_pending_ = false;      // SIGTERM/SIGINT seen: checkpoint after the next step and stop
+  std::vector<ContactHistoryEntry> pending_history_;  // history restored from a checkpoint
+  bool have_pending_history_ = false;
+  // last good state (for the checkpoint written on a numerical failure)
+  ParticleStore good_store_;
+  std::vector<ContactHistoryEntry> good_history_;
+  long long good_step_ = -1, good_phase_step_ = 0, good_rebuilds_ = 0;
+  int good_phase_ = 0;
+
+  // bookkeeping
+  Timers timers_;
+  double wall_start_ = 0;
+  double wall_seconds_ = 0;
+  long long steps_this_run_ = 0;
+};
+
+}  // namespace ccdm::sim
