@@ -7,10 +7,38 @@
 
 namespace ccdm::io::detail {
 
-void h5_fail(const std::string& what) { throw Error(ExitCode::other, "HDF5 error: " + what); }
+namespace {
+// Collect the HDF5 error stack (innermost last) into one line, then clear it.
+herr_t walk_error(unsigned n, const H5E_error2_t* e, void* data) {
+  auto& s = *static_cast<std::string*>(data);
+  if (n < 3 && e->desc && *e->desc) {  // the few innermost entries carry the cause
+    if (!s.empty()) s += "; ";
+    s += e->desc;
+  }
+  return 0;
+}
+}  // namespace
+
+void h5_fail(const std::string& what) {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_error, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  throw Error(ExitCode::other, "HDF5 error: " + what + (detail.empty() ? "" : " (" + detail + ")"));
+}
+
+void quiet_hdf5_errors() {
+  // The library reports every failure as a ccdm::Error carrying the HDF5 error stack, so the
+  // automatic stack dump to stderr is switched off (once).
+  static const bool done = [] {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)done;
+}
 
 namespace {
 H5 fapl_mpio(MPI_Comm comm) {
+  quiet_hdf5_errors();
   H5 fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "H5Pcreate(file access)");
   h5_check_err(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "H5Pset_fapl_mpio");
   h5_check_err(H5Pset_all_coll_metadata_ops(fapl, true), "H5Pset_all_coll_metadata_ops");
@@ -29,6 +57,7 @@ H5 open_file(const std::string& path, MPI_Comm comm) {
   return H5(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), H5Fclose, ("cannot open " + path).c_str());
 }
 H5 open_file_serial(const std::string& path) {
+  quiet_hdf5_errors();
   return H5(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, ("cannot open " + path).c_str());
 }
 H5 collective_dxpl() {

@@ -19,7 +19,10 @@
 
 namespace ccdm::io::detail {
 
+// Throw ccdm::Error (exit 1) with `what` and the HDF5 error stack.
 [[noreturn]] void h5_fail(const std::string& what);
+// Switch off HDF5's automatic error printing (called before the first file operation).
+void quiet_hdf5_errors();
 inline hid_t h5_check(hid_t id, const char* what) {
   if (id < 0) h5_fail(what);
   return id;

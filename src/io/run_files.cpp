@@ -17,6 +17,14 @@ namespace {
 // Shortest exact form; NaN/Inf as an empty cell.
 std::string cell(double v) { return std::isfinite(v) ? fmt::format("{}", v) : std::string(); }
 
+// A CSV field: quoted when it holds a comma, quote or newline (RFC 4180).
+std::string csv_text(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
@@ -74,7 +82,7 @@ std::string TimeseriesWriter::header() const {
 void TimeseriesWriter::write(const TimeseriesRow& r) {
   CCDM_CHECK(r.mean_z.size() == species_.size() && r.fz_fluid_over_weight.size() == species_.size(),
              "timeseries row: one value per species expected");
-  std::string line = fmt::format("{},{},{},{},{},{},{},{}", cell(r.time), r.step, r.phase, r.n_particles,
+  std::string line = fmt::format("{},{},{},{},{},{},{},{}", cell(r.time), r.step, csv_text(r.phase), r.n_particles,
                                  cell(r.kinetic_energy), cell(r.max_overlap_ratio), cell(r.pressure_drop),
                                  cell(r.lacey_index));
   for (std::size_t s = 0; s < species_.size(); ++s)

@@ -194,7 +194,12 @@ TEST(IoCheckpoint, CrashSafetyAndKeepLast) {
   if (rank == 0) std::ofstream(io::checkpoint_file_name(dir, 100) + ".tmp") << "stale";
   MPI_Barrier(comm);
   write_test_checkpoint(io::checkpoint_file_name(dir, 100), comm, 40);
-  EXPECT_THROW(write_test_checkpoint(dir + "/no/such/dir/checkpoint_000300.h5", comm, 40), Error);
+  try {
+    write_test_checkpoint(dir + "/no/such/dir/checkpoint_000300.h5", comm, 40);
+    ADD_FAILURE() << "no error for a missing directory";
+  } catch (const Error& e) {  // the message names the file
+    EXPECT_NE(std::string(e.what()).find("no/such/dir/checkpoint_000300.h5.tmp"), std::string::npos) << e.what();
+  }
   {
     auto owner = [size](const Vec3& x) { return owner_x(x, size); };
     ParticleStore p;
