@@ -55,8 +55,10 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     ContactState cs;
     cs.n = (x[b] - x[a]) * inv_dist;
     cs.dn = rs - dist;
-    cs.r_star = r[a] * r[b] / rs;
-    cs.m_star = 1.0 / (im[a] + im[b]);
+    const double ims = im[a] + im[b];
+    const double inv = 1.0 / (rs * ims);  // one division for R* = ra rb / rs and m* = 1 / ims
+    cs.r_star = r[a] * r[b] * ims * inv;
+    cs.m_star = rs * inv;
     cs.v_rel = v[a] - v[b] + cross(r[a] * w[a] + r[b] * w[b], cs.n);
     if constexpr (Rolling) cs.omega_rel = w[a] - w[b];
     Vec3 dummy;
