@@ -195,3 +195,55 @@ TEST(DiagnosticsProfile, EmptyLayerIsNaN) {
   EXPECT_TRUE(std::isnan(pr.mass_fraction[1]));
   EXPECT_EQ(pr.count[2], 1);
 }
+
+// The local-sums design: particles split over three "ranks" give, after summing the arrays,
+// exactly (to rounding) the statistics of the whole set on one rank.
+TEST(DiagnosticsSums, SplitOverRanksEqualsSerial) {
+  LaceySampling s{CellGrid{{0, 0, 0}, {0.065, 0.008, 0.26}, {10, 1, 20}}, 5};
+  ParticleStore all, part[3];
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 3000; ++i) {
+    const int sp = u(rng) < 0.8 ? 0 : 1;
+    const Vec3 x{u(rng) * 0.065, u(rng) * 0.008, u(rng) * u(rng) * 0.26};
+    const Vec3 v{u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5}, ff{0, 0, 1e-5 * u(rng)};
+    add(all, sp, sp ? 2e-3 : 1e-3, x, v, v, ff);
+    add(part[i % 3], sp, sp ? 2e-3 : 1e-3, x, v, v, ff);
+  }
+  auto sum3 = [&](auto fn) {
+    auto a = fn(part[0]);
+    for (int r = 1; r < 3; ++r) {
+      const auto b = fn(part[r]);
+      for (std::size_t i = 0; i < a.size(); ++i) a[i] += b[i];
+    }
+    return a;
+  };
+  const double m_all = finish_lacey(lacey_local_sums(all, s), s, 2);
+  const double m_split = finish_lacey(sum3([&](const ParticleStore& p) { return lacey_local_sums(p, s); }), s, 2);
+  EXPECT_TRUE(std::isfinite(m_all));
+  EXPECT_NEAR(m_split, m_all, 1e-12);
+  const auto st_all = finish_species_stats(species_sums(all, 2, {0, 0, -9.81}), 2);
+  const auto st_split =
+      finish_species_stats(sum3([&](const ParticleStore& p) { return species_sums(p, 2, {0, 0, -9.81}); }), 2);
+  for (int sp = 0; sp < 2; ++sp) {
+    EXPECT_EQ(st_split.count[std::size_t(sp)], st_all.count[std::size_t(sp)]);
+    EXPECT_NEAR(st_split.mean_z[std::size_t(sp)], st_all.mean_z[std::size_t(sp)], 1e-14);
+    EXPECT_NEAR(st_split.fz_fluid_over_weight[std::size_t(sp)], st_all.fz_fluid_over_weight[std::size_t(sp)], 1e-12);
+  }
+  double e_split = 0;
+  for (const auto& p : part) e_split += kinetic_energy(p);
+  EXPECT_NEAR(e_split, kinetic_energy(all), 1e-14 * kinetic_energy(all));
+  // profile: extent by min, sums by addition
+  std::array<double, 2> ext{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (const auto& p : part) {
+    const auto e = bed_extent_local(p);
+    ext = {std::min(ext[0], e[0]), std::min(ext[1], e[1])};
+  }
+  const auto ea = bed_extent_local(all);
+  EXPECT_EQ(ext, ea);
+  const auto pa = finish_profile(profile_local_sums(all, 2, ea[0], -ea[1], 10), 2, ea[0], -ea[1], 10);
+  const auto ps = finish_profile(
+      sum3([&](const ParticleStore& p) { return profile_local_sums(p, 2, ext[0], -ext[1], 10); }), 2, ext[0], -ext[1], 10);
+  EXPECT_EQ(ps.count, pa.count);
+  for (std::size_t i = 0; i < pa.mass_fraction.size(); ++i) EXPECT_NEAR(ps.mass_fraction[i], pa.mass_fraction[i], 1e-14);
+}
