@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 #include <vector>
@@ -137,12 +138,26 @@ int dispatch(int argc, char** argv) {
   return cmd_run(o);
 }
 
+// True when a process launcher (mpirun/mpiexec, srun, hydra) started this process.
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE", "SLURM_PROCID", "MPI_LOCALRANKID"})
+    if (std::getenv(v) != nullptr) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  // `check`, `version` and command-line errors need no communicator when the process was not
+  // started by a launcher: skip MPI_Init then (an Open MPI singleton init costs ~1 s). `run`
+  // and anything under mpirun initialise MPI, and every rank then validates identically.
+  const bool is_run = argc > 1 && std::string(argv[1]) == "run";
+  const bool use_mpi = is_run || launched_by_mpi();
+  if (use_mpi) {
+    MPI_Init(&argc, &argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  }
   int code = 0;
   try {
     code = dispatch(argc, argv);
@@ -154,6 +169,6 @@ int main(int argc, char** argv) {
     print_error(e.what());
     code = static_cast<int>(ccdm::ExitCode::other);
   }
-  MPI_Finalize();
+  if (use_mpi) MPI_Finalize();
   return code;
 }

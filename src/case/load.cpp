@@ -298,7 +298,15 @@ void read_insertion_rest(const Reader& r, const MapView& root, Case& c, const st
                          "region or reduce the counts",
                          fraction, solid, ext.x * ext.y * ext.z, kMaxRandomFill));
   } else if (ins.method == InsertionMethod::file) {
-    const auto particles = read_packing_csv(ins.file, c);
+    std::vector<PackedParticle> particles;
+    try {
+      particles = read_packing_csv(ins.file, c);
+    } catch (const InputError& e) {
+      // Name the case key too: "case.yaml:L:C: insertion.file: packing.csv:LINE: ..."
+      const YAML::Node in_node = root.get("insertion");
+      const YAML::Node& cin = in_node;
+      r.fail(cin["file"], "insertion.file", e.what());
+    }
     std::vector<std::int64_t> counts(c.species.size(), 0);
     for (const auto& p : particles) ++counts[static_cast<std::size_t>(p.species)];
     const YAML::Node sp = root.get("species");

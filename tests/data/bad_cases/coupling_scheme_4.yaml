@@ -1,0 +1,14 @@
+# Malformed case for the case-layer error table (tests/unit/test_case_bad_inputs.cpp).
+name: bad
+domain:
+  lo: [0.0, 0.0, 0.0]
+  hi: [0.01, 0.01, 0.02]
+materials:
+  glass: {density: 2500, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
+species:
+  - {name: beads, diameter: 0.001, count: 100, material: glass}
+phases:
+  - {name: fluidize, duration: 0.01, inlet_velocity: 1.0}
+gas:
+  cells: [5, 1, 10]
+  coupling_scheme: 4
