@@ -68,6 +68,7 @@ struct GasSolver::Impl {
   std::vector<double> pack;
   detail::PressureRows rows;
   std::vector<double> prev_vals;
+  double rhs_norm = 0;    // 2-norm of the pressure right-hand side
   double gross_norm = 0;  // 2-norm over cells of the gross (absolute) volume flux per cell
   std::unique_ptr<detail::PressureSolver> psolver;
   // outputs
@@ -120,7 +121,7 @@ struct GasSolver::Impl {
   bool build_rows(double dt, double uin_new);
   void correct(double dt, double uin_new);
   void outputs(double uin_new);
-  void update_flux();
+  void update_flux(bool exchange);
   [[noreturn]] void fail_cell(std::int64_t g, const std::string& what) const;
   std::int64_t first_bad_global(bool local_bad, std::int64_t g) const;
 };
@@ -543,9 +544,12 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     rhs[std::size_t(c)] = b;
     gross2 += gross * gross;
   }
-  double loc[2] = {prev_vals != rows.val ? 1.0 : 0.0, gross2}, glob[2];
-  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, comm);
+  double b2 = 0;
+  for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
+  double loc[3] = {prev_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
+  MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
   gross_norm = std::sqrt(glob[1]);
+  rhs_norm = std::sqrt(glob[2]);
   const int any = glob[0] > 0 ? 1 : 0;
   if (any) prev_vals = rows.val;
   return any != 0;
@@ -564,8 +568,20 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
       const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
       uf[std::size_t(c)][a] = ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
     }
-  halo.update_ghosts(&uf.data()->x, 3);
-  update_flux();
+  update_flux(false);
+  constexpr int k = 6;  // u and flux in one exchange
+  pack.resize(std::size_t(nl) * k);
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      pack[std::size_t(c) * k + std::size_t(a)] = uf[std::size_t(c)][a];
+      pack[std::size_t(c) * k + 3 + std::size_t(a)] = flux[std::size_t(c)][a];
+    }
+  halo.update_ghosts(pack.data(), k);
+  for (int c = no; c < nl; ++c)
+    for (int a = 0; a < 3; ++a) {
+      uf[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
+      flux[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
+    }
   // Discrete continuity residual of every owned cell with the new velocities.
   for (int c = 0; c < no; ++c) {
     double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
@@ -584,7 +600,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
 
 // Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps), and
 // their ghost copies: the mass fluxes of the next step's convection.
-void GasSolver::Impl::update_flux() {
+void GasSolver::Impl::update_flux(bool exchange) {
   for (int c = 0; c < no; ++c)
     for (int a = 0; a < 3; ++a) {
       const int N = nbr(2 * a + 1, c);
@@ -593,7 +609,7 @@ void GasSolver::Impl::update_flux() {
                                           area[std::size_t(a)]
                                     : 0.0;
     }
-  halo.update_ghosts(&flux.data()->x, 3);
+  if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
 void GasSolver::Impl::outputs(double uin_new) {
@@ -624,8 +640,19 @@ void GasSolver::Impl::outputs(double uin_new) {
     ucell[std::size_t(c)] = u;
     gradp[std::size_t(c)] = g - G;
   }
-  halo.update_ghosts(ucell);
-  halo.update_ghosts(gradp);
+  constexpr int k = 6;
+  pack.resize(std::size_t(nl) * k);
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      pack[std::size_t(c) * k + std::size_t(a)] = ucell[std::size_t(c)][a];
+      pack[std::size_t(c) * k + 3 + std::size_t(a)] = gradp[std::size_t(c)][a];
+    }
+  halo.update_ghosts(pack.data(), k);
+  for (int c = no; c < nl; ++c)
+    for (int a = 0; a < 3; ++a) {
+      ucell[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
+      gradp[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -684,7 +711,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   if (st.matrix_rebuilt) m.psolver->set_matrix(m.rows);
   std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
   // Mass-balance tolerance relative to the throughput: ||r|| <= rtol max(||b||, ||gross flux||).
-  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm);
+  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
+                                    m.prm.periodic[2] ? -1.0 : m.rhs_norm);
   st.ksp_iterations = res.iterations;
   st.ksp_reason = res.reason;
   st.residual_norm = res.residual_norm;
@@ -706,29 +734,26 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   }
   std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
   m.correct(dt, uin_new);
-  // NaN guard on the new state.
-  {
-    std::int64_t bad = -1;
-    for (int c = 0; c < m.no && bad < 0; ++c) {
-      const Vec3& u = m.uf[std::size_t(c)];
-      if (!std::isfinite(m.p[std::size_t(c)]) || !std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z))
-        bad = m.halo.global_of_local(c);
-    }
-    const std::int64_t g = m.first_bad_global(bad >= 0, bad);
-    if (g >= 0) m.fail_cell(g, "non-finite gas velocity or pressure");
-  }
-  m.time = t_new;
-  m.u_in = uin_new;
-  m.outputs(uin_new);
-  // Mass-balance diagnostics.
-  double loc[2] = {0, 0};
+  // NaN guard on the new state and the mass-balance diagnostics, in one reduction; the first
+  // bad cell is carried as -(global index) under MPI_MAX.
+  double loc[3] = {0, 0, -std::numeric_limits<double>::infinity()};
   for (int c = 0; c < m.no; ++c) {
+    const Vec3& u = m.uf[std::size_t(c)];
+    if (loc[2] == -std::numeric_limits<double>::infinity() &&
+        (!std::isfinite(m.p[std::size_t(c)]) || !std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z) ||
+         !std::isfinite(m.mass_res[std::size_t(c)])))
+      loc[2] = -double(m.halo.global_of_local(c));
     loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
     for (int a = 0; a < 3; ++a)
       loc[1] = std::max(loc[1], std::abs(m.uf[std::size_t(c)][a]) * m.area[std::size_t(a)]);
   }
-  double glob[2];
-  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_MAX, m.comm);
+  double glob[3];
+  MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_MAX, m.comm);
+  if (glob[2] > -std::numeric_limits<double>::infinity())
+    m.fail_cell(std::int64_t(-glob[2]), "non-finite gas velocity or pressure");
+  m.time = t_new;
+  m.u_in = uin_new;
+  m.outputs(uin_new);
   st.max_mass_residual = glob[0];
   const double ref = std::max(std::abs(uin_new) * m.area[2], glob[1]);
   st.relative_mass_residual = ref > 0 ? glob[0] / ref : glob[0];

@@ -180,7 +180,7 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
 }
 
-PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol) {
+PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol, double rhs_norm) {
   auto& m = *impl_;
   if (atol >= 0) CCDM_PETSC(KSPSetTolerances(m.ksp, m.rtol, PetscReal(std::max(atol, m.atol)), m.dtol, PETSC_DEFAULT));
   CCDM_CHECK(m.have_matrix, "pressure solve before the matrix was set");
@@ -226,12 +226,9 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   m.last_iterations = res.iterations;
   if (m.base_iterations < 0) m.base_iterations = res.iterations;
   res.reason = int(reason);
-  // True residual r = b - A x.
-  CCDM_PETSC(MatMult(m.A, m.x, m.r));
-  CCDM_PETSC(VecAYPX(m.r, -1.0, m.b));
-  PetscReal rn = 0, bn = 0;
-  CCDM_PETSC(VecNorm(m.r, NORM_2, &rn));
-  CCDM_PETSC(VecNorm(m.b, NORM_2, &bn));
+  PetscReal rn = 0, bn = PetscReal(rhs_norm);
+  CCDM_PETSC(KSPGetResidualNorm(m.ksp, &rn));
+  if (rhs_norm < 0) CCDM_PETSC(VecNorm(m.b, NORM_2, &bn));
   res.residual_norm = double(rn);
   res.rhs_norm = double(bn);
   {
@@ -241,6 +238,11 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
     res.tolerance = std::max(double(rt) * double(bn), double(at));
   }
   if (reason < 0 || !std::isfinite(rn)) {
+    // true residual r = b - A x, and its largest entry
+    CCDM_PETSC(MatMult(m.A, m.x, m.r));
+    CCDM_PETSC(VecAYPX(m.r, -1.0, m.b));
+    CCDM_PETSC(VecNorm(m.r, NORM_2, &rn));
+    res.residual_norm = double(rn);
     PetscInt loc = -1;
     PetscReal mx = 0;
     CCDM_PETSC(VecAbs(m.r));

@@ -51,7 +51,9 @@ class PressureSolver {
   void set_matrix(const PressureRows& rows);
   // Solve A x = b over the owned cells; x holds the initial guess (warm start) on entry.
   // Converged when ||b - A x|| <= max(rtol ||b||, atol); atol < 0 keeps the configured one.
-  PressureSolveResult solve(const double* b, double* x, double atol = -1);
+  // rhs_norm: ||b|| if the caller knows it (saves a reduction), else < 0. The reported residual
+  // is the KSP's own (true for CG); the true residual is computed only on failure.
+  PressureSolveResult solve(const double* b, double* x, double atol = -1, double rhs_norm = -1);
 
  private:
   struct Impl;

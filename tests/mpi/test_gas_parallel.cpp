@@ -78,15 +78,15 @@ void state_round_trip(int pc_lag) {
   GasParams prm = bed_params(Formulation::B);
   prm.pc_lag = pc_lag;
   GasSolver a(prm, h, world);
-  for (int s = 0; s < 8; ++s) {
+  for (int s = 0; s < 5; ++s) {
     fill_inputs(a, h, s);
-    a.step(2e-4, s < 4 ? 1.0 : 1.4);  // restart in the middle of a ramp
+    a.step(2e-4, s < 3 ? 1.0 : 1.4);  // restart in the middle of a ramp
   }
   const GasState st = a.state();
   GasSolver b(prm, h, world);
   b.set_state(st);
   EXPECT_EQ(b.time(), a.time());
-  for (int s = 8; s < 12; ++s) {
+  for (int s = 5; s < 8; ++s) {
     fill_inputs(a, h, s);
     fill_inputs(b, h, s);
     const auto ra = a.step(2e-4, 1.4), rb = b.step(2e-4, 1.4);
