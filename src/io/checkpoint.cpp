@@ -355,8 +355,17 @@ CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const
     H5 gg = open_group(file, "gas");
     const auto cells = read_attr_ints(gg, "cells");
     const std::int64_t n_cells = cells.at(0) * cells.at(1) * cells.at(2);
+    info.gas_cells = {int(cells[0]), int(cells[1]), int(cells[2])};
     const std::int64_t lo = block_lo(n_cells, size, rank), hi = block_lo(n_cells, size, rank + 1);
-    for (const auto& name : child_names(gg)) {
+    const std::vector<std::string> names = child_names(gg);
+    int bad = 0, any_bad = 0;
+    for (const std::int64_t c : owned_cells) bad |= c < 0 || c >= n_cells;
+    MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, comm);
+    if (any_bad && !names.empty())
+      throw Error(ExitCode::other, fmt::format("{}: its gas grid has {} x {} x {} cells, fewer than this run's; a "
+                                               "restart needs the same gas.cells",
+                                               path, cells[0], cells[1], cells[2]));
+    for (const auto& name : names) {
       const auto shape = shape_of(gg, name);
       CCDM_CHECK(!shape.empty() && std::int64_t(shape[0]) == n_cells, "checkpoint gas field " + name + ": bad shape");
       const int comps = shape.size() == 2 ? int(shape[1]) : 1;

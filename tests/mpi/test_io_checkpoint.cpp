@@ -39,6 +39,7 @@ TEST(IoCheckpoint, SameRankCountIsBitIdentical) {
   EXPECT_TRUE(info.same_layout);
   EXPECT_EQ(info.ranks_written, size);
   EXPECT_EQ(info.n_particles, n_global);
+  EXPECT_EQ(info.gas_cells, grid.n);
   // every state field, byte for byte, in the same order
   ASSERT_EQ(p.n_owned, orig.n_owned);
   ASSERT_EQ(p.size(), orig.n_owned);

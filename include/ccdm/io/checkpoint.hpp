@@ -11,6 +11,7 @@
 #pragma once
 #include <mpi.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -68,6 +69,8 @@ struct CheckpointReadInfo {
   bool same_layout = false;  // each rank read back exactly its own block (bit-identical restart)
   std::int64_t n_particles = 0;
   std::int64_t n_history = 0;  // entries in the file (before dedupe)
+  std::array<int, 3> gas_cells{0, 0, 0};  // the grid the gas fields were written on (nx, ny, nz):
+                                          // compare with this run's grid before using them
 };
 
 // Collective. `store` must be set up as for the run (has_wall_history decides whether the
