@@ -437,14 +437,18 @@ void read_output(const Reader& r, const MapView& root, Case& c) {
 }  // namespace
 
 Case load_case(const std::string& path, const std::vector<std::string>& sets) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the case file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return load_case_text(ss.str(), path, sets);
+}
+
+Case load_case_text(const std::string& text, const std::string& path, const std::vector<std::string>& sets) {
   YAML::Node root;
   {
-    std::ifstream in(path);
-    if (!in) throw InputError(path + ": cannot open the case file");
-    std::stringstream ss;
-    ss << in.rdbuf();
     try {
-      root = YAML::Load(ss.str());
+      root = YAML::Load(text);
     } catch (const YAML::ParserException& e) {
       throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}; expected a YAML map of case keys (SPEC.md)",
                                    path, e.mark.line + 1, e.mark.column + 1, e.msg));

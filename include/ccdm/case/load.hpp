@@ -18,6 +18,9 @@ namespace ccdm::input {
 // Deterministic: every rank of an MPI run gets the identical Case (or the identical error).
 Case load_case(const std::string& path, const std::vector<std::string>& sets = {});
 
+// The same from YAML text; `path` names the text in messages and anchors relative file names.
+Case load_case_text(const std::string& text, const std::string& path, const std::vector<std::string>& sets = {});
+
 // Physics warnings about a valid case (empty when nothing is suspicious):
 //  - time.dt above 0.2 of the Rayleigh time of the smallest particle (PHYSICS.md 1.4),
 //  - time.dt above 1/10 of the Hertz collision time of the smallest pair at 1 m/s,
