@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@ namespace {
 
 struct Result {
   double ms_per_step = 0;
+  double cpu_ms_per_step = 0;  // process CPU time (less sensitive to a shared machine)
   double mean_its = 0;
   int max_its = 0;
   double max_rel_mass = 0;
@@ -71,11 +73,14 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
     }
     MPI_Barrier(comm);
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     const auto st = g.step(dt, U);
+    const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     MPI_Barrier(comm);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (s >= warm) {
       t_total += el;
+      r.cpu_ms_per_step += 1e3 * cpu;
       ++timed;
       r.mean_its += st.ksp_iterations;
       r.max_its = std::max(r.max_its, st.ksp_iterations);
@@ -84,6 +89,7 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
   }
   r.ms_per_step = 1e3 * t_total / std::max(timed, 1);
   r.mean_its /= std::max(timed, 1);
+  r.cpu_ms_per_step /= std::max(timed, 1);
   r.dp = g.pressure_drop();
   return r;
 }
@@ -112,10 +118,10 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line, "# bench_gas: ranks %d; PETSc options:", size);
     report += line;
     for (auto& a : petsc_args) report += " " + a;
-    report += "\n# grid            cells     dt[s]   steps  ms/step  KSP-its(mean)  KSP-its(max)  max-rel-mass-res  dp[Pa]\n";
+    report += "\n# grid            cells     dt[s]   steps  wall-ms/step  cpu-ms/step  KSP-its(mean)  KSP-its(max)  max-rel-mass-res  dp[Pa]\n";
     auto emit = [&](const char* name, long cells, double dt, int nsteps, const Result& r) {
-      std::snprintf(line, sizeof line, "%-14s %9ld  %8.1e  %5d  %7.3f  %13.2f  %12d  %16.2e  %8.2f\n", name, cells, dt,
-                    nsteps, r.ms_per_step, r.mean_its, r.max_its, r.max_rel_mass, r.dp);
+      std::snprintf(line, sizeof line, "%-14s %9ld  %8.1e  %5d  %12.3f  %11.3f  %13.2f  %12d  %16.2e  %8.2f\n", name,
+                    cells, dt, nsteps, r.ms_per_step, r.cpu_ms_per_step, r.mean_its, r.max_its, r.max_rel_mass, r.dp);
       report += line;
       if (rank == 0) std::fputs(line, stdout), std::fflush(stdout);
     };

@@ -22,7 +22,9 @@ void petsc_check(PetscErrorCode ierr, const char* what) {
   }
 }
 #define CCDM_PETSC(call) petsc_check((call), #call)
-constexpr std::int64_t kSmallDirect = 20000;  // cells: direct factor below this on one rank
+// cells: direct factor at or below this on one rank (quasi-2D grids: little fill-in), or below
+// kSmallDirect3d for fully 3D grids
+constexpr std::int64_t kSmallDirect = 20000, kSmallDirect3d = 3000;
 }  // namespace
 
 struct PressureSolver::Impl {
@@ -79,12 +81,14 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   PC pc = nullptr;
   CCDM_PETSC(KSPGetPC(m.ksp, &pc));
   // Default preconditioner: algebraic multigrid (GAMG, scalable: bounded iterations on large
-  // grids); on one rank with a small grid a sparse Cholesky factor, which, lagged over several
+  // grids); on one rank with a small (quasi-2D) grid a sparse Cholesky factor, which, lagged over several
   // matrix updates, leaves CG 2-3 iterations and is several times cheaper per step there.
   // -pc_type (or any other option) overrides.
   if (!cfg.symmetric) {
     CCDM_PETSC(PCSetType(pc, halo.size() == 1 ? PCILU : PCBJACOBI));
-  } else if (halo.size() == 1 && halo.n_global() <= kSmallDirect && !cfg.singular) {
+  } else if (halo.size() == 1 && !cfg.singular &&
+             (halo.n_global() <= kSmallDirect3d ||
+              (halo.n_global() <= kSmallDirect && std::min({halo.grid().n[0], halo.grid().n[1], halo.grid().n[2]}) == 1))) {
     CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));

@@ -12,36 +12,42 @@ namespace {
 const auto* const petsc_env = ::testing::AddGlobalTestEnvironment(new PetscEnvironment);
 
 const CellGrid kBed = make_grid({0, 0, 0}, {0.065, 0.0081, 0.13}, {20, 1, 40});
+const CellGrid kBed3d = make_grid({0, 0, 0}, {0.026, 0.013, 0.13}, {8, 4, 40});
 
 // A bed-like problem: a packed region with a moving bump, drag, particle velocity, a source.
 void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step) {
+  const CellGrid& grid = halo.grid();
   for (int c = 0; c < halo.n_owned(); ++c) {
-    const auto ijk = kBed.ijk(halo.global_of_local(c));
-    const double z = (ijk[2] + 0.5) * 0.13 / 40, x = (ijk[0] + 0.5) * 0.065 / 20;
+    const auto ijk = grid.ijk(halo.global_of_local(c));
+    const Vec3 ctr = grid.centre(ijk[0], ijk[1], ijk[2]);
+    const double z = ctr.z, x = ctr.x + 0.3 * ctr.y;
     double eps = z < 0.04 ? 0.42 + 0.1 * std::sin(60 * x + 30 * z + 0.05 * step) : 1.0;
     eps = std::min(eps, 1.0);
     g.voidage()[std::size_t(c)] = eps;
     g.beta()[std::size_t(c)] = eps < 1 ? 3000.0 * (1 - eps) / (eps * eps) : 0.0;
-    g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0, 0.05 * std::cos(80 * x)};
+    g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0.01 * std::cos(90 * z), 0.05 * std::cos(80 * x)};
     g.source()[std::size_t(c)] = {0.5 * std::sin(50 * z), 0, 0};
   }
 }
 
-GasParams bed_params(Formulation f) {
+GasParams bed_params(Formulation f, const CellGrid& grid = kBed) {
   GasParams prm;
-  prm.grid = kBed;
+  prm.grid = grid;
   prm.formulation = f;
   prm.rtol = 1e-12;
   prm.inlet_ramp_time = 2e-3;
   return prm;
 }
 
-void compare_with_serial(Formulation f, bool irregular) {
+void compare_with_serial(Formulation f, bool irregular, const CellGrid& grid = kBed,
+                         GasWalls walls = GasWalls::no_slip) {
   MPI_Comm world = MPI_COMM_WORLD;
-  const Partition pw = irregular ? irregular_partition(kBed, world) : slab_partition(kBed, world);
-  const Partition ps = slab_partition(kBed, MPI_COMM_SELF);
+  const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
+  const Partition ps = slab_partition(grid, MPI_COMM_SELF);
   parallel::CellHalo hw(pw, 1, world), hs(ps, 1, MPI_COMM_SELF);
-  GasSolver gw(bed_params(f), hw, world), gs(bed_params(f), hs, MPI_COMM_SELF);
+  GasParams prm = bed_params(f, grid);
+  prm.walls = walls;
+  GasSolver gw(prm, hw, world), gs(prm, hs, MPI_COMM_SELF);
   for (int s = 0; s < 25; ++s) {
     fill_inputs(gw, hw, s);
     fill_inputs(gs, hs, s);
@@ -69,6 +75,35 @@ void compare_with_serial(Formulation f, bool irregular) {
 
 TEST(GasParallel, SameAnswerAsSerialModelBSlabs) { compare_with_serial(Formulation::B, false); }
 TEST(GasParallel, SameAnswerAsSerialModelAIrregular) { compare_with_serial(Formulation::A, true); }
+TEST(GasParallel, SameAnswerAsSerial3dFreeSlip) {
+  compare_with_serial(Formulation::B, true, kBed3d, GasWalls::free_slip);
+}
+
+TEST(GasParallel, ParamsFromCase) {
+  Case c;
+  c.domain.lo = {0, 0, 0};
+  c.domain.hi = {0.065, 0.0081, 0.26};
+  c.domain.boundaries = {BoundaryKind::periodic, BoundaryKind::wall, BoundaryKind::wall};
+  Gas g;
+  g.density = 1.2;
+  g.viscosity = 2e-5;
+  g.cells = {10, 1, 40};
+  g.formulation = Formulation::A_surface;
+  g.walls = GasWalls::free_slip;
+  g.solver.rtol = 1e-7;
+  g.solver.petsc_options = "-pc_type hypre";
+  c.gas = g;
+  const GasParams p = GasParams::from_case(c);
+  EXPECT_EQ(p.density, 1.2);
+  EXPECT_EQ(p.viscosity, 2e-5);
+  EXPECT_EQ(p.grid.n, (std::array<int, 3>{10, 1, 40}));
+  EXPECT_EQ(p.grid.hi, c.domain.hi);
+  EXPECT_EQ(p.formulation, Formulation::A_surface);
+  EXPECT_EQ(p.walls, GasWalls::free_slip);
+  EXPECT_EQ(p.periodic, (std::array<bool, 3>{true, false, false}));
+  EXPECT_EQ(p.rtol, 1e-7);
+  EXPECT_EQ(p.petsc_options, "-pc_type hypre");
+}
 
 // pc_lag = 1: history-free solver, so the restart agrees to rounding; otherwise to the tolerance.
 void state_round_trip(int pc_lag) {

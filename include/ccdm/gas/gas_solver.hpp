@@ -30,9 +30,19 @@
 //   stable for any beta dt / (rho eps) (a packed bed at eps = 0.4 at any gas step).
 // - Projection: discrete continuity of every cell,
 //     V (eps^{n+1} - eps^n)/dt + sum_faces eps_f A_f u_f^{n+1} (outward) = 0,
-//   gives one SPD system for p^{n+1} (coefficient eps_f A_f theta_f / (a_f h)), solved with KSP
-//   (default CG + GAMG) warm started from p^n. The final face velocities satisfy the momentum
-//   equation with p^{n+1} and continuity to the KSP tolerance.
+//   gives one SPD system for p^{n+1} (coefficient eps_f A_f theta_f / (a_f h)): one PETSc MPIAIJ
+//   matrix, rows = the partition's cells in the halo's rank-contiguous ("packed") numbering,
+//   nonzero pattern fixed at set-up. Solved with KSP warm started from p^n: default CG + GAMG
+//   (on one rank with a small quasi-2D grid, CG + a sparse Cholesky factor); no options prefix,
+//   every option of gas.solver.petsc_options and of the command line honoured (e.g. -pc_type
+//   hypre), unused options reported as an error after the first solve. Converged when the true
+//   residual 2-norm <= rtol * max(||rhs||, ||gross volume flux per cell||). The preconditioner is
+//   rebuilt at most every pc_lag matrix updates (see GasParams). The final face velocities satisfy
+//   the momentum equation with p^{n+1}, and continuity to the KSP tolerance.
+// - Optional implicit momentum (GasParams::implicit_momentum): the neighbour faces implicit too
+//   (one BiCGStab + ILU solve per component, options prefix gas_momentum_), incremental pressure
+//   with SIMPLEC coefficients d = theta / (a_f - sum k); reaches a steady state in a few huge
+//   steps (used by the channel tests).
 // Boundaries: z lo = inlet (superficial flux eps u = U, ramped from the previous value over
 // ramp_time; tangential velocity 0; inflowing velocity U/eps of the bottom cell); z hi = outlet,
 // p = 0 on the face, zero-gradient velocity, eps = 1 for backflow; x, y faces = walls
