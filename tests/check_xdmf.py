@@ -8,6 +8,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 import h5py
+import numpy as np
 
 
 def fail(msg):
@@ -60,8 +61,9 @@ def check(path):
         if len(files) != 1:
             fail(f"{path}: a snapshot grid should point into exactly one file, got {files}")
         with h5py.File(files.pop(), "r") as f:
-            if abs(float(f.attrs["time"][0]) - t) > 0:
-                fail(f"{path}: Time {t} != file time {f.attrs['time'][0]}")
+            ftime = float(np.ravel(f.attrs["time"])[0])
+            if ftime != t:
+                fail(f"{path}: Time {t} != file time {ftime}")
             if kind == "Polyvertex":
                 n = int(topo.get("NumberOfElements"))
                 if f["position"].shape != (n, 3):

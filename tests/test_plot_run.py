@@ -49,8 +49,8 @@ def make_run(d):
         n = 300
         x = np.column_stack([rng.uniform(0, 0.065, n), rng.uniform(0, 0.0081, n), rng.uniform(0, 0.26, n)])
         with h5py.File(os.path.join(d, f"particles_{step:06d}.h5"), "w") as h:
-            h.attrs["time"] = [t]
-            h.attrs["step"] = np.array([step], dtype=np.int64)
+            h.attrs["time"] = t
+            h.attrs["step"] = np.int64(step)
             h["id"] = np.arange(n, dtype=np.int64)
             h["species"] = (np.arange(n) % 2).astype(np.int32)
             h["diameter"] = np.where(np.arange(n) % 2 == 0, 0.001, 0.002)

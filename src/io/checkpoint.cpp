@@ -24,10 +24,8 @@ using namespace detail;
 namespace {
 constexpr std::int64_t checkpoint_version = 1;
 
-void attr1(hid_t obj, const char* name, double v) { write_attr(obj, name, std::span<const double>(&v, 1)); }
-void attr1(hid_t obj, const char* name, std::int64_t v) {
-  write_attr(obj, name, std::span<const std::int64_t>(&v, 1));
-}
+void attr1(hid_t obj, const char* name, double v) { write_attr_scalar(obj, name, v); }
+void attr1(hid_t obj, const char* name, std::int64_t v) { write_attr_scalar(obj, name, v); }
 
 std::vector<std::int64_t> allgather_counts(std::int64_t n, MPI_Comm comm) {
   std::vector<std::int64_t> c(std::size_t(comm_size(comm)));

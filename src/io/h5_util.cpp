@@ -186,6 +186,20 @@ void write_attr(hid_t obj, const std::string& name, const std::string& s) {
   std::string buf = s.empty() ? std::string(1, '\0') : s;
   h5_check_err(H5Awrite(a, t, buf.data()), ("cannot write attribute " + name).c_str());
 }
+namespace {
+void write_attr_scalar_raw(hid_t obj, const std::string& name, hid_t type, const void* v) {
+  H5 space(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate");
+  H5 a(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+       ("cannot create attribute " + name).c_str());
+  h5_check_err(H5Awrite(a, type, v), ("cannot write attribute " + name).c_str());
+}
+}  // namespace
+void write_attr_scalar(hid_t obj, const std::string& name, double v) {
+  write_attr_scalar_raw(obj, name, H5T_NATIVE_DOUBLE, &v);
+}
+void write_attr_scalar(hid_t obj, const std::string& name, std::int64_t v) {
+  write_attr_scalar_raw(obj, name, H5T_NATIVE_INT64, &v);
+}
 std::vector<double> read_attr_doubles(hid_t obj, const std::string& name) {
   return read_attr_raw<double>(obj, name, H5T_NATIVE_DOUBLE);
 }

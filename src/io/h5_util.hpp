@@ -119,6 +119,10 @@ std::vector<hsize_t> shape_of(hid_t loc, const std::string& name);
 void write_attr(hid_t obj, const std::string& name, std::span<const double> v);
 void write_attr(hid_t obj, const std::string& name, std::span<const std::int64_t> v);
 void write_attr(hid_t obj, const std::string& name, const std::string& s);
+// A scalar attribute (h5py: f.attrs[name] is a number, not an array).
+void write_attr_scalar(hid_t obj, const std::string& name, double v);
+void write_attr_scalar(hid_t obj, const std::string& name, std::int64_t v);
+// Read an attribute (scalar or 1-D) as a vector.
 std::vector<double> read_attr_doubles(hid_t obj, const std::string& name);
 std::vector<std::int64_t> read_attr_ints(hid_t obj, const std::string& name);
 std::string read_attr_string(hid_t obj, const std::string& name);

@@ -18,8 +18,8 @@ std::string fields_file_name(const std::string& dir, std::int64_t step) {
 
 namespace {
 void write_time_step(hid_t file, double time, std::int64_t step) {
-  write_attr(file, "time", std::span<const double>(&time, 1));
-  write_attr(file, "step", std::span<const std::int64_t>(&step, 1));
+  write_attr_scalar(file, "time", time);
+  write_attr_scalar(file, "step", step);
 }
 }  // namespace
 

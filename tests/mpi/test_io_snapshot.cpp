@@ -34,8 +34,12 @@ std::vector<T> read_all(hid_t file, const char* name, hid_t type, std::vector<hs
   if (dims_out) *dims_out = dims;
   return v;
 }
+// A scalar attribute (SPEC: attributes time, step; h5py reads them as numbers).
 double attr1(hid_t obj, const char* name, hid_t type) {
   hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  hid_t sp = H5Aget_space(a);
+  EXPECT_EQ(H5Sget_simple_extent_type(sp), H5S_SCALAR) << name;
+  H5Sclose(sp);
   double v = 0;
   if (type == H5T_NATIVE_INT64) {
     std::int64_t i = 0;
