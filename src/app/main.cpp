@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,12 @@ int cmd_check(const Options& o) {
 int cmd_run(const Options& o) {
   // Validate first: an invalid case exits 2 before anything is created.
   const ccdm::Case c = ccdm::input::load_case(o.case_path, o.sets);
+  if (!o.restart.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(o.restart, ec))
+      throw ccdm::InputError("--restart " + o.restart + ": no such checkpoint file; expected a checkpoint_NNNNNN.h5 "
+                             "written by an earlier run");
+  }
   if (g_rank == 0)
     for (const auto& w : ccdm::input::inspect_case(c)) std::fprintf(stderr, "ccdm: warning: %s\n", w.c_str());
   ccdm::RunOptions ro;
@@ -116,11 +123,8 @@ int dispatch(int argc, char** argv) {
   try {
     app.parse(cli_argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) {  // --help
-      if (g_rank == 0) std::fputs(app.help(e.get_name() == "CallForAllHelp" ? "" : "",
-                                           CLI::AppFormatMode::Normal).c_str(), stdout);
-      if (g_rank == 0 && app.get_subcommands().size() == 1)
-        std::fputs(app.get_subcommands()[0]->help().c_str(), stdout);
+    if (e.get_exit_code() == 0) {  // --help: CLI11 prints the help of the right subcommand
+      if (g_rank == 0) app.exit(e);
       return 0;
     }
     print_error(std::string(e.what()) + " (see ccdm --help)");

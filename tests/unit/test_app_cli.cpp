@@ -113,6 +113,10 @@ TEST(AppCli, RunOnAnInvalidCaseWritesNothing) {
   r = run_program({kExe, "run", kMinimal, "--out", out.string(), "--set", "gas.cells=[0,1,1]"});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_TRUE(fs::is_empty(out));
+  r = run_program({kExe, "run", kMinimal, "--out", out.string(), "--restart", out.string() + "/no_checkpoint.h5"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--restart")) << r.err;
+  EXPECT_TRUE(fs::is_empty(out));
 }
 
 TEST(AppCli, UnderMpiOnlyRankZeroPrints) {
