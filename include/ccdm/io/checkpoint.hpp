@@ -75,9 +75,13 @@ struct CheckpointReadInfo {
 
 // Collective. `store` must be set up as for the run (has_wall_history decides whether the
 // wall history is read; when the file has none it is zeroed). On return the store holds the
-// owned particles of this rank (no ghosts) and `history` the entries that involve at least
-// one of them (each key once; an entry whose particles have different owners goes to both).
-// Particles keep the file order. Gas fields: every field in the file, for `owned_cells`.
+// owned particles of this rank (no ghosts) and `history`:
+//  - same layout (info.same_layout: same rank count and owner_of keeps every particle on the
+//    rank that wrote it): exactly the particles and entries this rank wrote, in the same order;
+//  - otherwise: the entries that involve at least one owned particle, each key once (an entry
+//    whose particles have different owners goes to both; duplicates in the file are dropped,
+//    the first in file order kept), and the particles in file order.
+// Gas fields: every field in the file, for `owned_cells` (check info.gas_cells first).
 CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const OwnerFn& owner_of,
                                    ParticleStore& store, std::vector<ContactHistoryEntry>& history,
                                    std::span<const std::int64_t> owned_cells,
