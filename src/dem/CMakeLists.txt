@@ -8,3 +8,6 @@ add_library(ccdm_dem STATIC
   integrator.cpp
   neighbor_list.cpp)
 target_link_libraries(ccdm_dem PUBLIC ccdm_core)
+# sqrt never sets errno in the kernels' use (arguments are >= 0): lets the compiler inline
+# sqrtsd without the error branch. Results are bitwise unchanged (sqrt is exact-rounded).
+target_compile_options(ccdm_dem PRIVATE -fno-math-errno)
