@@ -108,7 +108,7 @@ class Driver {
   void gas_checkpoint_fields(std::vector<std::int64_t>& owned_cells, std::vector<io::CellField>& fields,
                              io::SimState& st, bool last_good);
   void save_gas_good();
-  void add_gas_run_json(nlohmann::json& j);
+  void add_gas_run_json(nlohmann::json& j, std::int64_t clipped_cells) const;  // rank 0, not collective
   std::vector<std::vector<double>> ckpt_buffers_;  // storage behind the CellFields of a checkpoint
 
   // time

@@ -181,12 +181,11 @@ void Driver::save_gas_good() {
   good_have_prev_ = have_prev_;
 }
 
-void Driver::add_gas_run_json(nlohmann::json& j) {
+void Driver::add_gas_run_json(nlohmann::json& j, std::int64_t clipped) const {
   if (!gas_enabled_) {
     j["gas"] = "off: no gas block";
     return;
   }
-  const double clipped = double(parallel::sum(std::int64_t(clipped_cells_), comm_));
   nlohmann::json g;
   g["steps"] = gas_steps_;
   g["ksp_iterations_total"] = ksp_iterations_;

@@ -435,6 +435,7 @@ void Driver::write_run_json(const std::string& status) {
                          timers_.coupling, timers_.comm,     timers_.output};
   std::vector<double> tmax = tm;
   MPI_Allreduce(MPI_IN_PLACE, tmax.data(), int(tmax.size()), MPI_DOUBLE, MPI_MAX, comm_);
+  const std::int64_t clipped = gas_enabled_ ? parallel::sum(std::int64_t(clipped_cells_), comm_) : 0;
   if (rank_ != 0) return;
   io::RunInfo info;
   info.version = CCDM_VERSION;
@@ -452,7 +453,7 @@ void Driver::write_run_json(const std::string& status) {
   j["neighbor_rebuilds"] = n_rebuilds_;
   j["command_line"] = opts_.command_line;
   j["restarted_from"] = opts_.restart_file;
-  add_gas_run_json(j);
+  add_gas_run_json(j, clipped);
   io::write_run_json(out_ + "/run.json", j);
 }
 
