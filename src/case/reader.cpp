@@ -125,7 +125,12 @@ std::int64_t Reader::integer(const YAML::Node& n, const std::string& path, const
     std::int64_t v = 0;
     const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (!s.empty() && ec == std::errc() && p == s.data() + s.size()) return v;
-    if (parse_double(n.Scalar())) fail(n, path, "found " + describe(n) + ", which is not an integer; expected " + allowed);
+    if (const auto d = parse_double(n.Scalar())) {
+      if (*d == std::floor(*d) && std::fabs(*d) < 9e15)
+        fail(n, path, fmt::format("found {}, written as a floating-point number; expected {} (write {:.0f})",
+                                  describe(n), allowed, *d));
+      fail(n, path, "found " + describe(n) + ", which is not an integer; expected " + allowed);
+    }
   }
   std::string hint;
   if (n.IsScalar() && is_quoted(n) && parse_double(n.Scalar())) hint = " (remove the quotes: a quoted number is a string)";

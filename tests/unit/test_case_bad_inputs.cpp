@@ -161,6 +161,7 @@ const std::vector<Row>& table() {
        {"--set contact.model=hertz:", "contact.model: found 'hertz'",
         "valid choices are: hertz-mindlin, hertz-restitution, linear-spring-dashpot"}},
       {"", {"species.0.count=2.5"}, 2, {"--set species.0.count=2.5:", "species.0.count", "not an integer"}},
+      {"", {"species.0.count=1e4"}, 2, {"--set species.0.count=1e4:", "written as a floating-point number", "write 10000"}},
       {"", {"materials.glass.density=\"2500\""}, 2, {"materials.glass.density", "remove the quotes"}},
       {"", {"output.lacey.cells=[1,2]"}, 2, {"--set output.lacey.cells=[1,2]:", "output.lacey.cells: found a list of 2"}},
       {"", {"phases.0={name: a}"}, 2, {"--set phases.0={name: a}:", "phases.0.duration: missing"}},
