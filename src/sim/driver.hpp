@@ -120,6 +120,7 @@ class Driver {
   long long ts_every_ = 1, snap_every_ = 0, ckpt_every_ = 0;
   long long health_every_ = 10;
   double overlap_limit_ = 0.1;
+  long long inject_nan_step_ = -1;  // CCDM_INJECT_NAN_STEP (robustness tests)
 
   // outputs
   std::string out_;

@@ -68,13 +68,11 @@ void Driver::update_cell_fields(bool with_prev) {
     prev.d_mean = dmean_prev_.data();
   }
   coupling::deposit(*coupling_, store_, map_, prev, moments_);
-  {
-    ScopedTimer t(timers_.comm);
-    moments_.for_each_field([&](const char*, double* data, int ncomp) {
-      halo_->reduce_to_owners(data, ncomp);
-      halo_->update_ghosts(data, ncomp);
-    });
-  }
+  // (the halo sums are part of the coupling time)
+  moments_.for_each_field([&](const char*, double* data, int ncomp) {
+    halo_->reduce_to_owners(data, ncomp);
+    halo_->update_ghosts(data, ncomp);
+  });
   coupling::cell_fields(*coupling_, moments_, map_, with_prev && have_prev_ ? gas_->cell_velocity().data() : nullptr,
                         fields_);
 }

@@ -18,6 +18,8 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <filesystem>
 #include <memory>
 
@@ -87,6 +89,7 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
       c_.output.checkpoint_every > 0 ? std::max<long long>(1, std::llround(c_.output.checkpoint_every / dt_)) : 0;
   for (const auto& ph : c_.phases) total_steps_ += std::max<long long>(1, std::llround(ph.duration / dt_));
   out_ = opts_.out_dir.empty() ? "runs/" + c_.name : opts_.out_dir;
+  if (const char* e = std::getenv("CCDM_INJECT_NAN_STEP")) inject_nan_step_ = std::atoll(e);
 }
 
 
@@ -301,6 +304,15 @@ void Driver::step(const Phase& phase, bool gas_on) {
 // Health: NaN/Inf, escaped particles, overlap beyond the limit; reduced so that all ranks stop
 // together with one message.
 void Driver::check_health() {
+  if (inject_nan_step_ >= 0 && step_ >= inject_nan_step_ && store_.n_owned > 0) {
+    // Fault injection for the robustness tests (CCDM_INJECT_NAN_STEP): one particle of the
+    // highest rank gets a NaN velocity, to be caught by this very check.
+    int last = -1;
+    int me = store_.n_owned > 0 ? rank_ : -1;
+    MPI_Allreduce(&me, &last, 1, MPI_INT, MPI_MAX, comm_);
+    if (rank_ == last) store_.v[0].x = std::numeric_limits<double>::quiet_NaN();
+    inject_nan_step_ = -1;
+  }
   parallel::HealthRecord rec;
   std::string msg;
   std::array<bool, 3> axes{!periodic_[0], !periodic_[1], !periodic_[2]};
