@@ -304,7 +304,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
 // Health: NaN/Inf, escaped particles, overlap beyond the limit; reduced so that all ranks stop
 // together with one message.
 void Driver::check_health() {
-  if (inject_nan_step_ >= 0 && step_ >= inject_nan_step_ && store_.n_owned > 0) {
+  if (inject_nan_step_ >= 0 && step_ >= inject_nan_step_) {
     // Fault injection for the robustness tests (CCDM_INJECT_NAN_STEP): one particle of the
     // highest rank gets a NaN velocity, to be caught by this very check.
     int last = -1;
