@@ -111,6 +111,8 @@ std::string check_report(const Case& c, const std::vector<std::string>& warnings
   const double bytes = n * kBytesPerParticle + cells * kBytesPerGasCell;
   s += fmt::format("# memory estimate: {:.3g} MB ({} particles x {} B + {} gas cells x {} B)\n", bytes / 1e6,
                    c.total_particles(), kBytesPerParticle, cells, kBytesPerGasCell);
+  if (c.insertion.method == InsertionMethod::checkpoint)
+    s += "# note: the particles come from the checkpoint; the estimates use the species counts of the case\n";
   const double steps = total_duration(c) / c.dt;
   s += fmt::format("# estimated cost: {:.3g} particle-steps ({} particles x {:.6g} s / {:.6g} s = {:.0f} steps)\n", n * steps,
                    c.total_particles(), total_duration(c), c.dt, steps);
