@@ -176,7 +176,8 @@ TEST(DemContactLaws, RegistryAndFactory) {
   c.contact.normal_stiffness = 0;
   EXPECT_THROW(make_contact_model(c), InputError);
   // restitution -> beta -> zeta (restitution_targets.json lsd.zeta_of_e)
-  for (const auto& row : load_reference("restitution_targets.json")["lsd"]["zeta_of_e"])
+  const auto lsd_ref = load_reference("restitution_targets.json")["lsd"];
+  for (const auto& row : lsd_ref["zeta_of_e"])
     EXPECT_NEAR(-restitution_beta(row["e"]), row["zeta"].get<double>(), 1e-12);
 }
 
