@@ -11,3 +11,8 @@ target_link_libraries(ccdm_coupling PUBLIC ccdm_core)
 # (tools/figure9.py runs it and plots figure9.png).
 add_executable(figure9 figure9_main.cpp)
 target_link_libraries(figure9 PRIVATE ccdm_coupling)
+
+# bench_coupling: ns per particle of the coupling kernels on the Feng & Yu bed
+# (tools/bench_coupling.cpp; not part of the tests). Build it explicitly.
+add_executable(bench_coupling EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tools/bench_coupling.cpp)
+target_link_libraries(bench_coupling PRIVATE ccdm_coupling)
