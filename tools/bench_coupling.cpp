@@ -6,10 +6,10 @@
 // checksum must not change between code versions beyond round-off).
 //   bench_coupling [n_particles=25000] [repeats=15] [out_file]
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -19,6 +19,14 @@ using namespace ccdm;
 using namespace ccdm::coupling;
 
 namespace {
+
+// Thread CPU time (ns): the machine is shared and loaded, wall-clock time includes the time
+// the thread waits for a core.
+double cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e9 * double(t.tv_sec) + double(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -69,7 +77,7 @@ int main(int argc, char** argv) {
   char line[512];
   std::snprintf(line, sizeof line,
                 "bench_coupling: %zu particles (%zu of 1 mm, %zu of 2 mm), grid 20x1x80, bed height "
-                "%.4f m, scheme 3, di-felice feng2004, %d repeats (median ns per particle)\n",
+                "%.4f m, scheme 3, di-felice feng2004, %d repeats (median thread-CPU ns per particle)\n",
                 n, n1, n2, bed_h, repeats);
   text += line;
   std::snprintf(line, sizeof line, "%-10s %-10s %10s %12s %16s %10s   %s\n", "voidage", "form",
@@ -93,15 +101,14 @@ int main(int argc, char** argv) {
       std::vector<double> td, tc, tf;
       double chk_f = 0.0, chk_e = 0.0;
       for (int r = 0; r < repeats; ++r) {
-        using clk = std::chrono::steady_clock;
-        const auto t0 = clk::now();
+        const double t0 = cpu_ns();
         deposit(c, store, map, prev, m);
-        const auto t1 = clk::now();
+        const double t1 = cpu_ns();
         cell_fields(c, m, map, u.data(), f);
-        const auto t2 = clk::now();
+        const double t2 = cpu_ns();
         particle_forces(c, store, map, f, u.data(), grad_p.data(), cf);
-        const auto t3 = clk::now();
-        auto ns = [&](auto a, auto b) { return std::chrono::duration<double, std::nano>(b - a).count() / double(n); };
+        const double t3 = cpu_ns();
+        auto ns = [&](double a, double b) { return (b - a) / double(n); };
         td.push_back(ns(t0, t1));
         tc.push_back(ns(t1, t2));
         tf.push_back(ns(t2, t3));

@@ -123,6 +123,20 @@ double sphere_corner_volume(double R, double a, double b, double c, int n_gauss)
   return R * R * R * wedge_unit(-t[0] / R, -t[1] / R);
 }
 
+double sphere_corner_volume_2(double R, double a, double b) {
+  // The same steps as sphere_corner_volume(R, a, +inf, b) (bit-identical results).
+  if (a <= -R || b <= -R) return 0.0;
+  if (a >= R) a = inf;
+  if (b >= R) b = inf;
+  const bool fa = !std::isinf(a), fb = !std::isinf(b);
+  if (fa && fb) {
+    const double lo = std::min(a, b), hi = std::max(a, b);
+    return R * R * R * wedge_unit(-lo / R, -hi / R);
+  }
+  if (!fa && !fb) return 4.0 / 3.0 * pi * R * R * R;
+  return cap_volume_below(R, fa ? a : b);
+}
+
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss) {
   std::array<double, 3> t{a, b, c};
   int finite = 0;

@@ -62,6 +62,53 @@ void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, dou
     out.w.push_back(1.0);
     return finish();
   }
+  // At most two axes cut (always on a grid with one cell through an axis, and for most
+  // particles smaller than a cell): closed forms only, on the 2D (or 1D) lattice of the cut
+  // axes' edges. The same G values, inclusion-exclusion terms and summation order as the
+  // general 3D lattice below (its terms on an uncut axis are exact zeros), so the weights
+  // are bit-identical.
+  int cut[3], ncut = 0;
+  for (int a = 0; a < 3; ++a)
+    if (s[a].m > 1) cut[ncut++] = a;
+  if (ncut <= 2) {
+    const int a0 = cut[0], a1 = ncut == 2 ? cut[1] : -1;
+    const int m0 = s[a0].m, m1 = a1 >= 0 ? s[a1].m : 1;
+    double G[max_span + 1][max_span + 1];  // G[i][k]: edges i of a0, k of a1 (0: -inf)
+    for (int i = 0; i <= m0; ++i) G[i][0] = 0.0;
+    for (int k = 0; k <= m1; ++k) G[0][k] = 0.0;
+    for (int i = 1; i <= m0; ++i)
+      for (int k = 1; k <= m1; ++k)
+        G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], a1 >= 0 ? s[a1].edge[k] : inf);
+    double total = 0.0;
+    int idx[3] = {s[0].first, s[1].first, s[2].first};
+    for (int i = 0; i < m0; ++i)
+      for (int k = 0; k < m1; ++k) {
+        const double v = a1 >= 0 ? G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k]
+                                 : G[i + 1][1] - G[i][1];
+        if (!(v > 0.0)) continue;
+        idx[a0] = s[a0].first + i;
+        if (a1 >= 0) idx[a1] = s[a1].first + k;
+        int c = map.local(idx[0], idx[1], idx[2]);
+        if (c < 0) {
+          c = home;
+          ++out.n_folded;
+        }
+        bool merged = false;
+        for (std::size_t e = row0; e < out.cell.size(); ++e)
+          if (out.cell[e] == c) {
+            out.w[e] += v;
+            merged = true;
+            break;
+          }
+        if (!merged) {
+          out.cell.push_back(c);
+          out.w.push_back(v);
+        }
+        total += v;
+      }
+    for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
+    return finish();
+  }
   // G on the lattice of edges, then cell volumes by inclusion-exclusion.
   constexpr int ne = max_span + 1;
   double G[ne][ne][ne];

@@ -37,6 +37,10 @@ inline constexpr double inf = std::numeric_limits<double>::infinity();
 // vol{ball(0, R), x < a, y < b, z < c}; n_gauss points per smooth piece (16 by default).
 double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 32);
 
+// sphere_corner_volume(R, a, +inf, b) (or any placement of the infinite bound), without the
+// three-cut branch: closed forms only, bit-identical to sphere_corner_volume.
+double sphere_corner_volume_2(double R, double a, double b);
+
 // The same by quadrature for any number of cuts (tests compare it with the closed form).
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss = 32);
 
