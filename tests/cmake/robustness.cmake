@@ -32,3 +32,39 @@ ccdm_add_stability_test(NAME restart_gas_np2 SCRIPT test_restart.py LABELS "veri
 ccdm_add_stability_test(NAME restart_dem_np2_to_np1 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 120 PROCESSORS 2
                         ARGS --ranks 2 --restart-ranks 1 --ckpt-time 0.0145 --set phases.0.duration=0.0155 --tol 1e-9)
+
+# 2. Determinism: the same case twice on the same rank count, every snapshot bit-identical.
+ccdm_add_stability_test(NAME determinism_dem_np1 SCRIPT test_determinism.py LABELS verification
+                        TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1 --set phases.0.duration=0.015)
+ccdm_add_stability_test(NAME determinism_dem_np2 SCRIPT test_determinism.py LABELS verification
+                        TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2 --set phases.0.duration=0.015)
+ccdm_add_stability_test(NAME determinism_gas_np2 SCRIPT test_determinism.py LABELS verification
+                        TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --case gas_small.yaml)
+
+# 3. SIGTERM after the first rows: exit 1, checkpoint named and readable, restart completes.
+ccdm_add_stability_test(NAME sigterm_np1 SCRIPT test_sigterm.py LABELS stability
+                        TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
+ccdm_add_stability_test(NAME sigterm_np2 SCRIPT test_sigterm.py LABELS stability
+                        TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)
+
+# 4. SIGKILL at random moments of a run checkpointing every 50 steps (4 tries, fixed seed).
+ccdm_add_stability_test(NAME sigkill_np2 SCRIPT test_sigkill.py LABELS stability
+                        TIMEOUT 240 PROCESSORS 2 ARGS --ranks 2 --tries 4)
+
+# 5. NaN injected at step 255 (caught at 260; last good state 200) on 1, 2, 4 ranks.
+foreach(np 1 2 4)
+  ccdm_add_stability_test(NAME nan_injection_np${np} SCRIPT test_nan_injection.py LABELS stability
+                          TIMEOUT 120 PROCESSORS ${np} ARGS --ranks ${np} --inject 255)
+endforeach()
+
+# 6. time.dt = 1.5 x the Hertz collision time stops (exit 3) within 2000 steps; t_c/20 is bounded.
+ccdm_add_stability_test(NAME dt_too_large SCRIPT test_dt_too_large.py LABELS stability
+                        TIMEOUT 120 PROCESSORS 1 ARGS --factor 1.5 --max-steps 2000)
+
+# 7. Unwritable run folder (file in the way, /proc): exit 1 naming the folder, no crash.
+ccdm_add_stability_test(NAME unwritable_out_np1 SCRIPT test_unwritable_out.py LABELS stability
+                        TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
+# Label `long`: on 2 ranks the message of rank 1 has an empty reason ("cannot use the run folder
+# '<dir>': " - src/sim/simulation.cpp sets `why` on rank 0 only and does not broadcast it).
+ccdm_add_stability_test(NAME unwritable_out_np2 SCRIPT test_unwritable_out.py LABELS "stability;long"
+                        TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2)

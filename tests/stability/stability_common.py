@@ -105,8 +105,9 @@ def finish(args):
 
 
 def no_crash_text(text):
-    """True if the output shows no crash (signal, uncaught exception, MPI abort)."""
-    bad = ["Segmentation fault", "terminate called", "core dumped", "Aborted", "MPI_ABORT",
+    """True if the output shows no crash (signal, uncaught exception). An MPI_Abort banner is
+    not one: src/app/main.cpp ends a failed multi-rank run with MPI_Abort(code)."""
+    bad = ["Segmentation fault", "terminate called", "core dumped", "Aborted (",
            "signal 11", "std::bad_alloc", "AddressSanitizer"]
     return not any(b in text for b in bad)
 
