@@ -41,8 +41,7 @@ struct Oblique {
   double dvt, w, vn_after;
 };
 
-Oblique oblique_impact(double angle_deg, double mu) {
-  const Case c = yu_case(mu);
+Oblique oblique_impact_case(const Case& c, double angle_deg) {
   Sim sim(c, 1e-4);
   sim.dt = 1e-7;
   const double r = 0.0005, a = angle_deg * std::numbers::pi / 180;
@@ -57,6 +56,8 @@ Oblique oblique_impact(double angle_deg, double mu) {
   }
   return {sim.s.v[0].x - std::sin(a), sim.s.omega[0].y, sim.s.v[0].z};
 }
+
+Oblique oblique_impact(double angle_deg, double mu) { return oblique_impact_case(yu_case(mu), angle_deg); }
 
 double static_overlap(double mass, double r, double g) {
   const double e_star = 1e8 / (2 * (1 - 0.09));
@@ -88,6 +89,27 @@ TEST(DemFriction, ObliqueImpactGrossSliding) {
     EXPECT_NEAR(o.vn_after, e * vn, 0.01 * e * vn);
     EXPECT_NEAR(o.dvt, -mu * (1 + e) * vn, 0.01 * mu * (1 + e) * vn);
     EXPECT_NEAR(o.w, 5 * mu * (1 + e) * vn / (2 * r), 0.01 * 5 * mu * (1 + e) * vn / (2 * r));
+    EXPECT_NEAR(r * o.w, 2.5 * std::fabs(o.dvt), 1e-9 * r * o.w);
+  }
+}
+
+// hertz-restitution and linear-spring-dashpot cap |F_t| by mu |F_n| with the total normal force;
+// with tensile_force: clamp (F_n >= 0) the sliding impulse is mu int F_n dt = mu m (1 + e) v_n
+// exactly, e being the measured normal restitution.
+TEST(DemFriction, ObliqueImpactGrossSlidingOtherLaws) {
+  const double mu = 0.3, r = 0.0005, angle = 75.0;
+  const double vn = std::cos(angle * std::numbers::pi / 180);
+  for (auto law : {ccdm::ContactModel::hertz_restitution, ccdm::ContactModel::linear_spring_dashpot}) {
+    Case c = yu_case(mu);
+    c.contact.model = law;
+    c.contact.restitution = 0.7;
+    c.contact.normal_stiffness = 3920.68;
+    c.contact.tensile_force = TensileForce::clamp;
+    SCOPED_TRACE(std::string(contact_model_info(law).name));
+    const Oblique o = oblique_impact_case(c, angle);
+    const double e = o.vn_after / vn;
+    EXPECT_GT(e, 0.69);
+    EXPECT_NEAR(o.dvt, -mu * (1 + e) * vn, 0.01 * mu * (1 + e) * vn);
     EXPECT_NEAR(r * o.w, 2.5 * std::fabs(o.dvt), 1e-9 * r * o.w);
   }
 }

@@ -132,4 +132,20 @@ inline Vec3 rolling_torque(double mu_r, double fn_abs, const Vec3& omega_rel) {
   return omega_rel * (-mu_r * fn_abs / std::sqrt(w2));
 }
 
+
+// Tangential spring-dashpot with a Coulomb cap on the TOTAL force: F_t = -k_t h - g_t v_t;
+// when |F_t| > f_max (sliding) it is scaled to f_max and the spring carries the whole sliding
+// force, h = -F_t/k_t, so the next step starts from the Coulomb limit. (LAMMPS instead resets
+// h = -(F_t + g_t v_t)/k_t, which can leave the spring pointing backwards at first touch,
+// where damping dominates, and then under-shoots the Coulomb force.)
+inline Vec3 cap_tangential(Vec3& h, const Vec3& vt, double kt, double gt, double f_max) {
+  Vec3 ft = h * (-kt) - vt * gt;
+  const double f2 = norm2(ft);
+  if (f2 > f_max * f_max) {
+    ft *= f_max / std::sqrt(f2);
+    h = kt > 0.0 ? ft * (-1.0 / kt) : Vec3{};
+  }
+  return ft;
+}
+
 }  // namespace ccdm::dem

@@ -6,9 +6,11 @@
 //   beta = ln e / sqrt(ln^2 e + pi^2)  (< 0),  e = contact.restitution (all pairs)
 //   gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*),  gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*)
 //   F_n = -(k_n dn + gamma_n v_n) n          (tensile_force: clamp -> scalar clamped >= 0)
-//   F_t = -k_t dt - gamma_t v_t,  |F_t| <= mu |F_n|: when the elastic part k_t |dt| exceeds
-//         mu |F_n|, dt is rescaled to |dt| = mu |F_n| / k_t and F_t = -k_t dt (no damping),
-//         as LIGGGHTS does.
+//   F_t = -k_t dt - gamma_t v_t,  |F_t| <= mu |F_n| on the TOTAL tangential force: when
+//         exceeded, F_t is scaled to mu |F_n| and dt reset to -F_t/k_t (cap_tangential in
+//         contact_common.hpp). LIGGGHTS caps only the elastic part k_t |dt| and then drops the
+//         damping, which lets |F_t| exceed mu |F_n| at first touch: a documented difference.
+//         With tensile_force: clamp the sliding impulse is then exactly mu int F_n dt.
 //   rolling: M_r = -mu_r |F_n| w_rel_hat (only when some rolling_friction > 0)
 //
 // With the normal force allowed to go tensile, the normal restitution equals e exactly
@@ -70,16 +72,8 @@ struct HertzRestitution {
       project_history(h, s.n);
       h += vt * dt;
       const double kt = 8.0 * c.g_star * sq;
-      const double ffric = c.mu * std::fabs(fn);
-      const double fel = kt * norm(h);
-      if (fel > ffric) {
-        const double ratio = fel > 0.0 ? ffric / fel : 0.0;
-        h *= ratio;
-        out.ft = h * (-kt);
-      } else {
-        const double gt = gamma_factor * std::sqrt(kt * s.m_star);
-        out.ft = h * (-kt) - vt * gt;
-      }
+      const double gt = gamma_factor * std::sqrt(kt * s.m_star);
+      out.ft = cap_tangential(h, vt, kt, gt, c.mu * std::fabs(fn));
     }
     if constexpr (Rolling) out.mr = rolling_torque(c.mu_r, std::fabs(fn), s.omega_rel);
     return out;

@@ -3,7 +3,8 @@
 //
 //   F_n = -(k_n dn + eta_n v_n) n,   eta_n = 2 zeta sqrt(m* k_n)
 //   F_t = -k_t dt - eta_t v_t,       eta_t = 2 zeta sqrt(m* k_t),  |F_t| <= mu |F_n|
-//         (when k_t |dt| > mu |F_n|: dt rescaled to |dt| = mu |F_n|/k_t, F_t = -k_t dt)
+//         (cap on the total force: F_t scaled to mu |F_n| and dt reset to -F_t/k_t;
+//         cap_tangential in contact_common.hpp)
 //   zeta = -ln e / sqrt(pi^2 + ln^2 e),  e = contact.restitution
 //   k_n = contact.normal_stiffness, k_t = contact.tangential_stiffness (0 -> 2/7 k_n, which
 //         matches the normal and tangential periods of solid spheres)
@@ -64,14 +65,8 @@ struct LinearSpringDashpot {
       const Vec3 vt = s.v_rel - vn * s.n;
       project_history(h, s.n);
       h += vt * dt;
-      const double ffric = c.mu * std::fabs(fn);
-      const double fel = k_t * norm(h);
-      if (fel > ffric) {
-        h *= fel > 0.0 ? ffric / fel : 0.0;
-        out.ft = h * (-k_t);
-      } else {
-        out.ft = h * (-k_t) - vt * (2.0 * zeta * std::sqrt(s.m_star * k_t));
-      }
+      const double gt = 2.0 * zeta * std::sqrt(s.m_star * k_t);
+      out.ft = cap_tangential(h, vt, k_t, gt, c.mu * std::fabs(fn));
     }
     if constexpr (Rolling) out.mr = rolling_torque(c.mu_r, std::fabs(fn), s.omega_rel);
     return out;
