@@ -1,0 +1,323 @@
+#!/usr/bin/python3
+"""End-to-end verification of the coupled CFD-DEM solver through the real `ccdm` binary.
+
+Each test runs a case of cases/verification/ (with --set overrides), reads the run folder
+(timeseries.csv, particles_*.h5, fields_*.h5, run.json) and compares with an analytic value
+computed HERE from the resolved case's parameters (drag laws: the independent Python
+formulas of tests/data/reference/make_drag_reference.py, written from PHYSICS.md 2.2).
+What each test verifies, the analytic value and the tolerance: cases/verification/README.md.
+
+usage: test_e2e_coupled.py --ccdm EXE --mpiexec MPIEXEC --test NAME [--work DIR] [--keep]
+tests: terminal, packed_<law>, fluidized, formulations, parallel, feng_regression
+"""
+import argparse
+import csv
+import glob
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+CASES = os.path.join(ROOT, "cases", "verification")
+REF = os.path.join(ROOT, "tests", "data", "reference")
+sys.path.insert(0, REF)
+import make_drag_reference as drag  # noqa: E402  (independent drag formulas, PHYSICS.md 2.2)
+
+FAILURES = []
+
+
+def check(ok, what):
+    print(("PASS  " if ok else "FAIL  ") + what, flush=True)
+    if not ok:
+        FAILURES.append(what)
+
+
+# ------------------------------------------------------------------------------------------
+# running ccdm and reading a run folder
+
+class Runner:
+    def __init__(self, args):
+        self.exe = args.ccdm
+        self.mpiexec = args.mpiexec
+        self.work = args.work or tempfile.mkdtemp(prefix="ccdm_e2e_")
+        self.keep = args.keep
+        os.makedirs(self.work, exist_ok=True)
+
+    def run(self, case, name, sets=(), np_=1):
+        out = os.path.join(self.work, name)
+        shutil.rmtree(out, ignore_errors=True)
+        cmd = [self.mpiexec, "--oversubscribe", "--bind-to", "none", "-np", str(np_), self.exe, "run",
+               os.path.join(CASES, case), "--out", out, "--quiet"]
+        for s in sets:
+            cmd += ["--set", s]
+        t0 = time.time()
+        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        wall = time.time() - t0
+        print("ran (%.1f s wall, exit %d): %s" % (wall, r.returncode, " ".join(cmd)), flush=True)
+        if r.returncode != 0:
+            print(r.stdout)
+            raise SystemExit("ccdm run failed with exit code %d" % r.returncode)
+        return Run(out)
+
+    def cleanup(self):
+        if not self.keep and not FAILURES:
+            shutil.rmtree(self.work, ignore_errors=True)
+        else:
+            print("run folders kept in", self.work)
+
+
+class Run:
+    def __init__(self, out):
+        self.out = out
+        with open(os.path.join(out, "run.json")) as fh:
+            self.info = json.load(fh)
+        self.case = yaml.safe_load(self.info["case"])
+        with open(os.path.join(out, "timeseries.csv")) as fh:
+            rows = list(csv.DictReader(fh))
+        self.phase = np.array([r["phase"] for r in rows])
+        self.ts = {}
+        for k in rows[0]:
+            if k == "phase":
+                continue
+            self.ts[k] = np.array([float(r[k]) if r[k] not in ("", "nan") else np.nan for r in rows])
+
+    def phase_window(self, phase, frac):
+        """Rows of `phase` in the last `frac` of its duration."""
+        m = self.phase == phase
+        t = self.ts["time"][m]
+        t0, t1 = t.min(), t.max()
+        return m & (self.ts["time"] >= t1 - frac * (t1 - t0) - 1e-12)
+
+    def last(self, kind):
+        files = sorted(glob.glob(os.path.join(self.out, kind + "_*.h5")))
+        return h5py.File(files[-1], "r")
+
+    def gas(self):
+        g = self.case["gas"]
+        assert abs(g["density"] - drag.RHO) < 1e-12 and abs(g["viscosity"] - drag.MU) < 1e-15, \
+            "the drag reference formulas assume rho_g = 1.205, mu = 1.8e-5"
+        return g
+
+    def species(self, i=0):
+        s = self.case["species"][i]
+        rho_p = self.case["materials"][s["material"]]["density"]
+        return s, rho_p
+
+    def gravity(self):
+        return -self.case["domain"]["gravity"][2]
+
+    def area(self):
+        lo, hi = self.case["domain"]["lo"], self.case["domain"]["hi"]
+        return (hi[0] - lo[0]) * (hi[1] - lo[1])
+
+
+# ------------------------------------------------------------------------------------------
+# drag laws: model-B per-particle force f^B(d, eps, w) (PHYSICS.md 2.1-2.2)
+
+def f_b(law, form, d, eps, w):
+    if law == "di-felice":
+        f = drag.F_DF(d, eps, w)
+        return f / eps if form == "original" else f
+    if law == "ergun-wen-yu":
+        return drag.fA_gidaspow(d, eps, w) / eps
+    if law == "koch-hill":
+        return drag.fA_kochhill(d, eps, w) / eps
+    if law == "beetstra":
+        return drag.fA_beetstra(d, eps, w) / eps
+    if law == "schiller-naumann":
+        return drag.f_sn(d, w)
+    raise ValueError(law)
+
+
+def solve_monotone(fun, target, lo, hi):
+    """w with fun(w) = target for increasing fun (bisection to machine precision)."""
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if fun(mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def terminal_slip(law, form, d, rho_p, eps, g):
+    """Slip w with f^B(d, eps, w) = V_p (rho_p - rho_g) g: the model-B balance of a hovering
+    particle (model A gives the same total, PHYSICS.md 2.1)."""
+    weight = math.pi * d ** 3 / 6.0 * (rho_p - drag.RHO) * g
+    return solve_monotone(lambda w: f_b(law, form, d, eps, w), weight, 1e-6, 100.0)
+
+
+# ------------------------------------------------------------------------------------------
+# tests
+
+def sphere_slab_fraction(zc, r, a, b):
+    """Volume fraction of a sphere (centre zc, radius r) between the planes z = a and z = b."""
+    def cap_below(z):  # volume of the sphere below plane z
+        h = min(max(z - (zc - r), 0.0), 2 * r)
+        return math.pi * h * h * (3 * r - h) / 3.0
+    return (cap_below(b) - cap_below(a)) / (4.0 / 3.0 * math.pi * r ** 3)
+
+
+def test_terminal(R):
+    ref = json.load(open(os.path.join(REF, "targets.json")))["terminal"]
+    g0 = 9.81
+    # cross-check of the balance solver at eps = 1 against PHYSICS.md 5.1 (targets.json)
+    for d in (0.001, 0.002):
+        for law, key in (("di-felice", "DiFelice"), ("schiller-naumann", "SchillerNaumann")):
+            w1 = terminal_slip(law, "original", d, 2500.0, 1.0, g0)
+            check(abs(w1 / ref[str(d)][key] - 1) < 1e-3,
+                  "eps=1 terminal velocity %s d=%g: %.4f m/s vs PHYSICS 5.1 %.4f" % (law, d, w1, ref[str(d)][key]))
+    for d, width, height in ((0.001, 0.008, 0.08), (0.002, 0.012, 0.12)):
+        for law in ("di-felice", "schiller-naumann"):
+            dz = height / 10
+            vcell = width * width * dz
+            eps0 = 1.0 - math.pi * d ** 3 / 6.0 / vcell  # particle wholly inside one cell
+            wt0 = terminal_slip(law, "original", d, 2500.0, eps0, g0)
+            zc = 4.5 * dz  # centre of cell 4
+            h = 0.5 * d + 1e-5  # the insertion region holds the sphere within 10 um of zc
+            sets = ["gas.drag=" + law, "species.0.diameter=%r" % d,
+                    "domain.hi=[%r,%r,%r]" % (width, width, height),
+                    "insertion.region.lo=[%r,%r,%r]" % (0.5 * width - h, 0.5 * width - h, zc - h),
+                    "insertion.region.hi=[%r,%r,%r]" % (0.5 * width + h, 0.5 * width + h, zc + h),
+                    "phases.0.inlet_velocity=%r" % (eps0 * wt0)]
+            run = R.run("terminal_velocity.yaml", "terminal_%s_%g" % (law, d), sets)
+            s, rho_p = run.species()
+            gas = run.gas()
+            p, f = run.last("particles"), run.last("fields")
+            z = p["position"][0, 2]
+            v = p["velocity"][0]
+            eps = f["voidage"][:, 0, 0]
+            u = f["gas_velocity"][:, 0, 0, :]
+            # the particle's share of each cell layer (1 cell across): gas velocity and voidage
+            # seen by the particle
+            wts = np.array([sphere_slab_fraction(z, 0.5 * d, k * dz, (k + 1) * dz) for k in range(len(eps))])
+            eps_p = float(np.dot(wts, eps))
+            u_p = wts @ u
+            slip = float(np.linalg.norm(u_p - v))
+            wt = terminal_slip(gas["drag"], gas.get("di_felice_form", "original"), s["diameter"], rho_p, eps_p,
+                               run.gravity())
+            vsol = float((1 - eps).sum()) * vcell
+            check(abs(vsol / (math.pi * d ** 3 / 6) - 1) < 1e-6,
+                  "%s d=%g: solids volume in the voidage field %.6g m^3 = V_p (particle at eps %.5f, started in "
+                  "eps %.5f)" % (law, d, vsol, eps_p, eps0))
+            check(abs(slip / wt - 1) < 0.01,
+                  "%s d=%g: slip |u_gas - v| = %.4f m/s vs terminal velocity at eps=%.4f: %.4f m/s (err %.3f %%)"
+                  % (law, d, slip, eps_p, wt, 100 * (slip / wt - 1)))
+            win = run.phase_window("hover", 0.2)
+            fw = run.ts["fz_fluid_over_weight_p"][win]
+            check(abs(fw.mean() - 1) < 0.01,
+                  "%s d=%g: fz_fluid / weight over the last 20 %% = %.4f (1 within 1 %%)" % (law, d, fw.mean()))
+            check(z - 0.5 * d > d and z + 0.5 * d < height - d,
+                  "%s d=%g: particle hovers clear of floor and lid: z = %.4f m (started at %.4f m)" % (law, d, z, zc))
+            check(abs(v[2]) < 0.01 * wt,
+                  "%s d=%g: particle steady (hovering): v_z = %.4g m/s, |v_z| < 1 %% of w_t" % (law, d, v[2]))
+
+
+def packed_prediction(run, fields):
+    """Pressure drop between the bottom and top cell-layer centres predicted by the drag law
+    from the MEASURED layer voidage: -dP/dz = n f^B(eps, U/eps) = (1-eps)/V_p f^B per layer,
+    integrated with the trapezoid rule between the cell centres (the staggered faces carry the
+    mean of their two cells)."""
+    gas = run.gas()
+    s, _ = run.species()
+    d = s["diameter"]
+    vp = math.pi * d ** 3 / 6.0
+    U = [ph for ph in run.case["phases"] if ph.get("gas", True)][-1]["inlet_velocity"]
+    eps = fields["voidage"][:].mean(axis=(1, 2))
+    dz = float(fields.attrs["spacing"][2])
+    gk = np.array([(1 - e) / vp * f_b(gas["drag"], gas.get("di_felice_form", "original"), d, e, U / e)
+                   if e < 1 else 0.0 for e in eps])
+    return dz * (0.5 * gk[0] + gk[1:-1].sum() + 0.5 * gk[-1]), eps
+
+
+def bed_state(run):
+    p = run.last("particles")
+    z = p["position"][:, 2]
+    r = 0.5 * p["diameter"][:]
+    n = len(z)
+    # bed height: mean top of the 5 % highest particles; mean voidage below it
+    top = np.sort(z + r)[-max(1, n // 20):].mean()
+    eps = 1 - (math.pi / 6 * (p["diameter"][:] ** 3).sum()) / (run.area() * top)
+    return n, top, eps, z.mean()
+
+
+def test_packed(R, law, form="original", sets=(), name=None, tol=0.02, np_=1):
+    sets = ["gas.drag=" + law, "gas.di_felice_form=" + form] + list(sets)
+    run = R.run("packed_bed.yaml", name or "packed_%s_%s" % (law, form), sets, np_)
+    win = run.phase_window("flow", 0.5)
+    dp = float(np.mean(run.ts["pressure_drop"][win]))
+    f = run.last("fields")
+    pred, eps = packed_prediction(run, f)
+    n, h, eb, _ = bed_state(run)
+    gas = run.gas()
+    s, rho_p = run.species()
+    d = s["diameter"]
+    vp = math.pi * d ** 3 / 6.0
+    U = [ph for ph in run.case["phases"] if ph.get("gas", True)][-1]["inlet_velocity"]
+    dz = float(f.attrs["spacing"][2])
+    label = "%s (%s, %s)" % (law, form, " ".join(sets[2:]) or "B")
+    print("  bed: %d particles, height %.5f m, mean voidage %.4f; layer voidage %s" %
+          (n, h, eb, np.array2string(eps[eps < 1], precision=3)))
+    # (a) inside the bed (bottom layer centre to the centre of the layer 3 cells below the
+    # top of the bed): pressure field vs the drag law integrated over the measured layers
+    ktop = int(h / dz) - 3
+    p = f["pressure"][:].mean(axis=(1, 2))
+    gk = np.array([(1 - e) / vp * f_b(gas["drag"], gas.get("di_felice_form", "original"), d, e, U / e) for e in eps[:ktop + 1]])
+    pin = dz * (0.5 * gk[0] + gk[1:-1].sum() + 0.5 * gk[-1])
+    check(abs((p[0] - p[ktop]) / pin - 1) < tol,
+          "packed bed %s: pressure difference inside the bed (layers 0..%d) %.3f Pa vs drag law at the measured "
+          "layer voidage %.3f Pa (err %.2f %%, tol %.0f %%)" % (label, ktop, p[0] - p[ktop], pin,
+                                                                100 * ((p[0] - p[ktop]) / pin - 1), 100 * tol))
+    # (b) the whole column: time-averaged pressure_drop (bottom minus top cell-layer centre) vs
+    # the drag law at the measured voidage of every layer, trapezoid rule between the centres
+    check(abs(dp / pred - 1) < tol,
+          "packed bed %s: time-averaged pressure_drop %.3f Pa vs drag law at the measured layer voidage %.3f Pa "
+          "(err %.2f %%, tol %.0f %%)" % (label, dp, pred, 100 * (dp / pred - 1), 100 * tol))
+    # for information: a uniform bed of the measured mean voidage and (top-5 %) height
+    pbed = (1 - eb) / vp * f_b(gas["drag"], gas.get("di_felice_form", "original"), d, eb, U / eb) * (h - 0.5 * dz)
+    print("  (uniform bed of voidage %.4f up to %.5f m would give %.3f Pa)" % (eb, h, pbed))
+    ke = run.ts["kinetic_energy"][win].max()
+    mass = n * vp * rho_p
+    vrms = math.sqrt(2 * ke / mass)
+    check(vrms < 0.01, "packed bed %s stays packed: rms particle velocity %.3g m/s < 0.01 m/s" % (label, vrms))
+    return run, dp, bed_state(run)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ccdm", required=True)
+    ap.add_argument("--mpiexec", required=True)
+    ap.add_argument("--test", required=True)
+    ap.add_argument("--work")
+    ap.add_argument("--keep", action="store_true")
+    args = ap.parse_args()
+    R = Runner(args)
+    t0 = time.time()
+    t = args.test
+    if t == "terminal":
+        test_terminal(R)
+    elif t.startswith("packed_"):
+        law = t[len("packed_"):].replace("_", "-")
+        if law.startswith("di-felice-"):
+            test_packed(R, "di-felice", law[len("di-felice-"):])
+        else:
+            test_packed(R, law)
+    else:
+        raise SystemExit("unknown test " + t)
+    print("%s: %d failure(s), %.1f s wall" % (t, len(FAILURES), time.time() - t0))
+    R.cleanup()
+    return 1 if FAILURES else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
