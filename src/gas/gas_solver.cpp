@@ -71,6 +71,8 @@ struct GasSolver::Impl {
   double rhs_norm = 0;    // 2-norm of the pressure right-hand side
   double gross_norm = 0;  // 2-norm over cells of the gross (absolute) volume flux per cell
   std::unique_ptr<detail::PressureSolver> psolver;
+  detail::LinearSolverConfig pcfg, mcfg;  // as built, for reset_linear_solvers()
+  bool force_matrix = false;              // set the pressure matrix at the next step
   // outputs
   std::vector<Vec3> ucell, gradp;
 
@@ -223,6 +225,7 @@ void GasSolver::Impl::setup() {
   pc.atol = prm.atol;
   pc.pc_lag = prm.pc_lag;
   // The pressure solver first: it inserts gas.solver.petsc_options into the database.
+  pcfg = pc;
   psolver = std::make_unique<detail::PressureSolver>(halo, pc, prm.petsc_options);
   if (prm.implicit_momentum) {
     mrows = rows;
@@ -233,6 +236,7 @@ void GasSolver::Impl::setup() {
     mc.atol = prm.atol;
     mc.pc_lag = 1;
     mc.check_options = false;  // the pressure solver checks the whole database
+    mcfg = mc;
     for (int a = 0; a < 3; ++a)
       if (active[std::size_t(a)]) msolver[std::size_t(a)] = std::make_unique<detail::PressureSolver>(halo, mc, "");
   }
@@ -708,7 +712,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   m.predict(dt, uin_new);
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
-  if (st.matrix_rebuilt) m.psolver->set_matrix(m.rows);
+  if (st.matrix_rebuilt || m.force_matrix) m.psolver->set_matrix(m.rows);
+  m.force_matrix = false;
   std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
   // Mass-balance tolerance relative to the throughput: ||r|| <= rtol max(||b||, ||gross flux||).
   const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
@@ -804,6 +809,20 @@ GasState GasSolver::state() const {
                {"gas_ramp_t0", m.ramp_t0},
                {"gas_started", m.first_step ? 0.0 : 1.0}};
   return s;
+}
+
+void GasSolver::reset_linear_solvers() {
+  auto& m = *impl_;
+  // Destroy first: a pressure solver takes its case options out of the database when it goes,
+  // and the new one puts them back, exactly as at construction.
+  m.psolver.reset();
+  m.psolver = std::make_unique<detail::PressureSolver>(m.halo, m.pcfg, m.prm.petsc_options);
+  for (int a = 0; a < 3; ++a)
+    if (m.msolver[std::size_t(a)]) {
+      m.msolver[std::size_t(a)].reset();
+      m.msolver[std::size_t(a)] = std::make_unique<detail::PressureSolver>(m.halo, m.mcfg, "");
+    }
+  m.force_matrix = true;
 }
 
 void GasSolver::set_state(const GasState& s) {

@@ -138,9 +138,21 @@ void Driver::insert_particles() {
 // Reads a checkpoint. continue_phases: --restart (continue the phase list where it stopped);
 // otherwise `insertion: checkpoint` (take the particles only, start the phases anew).
 void Driver::restore(const std::string& path, bool continue_phases) {
-  // Partition weighted uniformly first; particles are read to their owners by position.
-  std::vector<double> weight(std::size_t(grid_.count()), 1.0);
-  Partition part = parallel::make_partition(grid_, weight, comm_);
+  // With the same rank count (--restart), reuse the checkpoint's own partition, so that every
+  // rank reads back its own block in its own order (bit-identical restart); otherwise start from
+  // a uniform partition and rebalance by particles once they are read.
+  io::SimState header;
+  const io::CheckpointReadInfo head = io::read_checkpoint_header(path, comm_, header);
+  Partition part;
+  if (continue_phases && head.ranks_written == size_ && header.partition_owner.size() == std::size_t(grid_.count())) {
+    part.grid = grid_;
+    part.owner = header.partition_owner;
+    part.rank = rank_;
+    part.size = size_;
+  } else {
+    std::vector<double> weight(std::size_t(grid_.count()), 1.0);
+    part = parallel::make_partition(grid_, weight, comm_);
+  }
   ParticleStore loaded;
   loaded.has_wall_history = dem::has_friction(model_);
   std::vector<ContactHistoryEntry> history;
@@ -151,26 +163,9 @@ void Driver::restore(const std::string& path, bool continue_phases) {
   io::SimState state;
   const Partition* pp = &part;
   auto owner_of = [pp](const Vec3& x) { return pp->owner_of_point(x); };
-  // With the same rank count the checkpoint's own partition is reused, so that every rank
-  // reads back its own block in its own order (bit-identical restart).
-  io::CheckpointReadInfo info;
-  {
-    io::SimState probe;
-    info = io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
-    (void)probe;
-  }
-  if (continue_phases && info.ranks_written == size_ && state.partition_owner.size() == part.owner.size() &&
-      !info.same_layout) {
-    part.owner = state.partition_owner;
-    owned_cells.clear();
-    for (std::int64_t g = 0; g < grid_.count(); ++g)
-      if (part.owner[std::size_t(g)] == rank_) owned_cells.push_back(g);
-    loaded = ParticleStore{};
-    loaded.has_wall_history = dem::has_friction(model_);
-    history.clear();
-    gas_fields.clear();
-    info = io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
-  }
+  const io::CheckpointReadInfo info =
+      io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
+  if (!gas_enabled_ || info.gas_cells != grid_.n || !continue_phases) gas_fields.clear();
   store_ = std::move(loaded);
   exchange_ = std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_,
                                                            comm_);
@@ -436,6 +431,7 @@ void Driver::write_checkpoint(const std::string& path, bool last_good) {
   } else {
     const auto history = nlist_.extract_history();
     io::write_checkpoint(path, store_, history, grid_, owned_cells, fields, st, comm_);
+    if (gas_) gas_->reset_linear_solvers();
   }
   if (rank_ == 0) io::keep_last_checkpoints(out_, 2);
 }

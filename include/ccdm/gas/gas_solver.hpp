@@ -161,6 +161,10 @@ class GasSolver {
   // Checkpoint: every per-owned-cell field (including the old voidage) and the ramp scalars.
   GasState state() const;
   void set_state(const GasState& s);
+  // Replace the linear solvers by fresh ones (as a newly built GasSolver has): the driver calls
+  // it right after writing a checkpoint, so that the uninterrupted run and a run restarted from
+  // that checkpoint continue bit-identically (a lagged preconditioner depends on its history).
+  void reset_linear_solvers();
 
  private:
   struct Impl;
