@@ -68,3 +68,11 @@ ccdm_add_stability_test(NAME unwritable_out_np1 SCRIPT test_unwritable_out.py LA
 # '<dir>': " - src/sim/simulation.cpp sets `why` on rank 0 only and does not broadcast it).
 ccdm_add_stability_test(NAME unwritable_out_np2 SCRIPT test_unwritable_out.py LABELS "stability;long"
                         TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2)
+
+# 8. Inlet 10 x U_mf (Wen & Yu) on a small bed in a 15 mm tall box: no particle escapes.
+ccdm_add_stability_test(NAME inlet_10umf SCRIPT test_inlet_fast.py LABELS stability
+                        TIMEOUT 180 PROCESSORS 1 ARGS --ranks 1 --factor 10)
+
+# 9. Size ratio 10 settling; initially overlapping particles from an insertion file.
+ccdm_add_stability_test(NAME extreme_geometry SCRIPT test_extreme_geometry.py LABELS stability
+                        TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
