@@ -239,8 +239,7 @@ void Driver::rebuild(bool sort) {
   }
   if (sort) {
     ScopedTimer t(timers_.neighbor);
-    // Sort owned particles by bin for memory locality (needs a list over owned particles).
-    nlist_.build(store_, {});
+    // Sort owned particles by bin for memory locality.
     nlist_.sort_by_bin(store_);
   }
   {
