@@ -30,14 +30,18 @@ struct DiFelice {
 
   // k_DF = F_DF / w of the printed correlation.
   double k_printed(const DragInput& in) const {
+    // Cost: log10(x) as log(x) / ln 10 and eps^(2 - chi) as exp((2 - chi) ln eps) (glibc's
+    // log10 and pow are each about twice a log); both agree with the direct forms to a few
+    // ulp (relative ~1e-15), i.e. round-off.
+    constexpr double inv_ln10 = 0.43429448190325182765;  // 1 / ln 10
     const double re_s = rho_g * in.d * in.eps * in.w / mu;
     double chi = 3.7;
     if (re_s > 0.0) {
-      const double l = 1.5 - std::log10(re_s);
+      const double l = 1.5 - std::log(re_s) * inv_ln10;
       chi = 3.7 - 0.65 * std::exp(-0.5 * l * l);
     }
     const double s = 0.63 * std::sqrt(in.w) + 4.8 * std::sqrt(mu / (rho_g * in.d * in.eps));
-    return 0.125 * pi * in.d * in.d * rho_g * std::pow(in.eps, 2.0 - chi) * s * s;
+    return 0.125 * pi * in.d * in.d * rho_g * std::exp((2.0 - chi) * std::log(in.eps)) * s * s;
   }
   double k_a(const DragInput& in) const {
     const double k = k_printed(in);
