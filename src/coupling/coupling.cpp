@@ -19,51 +19,64 @@ double law_k(const Law& law, const DragInput& in, bool model_b) {
   return model_b ? law.k_b(in) : law.k_a(in);
 }
 
-template <class Law>
+// Per-cell moment accumulator (one contiguous record per cell: a particle's few cells touch
+// 2 cache lines instead of 7 arrays); copied into CellMoments after the sweep.
+struct MomentAcc {
+  double solid_volume, count, sum_d2, sum_d3, sum_k;
+  Vec3 sum_kv, sum_vv;
+};
+
+template <class Law, bool Tri, bool HasDMean>
 void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
-                  const PreviousField& prev, CellMoments& out) {
+                  const PreviousField& prev, const double* eps_f, const Vec3* u_f, MomentAcc* acc) {
   const CouplingParams& P = c.params;
   const std::size_t n = store.n_owned;
   const bool model_b = c.model_b();
-  std::vector<double> ones;
-  std::vector<Vec3> zeros;
-  const double* eps_f = prev.eps;
-  const Vec3* u_f = prev.u;
-  if (!eps_f) {
-    ones.assign(map.n_local, 1.0);
-    eps_f = ones.data();
-  }
-  if (!u_f) {
-    zeros.assign(map.n_local, Vec3{});
-    u_f = zeros.data();
-  }
   const ParticleWeights& W = c.weights;
+  const std::uint32_t* off = W.offset.data();
+  const int* wcell = W.cell.data();
+  const double* ww = W.w.data();
+  double* kk = c.k.data();
+  double* ee = c.eps_p.data();
+  Vec3* vv = c.v.data();
+  const double eps_min = P.eps_min;
   for (std::size_t p = 0; p < n; ++p) {
     const double d = diameter(store, p);
     const double vp = sphere_volume(d);
-    double eps = interpolate(P.interpolation, map, W, p, store.x[p], eps_f);
-    eps = std::clamp(eps, P.eps_min, 1.0);
-    const Vec3 u = interpolate(P.interpolation, map, W, p, store.x[p], u_f);
+    double eps, dm = 0.0;
+    Vec3 u;
+    if constexpr (Tri) {
+      eps = interpolate_trilinear(map, eps_f, store.x[p], W.home[p]);
+      u = interpolate_trilinear(map, u_f, store.x[p], W.home[p]);
+    } else {
+      eps = 0.0;
+      u = Vec3{};
+      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
+        eps += eps_f[wcell[e]] * ww[e];
+        u += u_f[wcell[e]] * ww[e];
+      }
+    }
+    if constexpr (HasDMean) {
+      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) dm += prev.d_mean[wcell[e]] * ww[e];
+    }
+    eps = std::clamp(eps, eps_min, 1.0);
     const Vec3 vel = store.v[p];
     DragInput in{d, eps, norm(u - vel), 0.0};
-    if (prev.d_mean) {
-      const double dm = interpolate_cell(W, p, prev.d_mean);
-      in.d_mean = dm > 0.0 ? dm : 0.0;
-    }
+    if constexpr (HasDMean) in.d_mean = dm > 0.0 ? dm : 0.0;
     const double k = law_k(law, in, model_b);
-    c.k[p] = k;
-    c.eps_p[p] = eps;
-    c.v[p] = vel;
-    for (std::uint32_t e = W.offset[p]; e < W.offset[p + 1]; ++e) {
-      const int cell = W.cell[e];
-      const double w = W.w[e];
-      out.solid_volume[cell] += w * vp;
-      out.count[cell] += w;
-      out.sum_d2[cell] += w * d * d;
-      out.sum_d3[cell] += w * d * d * d;
-      out.sum_k[cell] += w * k;
-      out.sum_kv[cell] += (w * k) * vel;
-      out.sum_vv[cell] += (w * vp) * vel;
+    kk[p] = k;
+    ee[p] = eps;
+    vv[p] = vel;
+    for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
+      MomentAcc& a = acc[wcell[e]];
+      const double w = ww[e];
+      a.solid_volume += w * vp;
+      a.count += w;
+      a.sum_d2 += w * d * d;
+      a.sum_d3 += w * d * d * d;
+      a.sum_k += w * k;
+      a.sum_kv += (w * k) * vel;
+      a.sum_vv += (w * vp) * vel;
     }
   }
 }
@@ -136,11 +149,55 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
              CellMoments& out) {
   compute_weights(store, map, c.params.voidage, c.weights);
   const std::size_t n = store.n_owned;
-  c.k.assign(n, 0.0);
-  c.eps_p.assign(n, 1.0);
-  c.v.assign(n, Vec3{});
-  out.reset(map.n_local);
-  std::visit([&](const auto& law) { deposit_impl(law, c, store, map, prev, out); }, c.law);
+  const std::size_t nc = map.n_local;
+  c.k.resize(n);  // every entry is written by the sweep
+  c.eps_p.resize(n);
+  c.v.resize(n);
+  // Missing previous fields: eps = 1, u = 0 (scratch arrays kept in c).
+  const double* eps_f = prev.eps;
+  const Vec3* u_f = prev.u;
+  if (!eps_f) {
+    c.scratch_ones.assign(nc, 1.0);
+    eps_f = c.scratch_ones.data();
+  }
+  if (!u_f) {
+    c.scratch_zeros.assign(nc, Vec3{});
+    u_f = c.scratch_zeros.data();
+  }
+  static_assert(sizeof(MomentAcc) == 11 * sizeof(double));
+  c.scratch_moments.assign(nc * 11, 0.0);
+  auto* acc = reinterpret_cast<MomentAcc*>(c.scratch_moments.data());
+  const bool tri = c.params.interpolation == Interpolation::trilinear;
+  const bool has_dm = prev.d_mean != nullptr;
+  std::visit(
+      [&](const auto& law) {
+        using L = std::decay_t<decltype(law)>;
+        if (tri) {
+          if (has_dm) deposit_impl<L, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
+          else deposit_impl<L, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
+        } else {
+          if (has_dm) deposit_impl<L, false, true>(law, c, store, map, prev, eps_f, u_f, acc);
+          else deposit_impl<L, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
+        }
+      },
+      c.law);
+  out.solid_volume.resize(nc);
+  out.count.resize(nc);
+  out.sum_d2.resize(nc);
+  out.sum_d3.resize(nc);
+  out.sum_k.resize(nc);
+  out.sum_kv.resize(nc);
+  out.sum_vv.resize(nc);
+  for (std::size_t i = 0; i < nc; ++i) {
+    const MomentAcc& a = acc[i];
+    out.solid_volume[i] = a.solid_volume;
+    out.count[i] = a.count;
+    out.sum_d2[i] = a.sum_d2;
+    out.sum_d3[i] = a.sum_d3;
+    out.sum_k[i] = a.sum_k;
+    out.sum_kv[i] = a.sum_kv;
+    out.sum_vv[i] = a.sum_vv;
+  }
 }
 
 void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev,

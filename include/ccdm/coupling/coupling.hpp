@@ -140,6 +140,9 @@ struct Coupling {
   std::vector<double> k;      // per owned particle, model A or B form as the formulation
   std::vector<double> eps_p;  // voidage used for k_i
   std::vector<Vec3> v;        // particle velocity used for k_i v_i (frozen for the step)
+  // Scratch of deposit (kept to avoid allocations per step; no meaning outside deposit).
+  std::vector<double> scratch_moments, scratch_ones;
+  std::vector<Vec3> scratch_zeros;
 
   Coupling(const CouplingParams& p, const DragLawVariant& l) : params(p), law(l) {}
   explicit Coupling(const Case& c);
