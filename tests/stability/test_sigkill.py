@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """SIGKILL during checkpoints and snapshots: a run writing a checkpoint and a snapshot every 50
-steps is killed with SIGKILL (the whole process group: mpirun and its ranks) at random moments,
+steps is killed with SIGKILL (mpirun and every rank: Open MPI puts each rank in its own process
+group, so killing mpirun's group alone leaves the ranks running and writing) at random moments,
 --tries times. After each kill every checkpoint_NNNNNN.h5 left (never a .tmp) opens with h5py
 and holds all particles; after the last kill a --restart from the newest one completes with
 status "completed"."""
@@ -17,6 +18,40 @@ def extra(p):
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--tries", type=int, default=4)
     p.add_argument("--seed", type=int, default=12345)
+
+
+def children(pid):
+    """Direct children of pid (from /proc)."""
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    st = f.read()
+                if int(st[st.rindex(")") + 2:].split()[1]) == pid:
+                    kids.append(int(d))
+            except (OSError, ValueError):
+                pass
+    return kids
+
+
+def run_pids(pid):
+    """pid and all its descendants."""
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += children(p)
+    return out
+
+
+def alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            st = f.read()
+        return st[st.rindex(")") + 2] != "Z"
+    except OSError:
+        return False
 
 
 args = sc.parse_args(extra)
@@ -38,8 +73,17 @@ for t in range(args.tries):
     if proc.poll() is not None:
         print(f"  try {t}: run ended before the kill (rc {proc.returncode})")
         continue
-    os.killpg(proc.pid, signal.SIGKILL)
+    victims = run_pids(proc.pid)
+    for pid in victims:  # the ranks (Open MPI gives each its own process group) and mpirun
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
     proc.communicate()
+    t1 = time.time()
+    while time.time() - t1 < 10 and any(alive(p) for p in victims):
+        time.sleep(0.05)
+    sc.require(not any(alive(p) for p in victims), f"try {t}: every process of the run is gone")
     kills += 1
     files = sorted(os.listdir(out))
     tmps = [f for f in files if f.endswith(".tmp")]
