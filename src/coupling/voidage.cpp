@@ -1,7 +1,9 @@
 // Particle-to-cell weights: centroid and exact divided (see include/ccdm/coupling/voidage.hpp).
 #include "ccdm/coupling/voidage.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <string>
 
@@ -19,12 +21,45 @@ struct AxisSpan {
   std::array<double, max_span + 1> edge;  // cell edges relative to the centre, edge[0] = -inf
 };
 
-AxisSpan axis_span(const CellMap& map, int a, double xc, double r) {
-  const CellGrid& g = map.grid;
-  const double h = (g.hi[a] - g.lo[a]) / g.n[a];
+// The grid constants of a sweep, computed once (the same expressions as CellGrid::spacing,
+// so every derived index and edge is bit-identical to the per-call computation).
+struct Axes {
+  double lo[3], h[3];
+  int n[3];
+  bool periodic[3];
+  const int* local_of_global;
+  explicit Axes(const CellMap& map) : local_of_global(map.local_of_global) {
+    const CellGrid& g = map.grid;
+    const Vec3 sp = g.spacing();
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = g.lo[a];
+      h[a] = sp[a];
+      n[a] = g.n[a];
+      periodic[a] = map.periodic[a];
+    }
+  }
+  // CellMap::local(i, j, k) (periodic wrap; indices are at most a few cells out of range).
+  int local(int i, int j, int k) const {
+    int c[3] = {i, j, k};
+    for (int a = 0; a < 3; ++a) {
+      if (periodic[a]) {
+        while (c[a] < 0) c[a] += n[a];
+        while (c[a] >= n[a]) c[a] -= n[a];
+      }
+      if (c[a] < 0 || c[a] >= n[a]) return -1;
+    }
+    const std::int64_t gi = c[0] + std::int64_t(n[0]) * (c[1] + std::int64_t(n[1]) * c[2]);
+    return local_of_global ? local_of_global[gi] : int(gi);
+  }
+  // CellGrid::ijk_of (clamped into the grid).
+  int home_index(int a, double x) const { return std::clamp(int((x - lo[a]) / h[a]), 0, n[a] - 1); }
+};
+
+AxisSpan axis_span(const Axes& g, int a, double xc, double r) {
+  const double h = g.h[a];
   int i0 = int(std::floor((xc - r - g.lo[a]) / h));
   int i1 = int(std::floor((xc + r - g.lo[a]) / h));
-  if (!map.periodic[a]) {
+  if (!g.periodic[a]) {
     i0 = std::clamp(i0, 0, g.n[a] - 1);
     i1 = std::clamp(i1, 0, g.n[a] - 1);
   }
@@ -39,12 +74,9 @@ AxisSpan axis_span(const CellMap& map, int a, double xc, double r) {
   return s;
 }
 
-}  // namespace
-
-void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r,
-                    ParticleWeights& out) {
-  const auto hc = map.grid.ijk_of(x);
-  const int home = map.local(hc[0], hc[1], hc[2]);
+void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r,
+                         ParticleWeights& out) {
+  const int home = map.local(map.home_index(0, x.x), map.home_index(1, x.y), map.home_index(2, x.z));
   CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
   out.home.push_back(home);
   const std::size_t row0 = out.cell.size();
@@ -148,13 +180,21 @@ void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, dou
   finish();
 }
 
+}  // namespace
+
+void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r,
+                    ParticleWeights& out) {
+  sphere_weights_impl(Axes(map), method, x, r, out);
+}
+
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method,
                      ParticleWeights& out) {
   out.clear();
   const std::size_t n = store.n_owned;
   out.home.reserve(n);
   out.offset.reserve(n + 1);
-  for (std::size_t p = 0; p < n; ++p) sphere_weights(map, method, store.x[p], store.radius[p], out);
+  const Axes axes(map);
+  for (std::size_t p = 0; p < n; ++p) sphere_weights_impl(axes, method, store.x[p], store.radius[p], out);
 }
 
 }  // namespace ccdm::coupling
