@@ -215,6 +215,78 @@ void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, co
   std::visit([&](const auto& law) { cell_fields_impl(law, c, m, map, u_prev, out); }, c.law);
 }
 
+namespace {
+
+// One sweep over the owned particles, the formulation / scheme / interpolation options fixed at
+// compile time (the same expressions as the generic loop, so bit-identical results).
+template <bool Tri, bool ModelA, bool Surface, bool Scheme2>
+void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap& map,
+                          const CellFields& fields, const Vec3* u, const Vec3* grad_p, CellForces& out,
+                          ForceReport& rep) {
+  const CouplingParams& P = c.params;
+  const ParticleWeights& W = c.weights;
+  const std::size_t n = store.n_owned;
+  const double dv = map.grid.cell_volume();
+  const std::uint32_t* off = W.offset.data();
+  const int* wcell = W.cell.data();
+  const double* ww = W.w.data();
+  Vec3* out_drag = out.drag.data();
+  Vec3* out_total = out.total.data();
+  const double* f_sv = fields.solid_volume.data();
+  const double* f_d2 = fields.sum_d2.data();
+  const double* f_count = fields.count.data();
+  const double* f_beta = fields.beta.data();
+  const Vec3* f_us = fields.u_s.data();
+  const double rho_g = P.rho_g;
+  const Vec3 gravity = P.gravity;
+  Vec3 sum_drag{}, sum_total{};
+  for (std::size_t p = 0; p < n; ++p) {
+    const double d = diameter(store, p);
+    const double vp = sphere_volume(d);
+    const Vec3 vel = c.v[p];
+    const double kp = c.k[p];
+    const Vec3 buoy = (-rho_g * vp) * gravity;
+    // Trilinear values are per particle; they are shared among the cells by the weights
+    // only for the per-cell output.
+    Vec3 press_tri{}, drag_tri{};
+    if constexpr (Tri && ModelA)
+      press_tri = -vp * interpolate_trilinear(map, grad_p, store.x[p], W.home[p], &rep.n_interp_missing);
+    if constexpr (Tri && !Scheme2)
+      drag_tri = kp * (interpolate_trilinear(map, u, store.x[p], W.home[p], &rep.n_interp_missing) - vel);
+    Vec3 press{}, drag{};
+    for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
+      const int cell = wcell[e];
+      const double w = ww[e];
+      Vec3 pc{};  // pressure force on the particle from cell `cell`
+      if constexpr (Surface) {
+        if (f_d2[cell] > 0.0) pc = (-w * f_sv[cell] * d * d / f_d2[cell]) * grad_p[cell];
+      } else if constexpr (ModelA) {
+        pc = Tri ? w * press_tri : (-w * vp) * grad_p[cell];
+      }
+      Vec3 dc{};  // drag on the particle from cell `cell`
+      if constexpr (Scheme2) {
+        if (f_count[cell] > 0.0) dc = (w * f_beta[cell] * dv / f_count[cell]) * (u[cell] - f_us[cell]);
+      } else {
+        dc = Tri ? w * drag_tri : (w * kp) * (u[cell] - vel);
+      }
+      out_drag[cell] += dc;
+      out_total[cell] += dc + pc + w * buoy;
+      press += pc;
+      drag += dc;
+    }
+    if constexpr (Tri && ModelA) press = press_tri;  // exact, not re-summed
+    if constexpr (Tri && !Scheme2) drag = drag_tri;
+    const Vec3 f = buoy + press + drag;
+    store.fluid_force[p] = f;
+    sum_drag += drag;
+    sum_total += f;
+  }
+  rep.particle_drag += sum_drag;
+  rep.particle_total += sum_total;
+}
+
+}  // namespace
+
 ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map,
                             const CellFields& fields, const Vec3* u, const Vec3* grad_p,
                             CellForces& out) {
@@ -230,48 +302,19 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
   const bool tri = P.interpolation == Interpolation::trilinear;
   const bool model_a = P.formulation == Formulation::A;
   const bool surface = P.formulation == Formulation::A_surface;
-  for (std::size_t p = 0; p < n; ++p) {
-    const double d = diameter(store, p);
-    const double vp = sphere_volume(d);
-    const Vec3 vel = c.v[p];
-    const Vec3 buoy = (-P.rho_g * vp) * P.gravity;
-    // Trilinear values are per particle; they are shared among the cells by the weights
-    // only for the per-cell output.
-    Vec3 press_tri{}, drag_tri{};
-    if (tri && model_a)
-      press_tri = -vp * interpolate_trilinear(map, grad_p, store.x[p], W.home[p], &rep.n_interp_missing);
-    if (tri && P.scheme != 2)
-      drag_tri = c.k[p] * (interpolate_trilinear(map, u, store.x[p], W.home[p], &rep.n_interp_missing) - vel);
-    Vec3 press{}, drag{};
-    for (std::uint32_t e = W.offset[p]; e < W.offset[p + 1]; ++e) {
-      const int cell = W.cell[e];
-      const double w = W.w[e];
-      Vec3 pc{};  // pressure force on the particle from cell `cell`
-      if (surface) {
-        if (fields.sum_d2[cell] > 0.0)
-          pc = (-w * fields.solid_volume[cell] * d * d / fields.sum_d2[cell]) * grad_p[cell];
-      } else if (model_a) {
-        pc = tri ? w * press_tri : (-w * vp) * grad_p[cell];
-      }
-      Vec3 dc{};  // drag on the particle from cell `cell`
-      if (P.scheme == 2) {
-        if (fields.count[cell] > 0.0)
-          dc = (w * fields.beta[cell] * dv / fields.count[cell]) * (u[cell] - fields.u_s[cell]);
-      } else {
-        dc = tri ? w * drag_tri : (w * c.k[p]) * (u[cell] - vel);
-      }
-      out.drag[cell] += dc;
-      out.total[cell] += dc + pc + w * buoy;
-      press += pc;
-      drag += dc;
-    }
-    if (tri && model_a) press = press_tri;  // exact, not re-summed
-    if (tri && P.scheme != 2) drag = drag_tri;
-    const Vec3 f = buoy + press + drag;
-    store.fluid_force[p] = f;
-    rep.particle_drag += drag;
-    rep.particle_total += f;
-  }
+  const bool scheme2 = P.scheme == 2;
+  // The one dispatch of the sweep: 2 x 3 x 2 instantiations.
+  auto run = [&]<bool Tri, bool ModelA, bool Surface>() {
+    if (scheme2) particle_forces_impl<Tri, ModelA, Surface, true>(c, store, map, fields, u, grad_p, out, rep);
+    else particle_forces_impl<Tri, ModelA, Surface, false>(c, store, map, fields, u, grad_p, out, rep);
+  };
+  auto by_form = [&]<bool Tri>() {
+    if (model_a) run.template operator()<Tri, true, false>();
+    else if (surface) run.template operator()<Tri, false, true>();
+    else run.template operator()<Tri, false, false>();
+  };
+  if (tri) by_form.template operator()<true>();
+  else by_form.template operator()<false>();
   for (std::size_t i = 0; i < map.n_owned; ++i)
     rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
   return rep;
