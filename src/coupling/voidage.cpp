@@ -76,20 +76,32 @@ AxisSpan axis_span(const Axes& g, int a, double xc, double r) {
 
 void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r,
                          ParticleWeights& out) {
-  const int home = map.local(map.home_index(0, x.x), map.home_index(1, x.y), map.home_index(2, x.z));
-  CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
-  out.home.push_back(home);
   const std::size_t row0 = out.cell.size();
   auto finish = [&] { out.offset.push_back(std::uint32_t(out.cell.size())); };
   if (method == VoidageMethod::centroid) {
+    const int home = map.local(map.home_index(0, x.x), map.home_index(1, x.y), map.home_index(2, x.z));
+    CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
+    out.home.push_back(home);
     out.cell.push_back(home);
     out.w.push_back(1.0);
     return finish();
   }
   AxisSpan s[3];
   for (int a = 0; a < 3; ++a) s[a] = axis_span(map, a, x[a], r);
+  // The home cell (CellGrid::ijk_of): along an axis the sphere does not cut, with its one
+  // cell index in range, that index IS the centre's (x - r <= x <= x + r and the rounded
+  // (. - lo) / h is monotone), which spares the division.
+  int hi3[3];
+  for (int a = 0; a < 3; ++a)
+    hi3[a] = (s[a].m == 1 && s[a].first >= 0 && s[a].first < map.n[a]) ? s[a].first
+                                                                       : map.home_index(a, x[a]);
+  const int home = map.local(hi3[0], hi3[1], hi3[2]);
+  CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
+  out.home.push_back(home);
   if (s[0].m * s[1].m * s[2].m == 1) {
-    const int c = map.local(s[0].first, s[1].first, s[2].first);
+    // hi3 == the span's cell unless a periodic index is out of range (then wrap it)
+    const bool same = hi3[0] == s[0].first && hi3[1] == s[1].first && hi3[2] == s[2].first;
+    const int c = same ? home : map.local(s[0].first, s[1].first, s[2].first);
     out.cell.push_back(c >= 0 ? c : home);
     out.w.push_back(1.0);
     return finish();
