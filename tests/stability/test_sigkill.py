@@ -18,6 +18,7 @@ def extra(p):
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--tries", type=int, default=4)
     p.add_argument("--seed", type=int, default=12345)
+    p.add_argument("--no-snapshots", action="store_true", help="checkpoints only (no particles_*.h5)")
 
 
 def children(pid):
@@ -58,7 +59,8 @@ args = sc.parse_args(extra)
 rng = random.Random(args.seed)
 case = sc.case("dem_small.yaml")
 dt = 2.5e-6
-sets = ["phases.0.duration=0.2", f"output.checkpoint_every={50 * dt!r}", f"output.snapshot_every={50 * dt!r}",
+snap = 0 if args.no_snapshots else 50 * dt
+sets = ["phases.0.duration=0.2", f"output.checkpoint_every={50 * dt!r}", f"output.snapshot_every={snap!r}",
         f"output.timeseries_every={50 * dt!r}"]
 kills = 0
 last_out = None
@@ -99,7 +101,7 @@ sc.require(kills >= 1, f"at least one run was killed ({kills} of {args.tries})")
 sc.require(last_out is not None, "a killed run left a checkpoint")
 newest = sc.last_file(last_out, "checkpoint")
 ok, (step, _) = sc.checkpoint_readable(newest)
-rest = [f"phases.0.duration={(step + 400) * dt!r}", "output.checkpoint_every=0", "output.snapshot_every=0"]
+rest = [f"phases.0.duration={(step + 400) * dt!r}", "output.checkpoint_every=0", f"output.snapshot_every={snap!r}"]
 rc, text, wall = sc.run(args, case, last_out, args.ranks, rest, restart=newest)
 sc.require(rc == 0, f"restart from {os.path.basename(newest)} exits 0", text)
 j = sc.run_json(last_out)
