@@ -27,8 +27,11 @@ struct Axes {
   double lo[3], h[3];
   int n[3];
   bool periodic[3];
+  bool any_periodic;
   const int* local_of_global;
-  explicit Axes(const CellMap& map) : local_of_global(map.local_of_global) {
+  explicit Axes(const CellMap& map)
+      : any_periodic(map.periodic[0] || map.periodic[1] || map.periodic[2]),
+        local_of_global(map.local_of_global) {
     const CellGrid& g = map.grid;
     const Vec3 sp = g.spacing();
     for (int a = 0; a < 3; ++a) {
@@ -40,6 +43,11 @@ struct Axes {
   }
   // CellMap::local(i, j, k) (periodic wrap; indices are at most a few cells out of range).
   int local(int i, int j, int k) const {
+    if (!any_periodic) {
+      if (i < 0 || i >= n[0] || j < 0 || j >= n[1] || k < 0 || k >= n[2]) return -1;
+      const std::int64_t gi = i + std::int64_t(n[0]) * (j + std::int64_t(n[1]) * k);
+      return local_of_global ? local_of_global[gi] : int(gi);
+    }
     int c[3] = {i, j, k};
     for (int a = 0; a < 3; ++a) {
       if (periodic[a]) {
@@ -55,10 +63,16 @@ struct Axes {
   int home_index(int a, double x) const { return std::clamp(int((x - lo[a]) / h[a]), 0, n[a] - 1); }
 };
 
+// int(std::floor(q)) for |q| < 2^31 (std::floor is a library call without SSE4.1).
+inline int floor_int(double q) {
+  const int i = int(q);
+  return q < double(i) ? i - 1 : i;
+}
+
 AxisSpan axis_span(const Axes& g, int a, double xc, double r) {
   const double h = g.h[a];
-  int i0 = int(std::floor((xc - r - g.lo[a]) / h));
-  int i1 = int(std::floor((xc + r - g.lo[a]) / h));
+  int i0 = floor_int((xc - r - g.lo[a]) / h);
+  int i1 = floor_int((xc + r - g.lo[a]) / h);
   if (!g.periodic[a]) {
     i0 = std::clamp(i0, 0, g.n[a] - 1);
     i1 = std::clamp(i1, 0, g.n[a] - 1);
