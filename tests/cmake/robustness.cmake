@@ -82,3 +82,9 @@ ccdm_add_stability_test(NAME inlet_10umf SCRIPT test_inlet_fast.py LABELS stabil
 # 9. Size ratio 10 settling; initially overlapping particles from an insertion file.
 ccdm_add_stability_test(NAME extreme_geometry SCRIPT test_extreme_geometry.py LABELS stability
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
+
+# 4b. The same crash made deterministic: a snapshot after the checkpoint cut to 100 bytes.
+# Label `long`: fails today (exit 1, "HDF5 error: cannot open .../particles_008000.h5 (truncated
+# file ...)") - XdmfSeries::rebuild_from_files (src/io/xdmf.cpp) opens every snapshot file.
+ccdm_add_stability_test(NAME broken_snapshot_restart SCRIPT test_broken_snapshot.py LABELS "stability;long"
+                        TIMEOUT 120 PROCESSORS 1 ARGS)
