@@ -293,6 +293,118 @@ def test_packed(R, law, form="original", sets=(), name=None, tol=0.02, np_=1):
     return run, dp, bed_state(run)
 
 
+def snapshots(run):
+    out = {}
+    for fn in sorted(glob.glob(os.path.join(run.out, "particles_*.h5"))):
+        h = h5py.File(fn, "r")
+        out[round(float(h.attrs["time"]), 9)] = h
+    return out
+
+
+def fluidized_check(run, label, skip=0.3, tol=0.03):
+    """Time-averaged pressure_drop of a fluidized bed vs its buoyant weight over the area,
+    W_b/A, with (i) the whole-bed momentum balance over the window [t_a, t_end] (the particles'
+    momentum change from the snapshots, divided by the window) and (ii) the share of the bottom
+    cell layer that lies below the bottom cell centre: pressure_drop is taken from that centre
+    (SPEC.md), and the staggered gas momentum puts half of a cell's particle force on each side
+    of its centre, so half of layer 0's fluid force (fraction phi_0, snapshots) is not in it."""
+    s, rho_p = run.species()
+    d = s["diameter"]
+    mp = math.pi * d ** 3 / 6.0 * rho_p
+    n = int(run.info["n_particles"])
+    g = run.gravity()
+    A = run.area()
+    wb = n * mp * (1 - drag.RHO / rho_p) * g
+    ph = [p for p in run.case["phases"] if p.get("gas", True)][-1]
+    snaps = snapshots(run)
+    t_end = max(snaps)
+    t_phase0 = t_end - ph["duration"]
+    t_a = min(t for t in snaps if t >= t_phase0 + skip - 1e-9)
+    T = t_end - t_a
+    dmom = mp * (float(snaps[t_end]["velocity"][:, 2].sum()) - float(snaps[t_a]["velocity"][:, 2].sum()))
+    dz = (run.case["domain"]["hi"][2] - run.case["domain"]["lo"][2]) / run.case["gas"]["cells"][2]
+    phi = []
+    for t, h in snaps.items():
+        if t >= t_a - 1e-9:
+            z = h["position"][:, 2]
+            fz = h["fluid_force"][:, 2]
+            phi.append(float(fz[z < run.case["domain"]["lo"][2] + dz].sum() / fz.sum()))
+    phi0 = float(np.mean(phi))
+    m = (run.ts["time"] > t_a + 1e-9) & (run.phase == ph["name"])
+    dp = float(np.mean(run.ts["pressure_drop"][m]))
+    expect = (wb + dmom / T) * (1 - 0.5 * phi0) / A
+    print("  W_b/A = %.3f Pa, momentum change / (T A) = %.3f Pa, phi_0 = %.4f, window %.3f-%.3f s"
+          % (wb / A, dmom / T / A, phi0, t_a, t_end))
+    check(abs(dp / expect - 1) < tol,
+          "fluidized bed %s: time-averaged pressure_drop %.3f Pa vs buoyant weight / area (momentum- and "
+          "bottom-layer-corrected) %.3f Pa (err %.2f %%, tol %.0f %%; uncorrected W_b/A %.3f Pa)"
+          % (label, dp, expect, 100 * (dp / expect - 1), 100 * tol, wb / A))
+    fw = float(np.mean(run.ts["fz_fluid_over_weight_" + s["name"]][m]))
+    check(fw > 0.9, "fluidized bed %s: mean fluid force / weight %.4f (> 0.9: the bed is fluidized, not packed)"
+          % (label, fw))
+    mz = run.ts["mean_z_" + s["name"]]
+    return dp, expect, float(np.mean(mz[m]))
+
+
+def test_fluidized(R):
+    run = R.run("fluidized_bed.yaml", "fluidized_B")
+    dp, expect, mz = fluidized_check(run, "B, di-felice")
+    # the fluidized bed is expanded: mean height above that of the settled bed
+    settled = run.ts["mean_z_p"][run.phase == "settle"][-1]
+    check(mz > 1.1 * settled, "fluidized bed expanded: mean particle height %.5f m vs settled %.5f m" % (mz, settled))
+
+
+def test_formulations(R):
+    # packed bed (same settled packing, gas off while settling): A, A-surface and B
+    res = {}
+    for form in ("B", "A", "A-surface"):
+        run, dp, _ = test_packed(R, "di-felice", "original", ["gas.formulation=" + form], "packed_" + form)
+        res[form] = (run, dp)
+    ta = res["A"][0].ts["pressure_drop"]
+    ts = res["A-surface"][0].ts["pressure_drop"]
+    m = np.isfinite(ta)
+    dev = float(np.max(np.abs(ts[m] - ta[m]) / np.abs(ta[m]).max()))
+    check(len(ta) == len(ts) and dev < 1e-9,
+          "monosized packed bed: A-surface pressure_drop equals A at every row (max rel. difference %.2g)" % dev)
+    za = snapshots(res["A"][0])
+    zs = snapshots(res["A-surface"][0])
+    t = max(za)
+    dx = float(np.max(np.abs(za[t]["position"][:] - zs[t]["position"][:])))
+    check(dx < 1e-9, "monosized packed bed: A-surface particle positions equal A (max |dx| %.2g m)" % dx)
+    for form in ("A", "A-surface"):
+        r = res[form][1] / res["B"][1] - 1
+        check(abs(r) < 0.01, "monosized packed bed: pressure drop %s %.3f Pa vs B %.3f Pa (diff %.3f %%, tol 1 %%)"
+              % (form, res[form][1], res["B"][1], 100 * r))
+    # fluidized bed under model A: it too carries its buoyant weight
+    run = R.run("fluidized_bed.yaml", "fluidized_A", ["gas.formulation=A"])
+    fluidized_check(run, "A, di-felice")
+
+
+def test_parallel(R):
+    """The packed-bed case on 1, 2 and 4 ranks. The settling is chaotic (the summation order
+    differs with the decomposition), so the packings differ slightly; the pressure drop is very
+    sensitive to the packing (d ln dP / d ln H ~ -5 at fixed solids), hence compared through its
+    ratio to the drag law at each run's own measured voidage."""
+    out = {}
+    for np_ in (1, 2, 4):
+        run, dp, (n, h, eb, mz) = test_packed(R, "di-felice", "original", [], "parallel_np%d" % np_, np_=np_)
+        check(int(run.info["ranks"]) == np_, "run.json ranks = %s" % run.info["ranks"])
+        pred, _ = packed_prediction(run, run.last("fields"))
+        out[np_] = (n, h, mz, dp, dp / pred)
+        print("  np=%d: %d particles, bed height %.5f m, mean z %.6f m, pressure drop %.3f Pa (%.4f of the drag "
+              "law)" % ((np_,) + out[np_]))
+    n1, h1, z1, p1, q1 = out[1]
+    for np_ in (2, 4):
+        n, h, z, p, q = out[np_]
+        check(n == n1, "np=%d: particle count %d = %d (np=1)" % (np_, n, n1))
+        check(abs(z / z1 - 1) < 0.01, "np=%d: mean particle height %.6f m vs np=1 %.6f m (diff %.3f %%, tol 1 %%)"
+              % (np_, z, z1, 100 * (z / z1 - 1)))
+        check(abs(h / h1 - 1) < 0.02, "np=%d: bed height %.5f m vs np=1 %.5f m (diff %.3f %%, tol 2 %%)"
+              % (np_, h, h1, 100 * (h / h1 - 1)))
+        check(abs(q / q1 - 1) < 0.01, "np=%d: pressure drop / drag law %.4f vs np=1 %.4f (diff %.3f %%, tol 1 %%); "
+              "raw %.3f vs %.3f Pa" % (np_, q, q1, 100 * (q / q1 - 1), p, p1))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ccdm", required=True)
@@ -312,6 +424,12 @@ def main():
             test_packed(R, "di-felice", law[len("di-felice-"):])
         else:
             test_packed(R, law)
+    elif t == "fluidized":
+        test_fluidized(R)
+    elif t == "formulations":
+        test_formulations(R)
+    elif t == "parallel":
+        test_parallel(R)
     else:
         raise SystemExit("unknown test " + t)
     print("%s: %d failure(s), %.1f s wall" % (t, len(FAILURES), time.time() - t0))
