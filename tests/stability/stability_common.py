@@ -22,6 +22,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.normpath(os.path.join(HERE, "..", "data", "stability"))
 
 FAILURES = []
+_ARGS = None
 
 
 def parse_args(extra=None):
@@ -38,6 +39,8 @@ def parse_args(extra=None):
     else:
         os.makedirs(a.workdir, exist_ok=True)
         a.keep = True
+    global _ARGS
+    _ARGS = a
     os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
     os.environ.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
     return a
@@ -89,17 +92,20 @@ def require(cond, msg, output=None):
     if not check(cond, msg):
         if output is not None:
             print("---- ccdm output ----\n" + output[-4000:] + "\n---------------------")
-        finish(None)
+        finish(_ARGS)
 
 
 def finish(args):
-    if args is not None and not args.keep:
-        shutil.rmtree(args.workdir, ignore_errors=True)
+    """Exit 1 if any check failed (the work folder is kept for inspection), else 0 (removed)."""
     if FAILURES:
+        if args is not None:
+            print("run folders kept in", args.workdir)
         print(f"{len(FAILURES)} check(s) failed:")
         for f in FAILURES:
             print("  -", f)
         sys.exit(1)
+    if args is not None and not args.keep:
+        shutil.rmtree(args.workdir, ignore_errors=True)
     print("all checks passed")
     sys.exit(0)
 
