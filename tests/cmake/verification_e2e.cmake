@@ -31,3 +31,6 @@ ccdm_add_e2e_test(fluidized TIMEOUT 200)
 ccdm_add_e2e_test(formulations TIMEOUT 300)
 # 5. parallel consistency: the packed bed on 1, 2 and 4 ranks
 ccdm_add_e2e_test(parallel TIMEOUT 300 PROCESSORS 4)
+# 6. reduced Feng & Yu bed, shortened: Lacey index, pressure drop and species heights vs the
+#    stored reference (tests/data/reference/e2e_feng_reduced_short.json)
+ccdm_add_e2e_test(feng_regression TIMEOUT 300)

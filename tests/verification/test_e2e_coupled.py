@@ -405,6 +405,68 @@ def test_parallel(R):
               "raw %.3f vs %.3f Pa" % (np_, q, q1, 100 * (q / q1 - 1), p, p1))
 
 
+FENG_REF = os.path.join(REF, "e2e_feng_reduced_short.json")
+# A short version of cases/feng2004/reduced.yaml (1600 x 1 mm + 200 x 2 mm, model B, Di Felice
+# feng2004 form, 1.3 m/s): phases shortened, Young's modulus 1e8 -> 5e6 Pa so that
+# dt = 1e-5 s resolves the Rayleigh time (6.1e-5 s), gas every 4 DEM steps.
+FENG_SETS = ["materials.glass.youngs_modulus=5.0e6", "time.dt=1.0e-5", "gas.coupling_interval=4",
+             "phases.0.duration=0.15", "phases.1.duration=0.25", "phases.2.duration=0.05",
+             "output.snapshot_every=0.05", "output.checkpoint_every=0"]
+
+
+def feng_metrics(run):
+    fl = run.phase == "fluidize"
+    t = run.ts["time"][fl]
+    win = fl & (run.ts["time"] >= t.min() + 0.5 * (t.max() - t.min()))
+    return {"pressure_drop_fluidize_mean": float(np.mean(run.ts["pressure_drop"][win])),
+            "lacey_fluidize_mean": float(np.nanmean(run.ts["lacey_index"][win])),
+            "lacey_final": float(run.ts["lacey_index"][-1]),
+            "mean_z_flotsam_final": float(run.ts["mean_z_flotsam"][-1]),
+            "mean_z_jetsam_final": float(run.ts["mean_z_jetsam"][-1]),
+            "n_particles": int(run.info["n_particles"])}
+
+
+def test_feng_regression(R, write):
+    case = os.path.join(ROOT, "cases", "feng2004", "reduced.yaml")
+    out = os.path.join(R.work, "feng_reduced_short")
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [R.mpiexec, "--oversubscribe", "--bind-to", "none", "-np", "1", R.exe, "run", case, "--out", out, "--quiet"]
+    for s in FENG_SETS:
+        cmd += ["--set", s]
+    t0 = time.time()
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    print("ran (%.1f s wall, exit %d): %s" % (time.time() - t0, r.returncode, " ".join(cmd)), flush=True)
+    if r.returncode != 0:
+        print(r.stdout)
+        raise SystemExit("ccdm run failed with exit code %d" % r.returncode)
+    run = Run(out)
+    m = feng_metrics(run)
+    if write:
+        ref = {"command": "tests/verification/test_e2e_coupled.py --test feng_regression --write-reference "
+                          "(runs: ccdm run cases/feng2004/reduced.yaml on 1 rank with --set " + " --set ".join(FENG_SETS) + ")",
+               "ccdm_version": run.info.get("version"), "git_revision": run.info.get("git_revision"),
+               "values": m,
+               "note": "seed-to-seed spread (seeds 1, 2, 3) when written: pressure drop 203.8-208.8 Pa, "
+                       "Lacey (fluidize mean) 0.988-0.993"}
+        with open(FENG_REF, "w") as fh:
+            json.dump(ref, fh, indent=1)
+        print("wrote", FENG_REF, json.dumps(m))
+        return
+    ref = json.load(open(FENG_REF))["values"]
+    check(m["n_particles"] == ref["n_particles"], "Feng reduced: %d particles" % m["n_particles"])
+    # bounds: 5 % on the pressure drop (2.5 % seed-to-seed spread), 0.03 on the Lacey index
+    # (0.005 seed-to-seed), 10 % on the species mean heights
+    r = m["pressure_drop_fluidize_mean"] / ref["pressure_drop_fluidize_mean"] - 1
+    check(abs(r) < 0.05, "Feng reduced: time-averaged pressure drop %.3f Pa vs reference %.3f Pa (diff %.2f %%, "
+          "tol 5 %%)" % (m["pressure_drop_fluidize_mean"], ref["pressure_drop_fluidize_mean"], 100 * r))
+    for k in ("lacey_fluidize_mean", "lacey_final"):
+        check(abs(m[k] - ref[k]) < 0.03, "Feng reduced: %s %.4f vs reference %.4f (tol 0.03)" % (k, m[k], ref[k]))
+    for k in ("mean_z_flotsam_final", "mean_z_jetsam_final"):
+        r = m[k] / ref[k] - 1
+        check(abs(r) < 0.1, "Feng reduced: %s %.5f m vs reference %.5f m (diff %.2f %%, tol 10 %%)"
+              % (k, m[k], ref[k], 100 * r))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ccdm", required=True)
@@ -412,6 +474,7 @@ def main():
     ap.add_argument("--test", required=True)
     ap.add_argument("--work")
     ap.add_argument("--keep", action="store_true")
+    ap.add_argument("--write-reference", action="store_true", help="feng_regression: rewrite the reference")
     args = ap.parse_args()
     R = Runner(args)
     t0 = time.time()
@@ -430,6 +493,8 @@ def main():
         test_formulations(R)
     elif t == "parallel":
         test_parallel(R)
+    elif t == "feng_regression":
+        test_feng_regression(R, args.write_reference)
     else:
         raise SystemExit("unknown test " + t)
     print("%s: %d failure(s), %.1f s wall" % (t, len(FAILURES), time.time() - t0))
