@@ -88,3 +88,10 @@ ccdm_add_stability_test(NAME extreme_geometry SCRIPT test_extreme_geometry.py LA
 # file ...)") - XdmfSeries::rebuild_from_files (src/io/xdmf.cpp) opens every snapshot file.
 ccdm_add_stability_test(NAME broken_snapshot_restart SCRIPT test_broken_snapshot.py LABELS "stability;long"
                         TIMEOUT 120 PROCESSORS 1 ARGS)
+
+# 3b. SIGTERM to one rank process only (the driver reduces the stop flag over all ranks).
+# Label `long`: stops correctly (exit 1, checkpoint, restart completes) but the ranks that did
+# not get the signal report "stopped by signal 0" (src/sim/simulation.cpp formats the local
+# g_stop_signal, not the reduced one).
+ccdm_add_stability_test(NAME sigterm_one_rank_np2 SCRIPT test_sigterm.py LABELS "stability;long"
+                        TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --target one-rank)

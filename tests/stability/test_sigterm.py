@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""SIGTERM: a run that gets SIGTERM (sent to mpirun, or to the process itself on 1 rank) after
+"""SIGTERM: a run that gets SIGTERM (sent to mpirun, to the process itself on 1 rank, or with
+--target one-rank to a single rank process only) after
 its first timeseries rows exits 1 with a message naming a checkpoint; that checkpoint is
 readable, and `--restart` from it completes with status "completed" in run.json."""
 import os
@@ -13,6 +14,22 @@ import stability_common as sc
 
 def extra(p):
     p.add_argument("--ranks", type=int, default=1)
+    p.add_argument("--target", choices=["launcher", "one-rank"], default="launcher",
+                   help="signal mpirun (or the process on 1 rank), or only one rank process of mpirun")
+
+
+def children(pid):
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    st = f.read()
+                if int(st[st.rindex(")") + 2:].split()[1]) == pid:
+                    kids.append(int(d))
+            except (OSError, ValueError):
+                pass
+    return sorted(kids)
 
 
 args = sc.parse_args(extra)
@@ -35,7 +52,12 @@ while time.time() - t0 < 120 and proc.poll() is None:
         break
     time.sleep(0.05)
 sc.require(proc.poll() is None, f"run still going after writing {rows} timeseries rows")
-proc.send_signal(signal.SIGTERM)
+if args.target == "one-rank" and args.ranks > 1:
+    ranks = [k for k in children(proc.pid) if "ccdm" in open(f"/proc/{k}/cmdline").read()]
+    sc.require(len(ranks) == args.ranks, f"found the {args.ranks} rank processes of mpirun ({ranks})")
+    os.kill(ranks[-1], signal.SIGTERM)  # one rank only: the driver must stop all ranks together
+else:
+    proc.send_signal(signal.SIGTERM)
 t_sig = time.time()
 try:
     text = proc.communicate(timeout=120)[0].decode(errors="replace")
@@ -46,6 +68,9 @@ except subprocess.TimeoutExpired:
 print(f"  stopped {time.time() - t_sig:.2f} s after SIGTERM (sent after {rows} rows); output:\n{text.strip()}")
 sc.check(proc.returncode == 1, f"exit code 1 (got {proc.returncode})")
 sc.check(sc.no_crash_text(text), "no crash in the output")
+stops = [l for l in text.splitlines() if "stopped by signal" in l]
+sc.check(stops and all("stopped by signal 15 " in l for l in stops),
+         f"every rank's message names signal 15 ({len(stops)} message(s))")
 m = re.search(r"checkpoint written: (\S+?\.h5)", text)
 sc.require(m is not None, "message names the checkpoint written", text)
 ck = m.group(1)
