@@ -4,7 +4,8 @@
 // scheme 3, Di Felice (feng2004 form), for voidage centroid | divided and formulation
 // B | A-surface. Prints medians of `repeats` timed steps and a checksum of the forces (the
 // checksum must not change between code versions beyond round-off).
-//   bench_coupling [n_particles=25000] [repeats=15] [out_file]
+//   bench_coupling [n_particles=25000] [repeats=15] [out_file|-] [only_config 0..3]
+// (only_config runs one of the 4 configurations, for callgrind instruction counts.)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -38,7 +39,9 @@ double median(std::vector<double> v) {
 int main(int argc, char** argv) {
   const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 25000;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 15;
-  const char* out_path = argc > 3 ? argv[3] : nullptr;
+  const char* out_path = argc > 3 && std::string(argv[3]) != "-" ? argv[3] : nullptr;
+  const int only = argc > 4 ? std::atoi(argv[4]) : -1;
+  int config = -1;
 
   const double h = 3.25e-3, ly = 8.1e-3;
   CellGrid grid{{0, 0, 0}, {20 * h, ly, 80 * h}, {20, 1, 80}};
@@ -85,6 +88,7 @@ int main(int argc, char** argv) {
   text += line;
   for (VoidageMethod vm : {VoidageMethod::centroid, VoidageMethod::divided})
     for (Formulation fm : {Formulation::B, Formulation::A_surface}) {
+      if (++config != only && only >= 0) continue;
       CouplingParams P;
       P.formulation = fm;
       P.scheme = 3;
