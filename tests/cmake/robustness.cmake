@@ -20,10 +20,15 @@ ccdm_add_stability_test(NAME restart_dem_np1 SCRIPT test_restart.py LABELS verif
 ccdm_add_stability_test(NAME restart_dem_np2 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2 --ckpt-time 0.015)
 # Restart exactness with gas (checkpoint 400 steps into the fluidization, 400 more steps).
-# Label `long`: the restarted gas run is NOT bit-identical (positions differ by ~2e-10 m,
-# pressure by ~6e-6 Pa after 400 steps on 1 rank); the gas author's explanation is the lagged
-# preconditioner (gas.solver pc_lag) that is rebuilt at a different step after a restart.
-# The test keeps the bitwise assertion so that it passes once the restart reproduces it.
+# Label `long`: the restarted gas run is NOT bit-identical today (after 400 steps: positions
+# differ by 1.9e-10 m, pressure by 5.8e-6 Pa; at the first step after the restart the fluid
+# force differs by 5 % and the pressure by 0.05 Pa, on 1 and 2 ranks alike, also with
+# `-- -pc_type none`, so not the lagged preconditioner). Cause: GasSolver::set_state
+# (src/gas/gas_solver.cpp) recomputes the cell velocities (outputs()) with the solver's voidage
+# `eps`, which the checkpoint does not hold (still 1 at set-up), so the drag of the first
+# coupling after the restart uses different inlet-row gas velocities. Saving "gas_voidage" in
+# GasSolver::state() and restoring it before outputs() makes both tests pass bit for bit
+# (checked on a scratch copy). Move to CI once that lands.
 ccdm_add_stability_test(NAME restart_gas_np1 SCRIPT test_restart.py LABELS "verification;long"
                         TIMEOUT 180 PROCESSORS 1 ARGS --ranks 1 --case gas_small.yaml --ckpt-time 0.021)
 ccdm_add_stability_test(NAME restart_gas_np2 SCRIPT test_restart.py LABELS "verification;long"
