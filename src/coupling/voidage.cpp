@@ -138,6 +138,7 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
       for (int k = 1; k <= m1; ++k)
         G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], a1 >= 0 ? s[a1].edge[k] : inf);
     double total = 0.0;
+    bool folded = false;
     int idx[3] = {s[0].first, s[1].first, s[2].first};
     for (int i = 0; i < m0; ++i)
       for (int k = 0; k < m1; ++k) {
@@ -150,14 +151,18 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
         if (c < 0) {
           c = home;
           ++out.n_folded;
+          folded = true;
         }
+        // Duplicates come only from a periodic wrap or a fold (distinct cells have distinct
+        // local indices), so the search is skipped otherwise (it would find nothing).
         bool merged = false;
-        for (std::size_t e = row0; e < out.cell.size(); ++e)
-          if (out.cell[e] == c) {
-            out.w[e] += v;
-            merged = true;
-            break;
-          }
+        if (map.any_periodic || folded)
+          for (std::size_t e = row0; e < out.cell.size(); ++e)
+            if (out.cell[e] == c) {
+              out.w[e] += v;
+              merged = true;
+              break;
+            }
         if (!merged) {
           out.cell.push_back(c);
           out.w.push_back(v);
