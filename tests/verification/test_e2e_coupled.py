@@ -177,8 +177,10 @@ def test_terminal(R):
             w1 = terminal_slip(law, "original", d, 2500.0, 1.0, g0)
             check(abs(w1 / ref[str(d)][key] - 1) < 1e-3,
                   "eps=1 terminal velocity %s d=%g: %.4f m/s vs PHYSICS 5.1 %.4f" % (law, d, w1, ref[str(d)][key]))
-    for d, width, height in ((0.001, 0.008, 0.08), (0.002, 0.012, 0.12)):
-        for law in ("di-felice", "schiller-naumann"):
+    cases = [(d, w, h, law, "B") for d, w, h in ((0.001, 0.008, 0.08), (0.002, 0.012, 0.12))
+             for law in ("di-felice", "schiller-naumann")] + [(0.001, 0.008, 0.08, "di-felice", "A")]
+    for d, width, height, law, form in cases:
+        if True:
             dz = height / 10
             vcell = width * width * dz
             eps0 = 1.0 - math.pi * d ** 3 / 6.0 / vcell  # particle wholly inside one cell
@@ -189,8 +191,9 @@ def test_terminal(R):
                     "domain.hi=[%r,%r,%r]" % (width, width, height),
                     "insertion.region.lo=[%r,%r,%r]" % (0.5 * width - h, 0.5 * width - h, zc - h),
                     "insertion.region.hi=[%r,%r,%r]" % (0.5 * width + h, 0.5 * width + h, zc + h),
-                    "phases.0.inlet_velocity=%r" % (eps0 * wt0)]
-            run = R.run("terminal_velocity.yaml", "terminal_%s_%g" % (law, d), sets)
+                    "phases.0.inlet_velocity=%r" % (eps0 * wt0), "gas.formulation=" + form]
+            run = R.run("terminal_velocity.yaml", "terminal_%s_%g_%s" % (law, d, form), sets)
+            law = "%s (%s)" % (law, form)
             s, rho_p = run.species()
             gas = run.gas()
             p, f = run.last("particles"), run.last("fields")
