@@ -802,6 +802,8 @@ GasState GasSolver::state() const {
   field("gas_face_flux_z", [&](int c) { return m.flux[std::size_t(c)].z; });
   field("gas_pressure", [&](int c) { return m.p[std::size_t(c)]; });
   field("gas_voidage_old", [&](int c) { return m.eps_old[std::size_t(c)]; });
+  // the current voidage: the cell velocities (outputs) are computed with it
+  field("gas_voidage", [&](int c) { return m.eps[std::size_t(c)]; });
   s.scalars = {{"gas_time", m.time},
                {"gas_inlet_velocity", m.u_in},
                {"gas_ramp_from", m.ramp_from},
@@ -848,11 +850,13 @@ void GasSolver::set_state(const GasState& s) {
   const auto& fz = field("gas_face_flux_z");
   const auto& pp = field("gas_pressure");
   const auto& eo = field("gas_voidage_old");
+  const auto& ev = field("gas_voidage");
   for (int c = 0; c < m.no; ++c) {
     m.uf[std::size_t(c)] = {ux[std::size_t(c)], uy[std::size_t(c)], uz[std::size_t(c)]};
     m.flux[std::size_t(c)] = {fx[std::size_t(c)], fy[std::size_t(c)], fz[std::size_t(c)]};
     m.p[std::size_t(c)] = pp[std::size_t(c)];
     m.eps_old[std::size_t(c)] = eo[std::size_t(c)];
+    m.eps[std::size_t(c)] = ev[std::size_t(c)];
   }
   m.time = scalar("gas_time");
   m.u_in = scalar("gas_inlet_velocity");
@@ -863,6 +867,7 @@ void GasSolver::set_state(const GasState& s) {
   m.halo.update_ghosts(&m.uf.data()->x, 3);
   m.halo.update_ghosts(m.p.data(), 1);
   m.halo.update_ghosts(m.eps_old.data(), 1);
+  m.halo.update_ghosts(m.eps.data(), 1);
   m.halo.update_ghosts(&m.flux.data()->x, 3);
   m.outputs(m.u_in);
 }

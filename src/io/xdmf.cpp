@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -55,7 +56,16 @@ void XdmfSeries::rebuild_from_files(const std::string& dir, double up_to_time) {
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string n = e.path().filename().string();
       if (!n.starts_with(prefix) || !n.ends_with(".h5")) continue;
-      SnapshotInfo s = read_snapshot_info(e.path().string(), kind_);
+      // A snapshot cut short by a crash is not part of the series (a restart rewrites the
+      // snapshots after its checkpoint anyway).
+      SnapshotInfo s;
+      try {
+        s = read_snapshot_info(e.path().string(), kind_);
+      } catch (const std::exception& ex) {
+        std::fprintf(stderr, "ccdm: warning: %s is unreadable and left out of %s (%s)\n", n.c_str(), path_.c_str(),
+                     ex.what());
+        continue;
+      }
       if (s.time <= up_to_time) snaps_.push_back(std::move(s));
     }
   }

@@ -128,6 +128,7 @@ class Driver {
   std::unique_ptr<io::XdmfSeries> particles_xdmf_, fields_xdmf_;
   long long phase_step_ = 0;       // steps done in the current phase
   bool force_rebuild_ = false;     // rebuild in the next step (it ends with a checkpoint)
+  int stop_signal_ = 0;
   bool stop_pending_ = false;      // SIGTERM/SIGINT seen: checkpoint after the next step and stop
   std::vector<ContactHistoryEntry> pending_history_;  // history restored from a checkpoint
   bool have_pending_history_ = false;

@@ -323,10 +323,13 @@ void Driver::check_health() {
   rec.step_time = time_;
   const parallel::HealthRecord r = parallel::reduce_health(rec, comm_);
   if (r.bad) {
+    const bool has_remedy = r.what.find("time.dt") != std::string::npos;
     throw NumericalError(fmt::format(
-        "numerical failure at step {} (t = {:.6g} s): {}. Likely remedy: a smaller time.dt (now {:g} s; "
-        "`ccdm check` prints the Rayleigh time of the smallest particle and the Hertz collision time).",
-        step_, time_, r.what, dt_));
+        "numerical failure at step {} (t = {:.6g} s): {}{}", step_, time_, r.what,
+        has_remedy ? std::string()
+                   : fmt::format(". Likely remedy: a smaller time.dt (now {:g} s; `ccdm check` prints the Rayleigh "
+                                 "time of the smallest particle and the Hertz collision time)",
+                                 dt_)));
   }
 }
 
@@ -489,6 +492,12 @@ int Driver::run() {
     }
   }
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm_);
+  if (!ok) {
+    int len = int(why.size());
+    MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+    why.resize(std::size_t(len));
+    MPI_Bcast(why.data(), len, MPI_CHAR, 0, comm_);
+  }
   if (!ok) throw Error(ExitCode::other, fmt::format("cannot use the run folder '{}': {}", out_, why));
 
   std::signal(SIGTERM, on_stop_signal);
@@ -541,14 +550,21 @@ int Driver::run() {
             const std::string msg = fmt::format(
                 "stopped by signal {} at step {} (t = {:.6g} s); checkpoint written: {}; continue with "
                 "`ccdm run CASE --out {} --restart {}`",
-                int(g_stop_signal), step_, time_, path, out_, path);
+                stop_signal_, step_, time_, path, out_, path);
             write_run_json("failed: " + msg);
             throw Error(ExitCode::other, msg);
           }
           write_run_json("running");
         }
         progress.update(ph.name, time_, step_);
-        if (step_ % health_every_ == 0 && parallel::any(g_stop_signal != 0, comm_)) stop_pending_ = true;
+        if (step_ % health_every_ == 0) {
+          // A signal may reach only some ranks (kill of one process): every rank learns it.
+          const std::int64_t sig = parallel::max(std::int64_t(g_stop_signal), comm_);
+          if (sig != 0) {
+            stop_pending_ = true;
+            stop_signal_ = int(sig);
+          }
+        }
       }
       write_profile(ph);
       phase_step_ = 0;

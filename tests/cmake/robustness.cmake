@@ -19,19 +19,11 @@ ccdm_add_stability_test(NAME restart_dem_np1 SCRIPT test_restart.py LABELS verif
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1 --ckpt-time 0.015)
 ccdm_add_stability_test(NAME restart_dem_np2 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2 --ckpt-time 0.015)
-# Restart exactness with gas (checkpoint 400 steps into the fluidization, 400 more steps).
-# Label `long`: the restarted gas run is NOT bit-identical today (after 400 steps: positions
-# differ by 1.9e-10 m, pressure by 5.8e-6 Pa; at the first step after the restart the fluid
-# force differs by 5 % and the pressure by 0.05 Pa, on 1 and 2 ranks alike, also with
-# `-- -pc_type none`, so not the lagged preconditioner). Cause: GasSolver::set_state
-# (src/gas/gas_solver.cpp) recomputes the cell velocities (outputs()) with the solver's voidage
-# `eps`, which the checkpoint does not hold (still 1 at set-up), so the drag of the first
-# coupling after the restart uses different inlet-row gas velocities. Saving "gas_voidage" in
-# GasSolver::state() and restoring it before outputs() makes both tests pass bit for bit
-# (checked on a scratch copy). Move to CI once that lands.
-ccdm_add_stability_test(NAME restart_gas_np1 SCRIPT test_restart.py LABELS "verification;long"
+# Restart exactness with gas (checkpoint 400 steps into the fluidization, 400 more steps);
+# the gas state holds the current voidage, which the cell velocities are computed with.
+ccdm_add_stability_test(NAME restart_gas_np1 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 180 PROCESSORS 1 ARGS --ranks 1 --case gas_small.yaml --ckpt-time 0.021)
-ccdm_add_stability_test(NAME restart_gas_np2 SCRIPT test_restart.py LABELS "verification;long"
+ccdm_add_stability_test(NAME restart_gas_np2 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --case gas_small.yaml --ckpt-time 0.021)
 # Checkpoint on 2 ranks, restart on 1: 400 steps of continuation, positions within 1e-9 d.
 ccdm_add_stability_test(NAME restart_dem_np2_to_np1 SCRIPT test_restart.py LABELS verification
@@ -55,11 +47,9 @@ ccdm_add_stability_test(NAME sigterm_np2 SCRIPT test_sigterm.py LABELS stability
 # 4. SIGKILL at random moments of a run checkpointing every 50 steps (4 tries, fixed seed).
 ccdm_add_stability_test(NAME sigkill_ckpt_np2 SCRIPT test_sigkill.py LABELS stability
                         TIMEOUT 240 PROCESSORS 2 ARGS --ranks 2 --tries 4 --no-snapshots)
-# The same with a snapshot every 50 steps too. Label `long`: when the kill cuts a particles_*.h5
-# snapshot short, the restart exits 1 ("HDF5 error: cannot open .../particles_000350.h5 (file
-# signature not found ...)"): XdmfSeries::rebuild_from_files (src/io/xdmf.cpp) opens every
-# snapshot in the folder, including the broken one written after the checkpoint.
-ccdm_add_stability_test(NAME sigkill_snapshots_np2 SCRIPT test_sigkill.py LABELS "stability;long"
+# The same with a snapshot every 50 steps too (a snapshot cut short by a kill is left out of
+# the XDMF series on restart and rewritten).
+ccdm_add_stability_test(NAME sigkill_snapshots_np2 SCRIPT test_sigkill.py LABELS stability
                         TIMEOUT 240 PROCESSORS 2 ARGS --ranks 2 --tries 4)
 
 # 5. NaN injected at step 255 (caught at 260; last good state 200) on 1, 2, 4 ranks.
@@ -75,9 +65,7 @@ ccdm_add_stability_test(NAME dt_too_large SCRIPT test_dt_too_large.py LABELS sta
 # 7. Unwritable run folder (file in the way, /proc): exit 1 naming the folder, no crash.
 ccdm_add_stability_test(NAME unwritable_out_np1 SCRIPT test_unwritable_out.py LABELS stability
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
-# Label `long`: on 2 ranks the message of rank 1 has an empty reason ("cannot use the run folder
-# '<dir>': " - src/sim/simulation.cpp sets `why` on rank 0 only and does not broadcast it).
-ccdm_add_stability_test(NAME unwritable_out_np2 SCRIPT test_unwritable_out.py LABELS "stability;long"
+ccdm_add_stability_test(NAME unwritable_out_np2 SCRIPT test_unwritable_out.py LABELS stability
                         TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2)
 
 # 8. Inlet 10 x U_mf (Wen & Yu) on a small bed in a 15 mm tall box: no particle escapes.
@@ -89,14 +77,9 @@ ccdm_add_stability_test(NAME extreme_geometry SCRIPT test_extreme_geometry.py LA
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
 
 # 4b. The same crash made deterministic: a snapshot after the checkpoint cut to 100 bytes.
-# Label `long`: fails today (exit 1, "HDF5 error: cannot open .../particles_008000.h5 (truncated
-# file ...)") - XdmfSeries::rebuild_from_files (src/io/xdmf.cpp) opens every snapshot file.
-ccdm_add_stability_test(NAME broken_snapshot_restart SCRIPT test_broken_snapshot.py LABELS "stability;long"
+ccdm_add_stability_test(NAME broken_snapshot_restart SCRIPT test_broken_snapshot.py LABELS stability
                         TIMEOUT 120 PROCESSORS 1 ARGS)
 
 # 3b. SIGTERM to one rank process only (the driver reduces the stop flag over all ranks).
-# Label `long`: stops correctly (exit 1, checkpoint, restart completes) but the ranks that did
-# not get the signal report "stopped by signal 0" (src/sim/simulation.cpp formats the local
-# g_stop_signal, not the reduced one).
-ccdm_add_stability_test(NAME sigterm_one_rank_np2 SCRIPT test_sigterm.py LABELS "stability;long"
+ccdm_add_stability_test(NAME sigterm_one_rank_np2 SCRIPT test_sigterm.py LABELS stability
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --target one-rank)
