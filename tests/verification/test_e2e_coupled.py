@@ -412,7 +412,7 @@ FENG_REF = os.path.join(REF, "e2e_feng_reduced_short.json")
 # A short version of cases/feng2004/reduced.yaml (1600 x 1 mm + 200 x 2 mm, model B, Di Felice
 # feng2004 form, 1.3 m/s): phases shortened, Young's modulus 1e8 -> 5e6 Pa so that
 # dt = 1e-5 s resolves the Rayleigh time (6.1e-5 s), gas every 4 DEM steps.
-FENG_SETS = ["materials.glass.youngs_modulus=5.0e6", "time.dt=1.0e-5", "gas.coupling_interval=4",
+FENG_SETS = ["gas.di_felice_form=feng2004", "materials.glass.youngs_modulus=5.0e6", "time.dt=1.0e-5", "gas.coupling_interval=4",
              "phases.0.duration=0.15", "phases.1.duration=0.25", "phases.2.duration=0.05",
              "output.snapshot_every=0.05", "output.checkpoint_every=0"]
 
