@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
 #include <ctime>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
                 "%.4f m, scheme 3, di-felice feng2004, %d repeats (median thread-CPU ns per particle)\n",
                 n, n1, n2, bed_h, repeats);
   text += line;
-  std::snprintf(line, sizeof line, "%-10s %-10s %10s %12s %16s %10s   %s\n", "voidage", "form",
-                "deposit", "cell_fields", "particle_forces", "total", "checksum sum|f|, sum eps");
+  std::snprintf(line, sizeof line, "%-10s %-10s %10s %12s %16s %10s   %s\n", "voidage", "form", "deposit",
+                "cell_fields", "particle_forces", "total", "checksum sum|f|, sum eps");
   text += line;
   for (VoidageMethod vm : {VoidageMethod::centroid, VoidageMethod::divided})
     for (Formulation fm : {Formulation::B, Formulation::A_surface}) {
@@ -123,8 +123,8 @@ int main(int argc, char** argv) {
       }
       const double a = median(td), b = median(tc), d = median(tf);
       std::snprintf(line, sizeof line, "%-10s %-10s %10.1f %12.1f %16.1f %10.1f   %.15e %.15e\n",
-                    vm == VoidageMethod::divided ? "divided" : "centroid",
-                    fm == Formulation::B ? "B" : "A-surface", a, b, d, a + b + d, chk_f, chk_e);
+                    vm == VoidageMethod::divided ? "divided" : "centroid", fm == Formulation::B ? "B" : "A-surface", a,
+                    b, d, a + b + d, chk_f, chk_e);
       text += line;
     }
   std::fputs(text.c_str(), stdout);

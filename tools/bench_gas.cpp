@@ -103,10 +103,14 @@ int main(int argc, char** argv) {
   int steps = 400;
   std::vector<std::string> petsc_args;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
-    else if (!std::strcmp(argv[i], "--max-cells") && i + 1 < argc) max_cells = std::atol(argv[++i]);
-    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
-    else petsc_args.push_back(argv[i]);
+    if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
+      out = argv[++i];
+    else if (!std::strcmp(argv[i], "--max-cells") && i + 1 < argc)
+      max_cells = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = std::atoi(argv[++i]);
+    else
+      petsc_args.push_back(argv[i]);
   }
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -118,7 +122,9 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line, "# bench_gas: ranks %d; PETSc options:", size);
     report += line;
     for (auto& a : petsc_args) report += " " + a;
-    report += "\n# grid            cells     dt[s]   steps  wall-ms/step  cpu-ms/step  KSP-its(mean)  KSP-its(max)  max-rel-mass-res  dp[Pa]\n";
+    report +=
+        "\n# grid            cells     dt[s]   steps  wall-ms/step  cpu-ms/step  KSP-its(mean)  KSP-its(max)  "
+        "max-rel-mass-res  dp[Pa]\n";
     auto emit = [&](const char* name, long cells, double dt, int nsteps, const Result& r) {
       std::snprintf(line, sizeof line, "%-14s %9ld  %8.1e  %5d  %12.3f  %11.3f  %13.2f  %12d  %16.2e  %8.2f\n", name,
                     cells, dt, nsteps, r.ms_per_step, r.cpu_ms_per_step, r.mean_its, r.max_its, r.max_rel_mass, r.dp);

@@ -103,9 +103,10 @@ int main(int argc, char** argv) {
     tcr = std::min(tcr, max_time(MPI_Wtime() - t0, MPI_COMM_WORLD));
   }
   if (rank == 0)
-    std::printf("bench_io: %lld particles, %d ranks, best of %d: particles snapshot %.2f ms (mean %.2f ms), "
-                "fields (20x1x80, 5 fields) %.2f ms, checkpoint write %.2f ms, read %.2f ms\n",
-                static_cast<long long>(n), size, reps, 1e3 * tp, 1e3 * sum_p / reps, 1e3 * tf, 1e3 * tcw, 1e3 * tcr);
+    std::printf(
+        "bench_io: %lld particles, %d ranks, best of %d: particles snapshot %.2f ms (mean %.2f ms), "
+        "fields (20x1x80, 5 fields) %.2f ms, checkpoint write %.2f ms, read %.2f ms\n",
+        static_cast<long long>(n), size, reps, 1e3 * tp, 1e3 * sum_p / reps, 1e3 * tf, 1e3 * tcw, 1e3 * tcr);
   if (rank == 0) std::filesystem::remove_all(dir);
   MPI_Finalize();
   return 0;

@@ -41,7 +41,8 @@ std::vector<std::string> module_lines(const Case& c) {
       if (g.cells[static_cast<std::size_t>(a)] == 1)
         out.push_back(fmt::format("  gas is two-dimensional: one cell along {}", a == 0 ? "x" : (a == 1 ? "y" : "z")));
   }
-  std::string contact = fmt::format("contact: {} — {}", name_of(c.contact.model), input::description_of(c.contact.model));
+  std::string contact =
+      fmt::format("contact: {} — {}", name_of(c.contact.model), input::description_of(c.contact.model));
   out.push_back(contact);
   switch (c.contact.model) {
     case ContactModel::hertz_mindlin:
@@ -114,8 +115,8 @@ std::string check_report(const Case& c, const std::vector<std::string>& warnings
   if (c.insertion.method == InsertionMethod::checkpoint)
     s += "# note: the particles come from the checkpoint; the estimates use the species counts of the case\n";
   const double steps = total_duration(c) / c.dt;
-  s += fmt::format("# estimated cost: {:.3g} particle-steps ({} particles x {:.6g} s / {:.6g} s = {:.0f} steps)\n", n * steps,
-                   c.total_particles(), total_duration(c), c.dt, steps);
+  s += fmt::format("# estimated cost: {:.3g} particle-steps ({} particles x {:.6g} s / {:.6g} s = {:.0f} steps)\n",
+                   n * steps, c.total_particles(), total_duration(c), c.dt, steps);
   return s;
 }
 

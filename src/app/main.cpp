@@ -65,7 +65,8 @@ int cmd_run(const Options& o) {
   if (!o.restart.empty()) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(o.restart, ec))
-      throw ccdm::InputError("--restart " + o.restart + ": no such checkpoint file; expected a checkpoint_NNNNNN.h5 "
+      throw ccdm::InputError("--restart " + o.restart +
+                             ": no such checkpoint file; expected a checkpoint_NNNNNN.h5 "
                              "written by an earlier run");
   }
   if (g_rank == 0)
@@ -80,13 +81,11 @@ int cmd_run(const Options& o) {
   try {
     return ccdm::run_simulation(c, ro);
   } catch (const ccdm::Error& e) {
-    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "",
-                 e.what());
+    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "", e.what());
     if (g_size > 1) MPI_Abort(MPI_COMM_WORLD, static_cast<int>(e.code()));
     return static_cast<int>(e.code());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "",
-                 e.what());
+    std::fprintf(stderr, "ccdm: error%s: %s\n", g_size > 1 ? fmt::format(" (rank {})", g_rank).c_str() : "", e.what());
     if (g_size > 1) MPI_Abort(MPI_COMM_WORLD, 1);
     return 1;
   }

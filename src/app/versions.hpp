@@ -4,8 +4,8 @@
 
 namespace ccdm::app {
 
-std::string ccdm_version();   // PROJECT_VERSION
-std::string git_revision();   // CCDM_GIT_REVISION at configure time
+std::string ccdm_version();  // PROJECT_VERSION
+std::string git_revision();  // CCDM_GIT_REVISION at configure time
 // Multi-line report: ccdm, git, MPI (MPI_Get_library_version), PETSc, HDF5, METIS, Eigen.
 std::string version_report();
 

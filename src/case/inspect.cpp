@@ -21,7 +21,7 @@ double hertz_collision_time(double m_eff, double r_eff, double e_eff, double v) 
 
 namespace {
 
-constexpr double kMaxRayleighShare = 0.2;   // DEM step / Rayleigh time (PHYSICS.md 1.4, Lethe ~0.15)
+constexpr double kMaxRayleighShare = 0.2;  // DEM step / Rayleigh time (PHYSICS.md 1.4, Lethe ~0.15)
 constexpr double kMinStepsPerCollision = 10;
 constexpr double kReferenceImpactSpeed = 1.0;  // m/s
 constexpr double kMaxGasStep = 1e-3;           // s
@@ -47,9 +47,10 @@ std::vector<std::string> inspect_case(const Case& c) {
     }
   }
   if (c.dt > kMaxRayleighShare * tr_min)
-    w.push_back(fmt::format("time.dt = {:.4g} s is {:.2f} of the Rayleigh time {:.4g} s of species '{}' "
-                            "(PHYSICS.md 1.4); keep the share below {} (time.dt <= {:.3g} s)",
-                            c.dt, c.dt / tr_min, tr_min, tr_species, kMaxRayleighShare, kMaxRayleighShare * tr_min));
+    w.push_back(
+        fmt::format("time.dt = {:.4g} s is {:.2f} of the Rayleigh time {:.4g} s of species '{}' "
+                    "(PHYSICS.md 1.4); keep the share below {} (time.dt <= {:.3g} s)",
+                    c.dt, c.dt / tr_min, tr_min, tr_species, kMaxRayleighShare, kMaxRayleighShare * tr_min));
 
   // Collision time of every pair (and particle-wall) at the reference impact speed.
   double tc_min = std::numeric_limits<double>::infinity();
@@ -76,17 +77,17 @@ std::vector<std::string> inspect_case(const Case& c) {
       const Material& mj = c.materials[static_cast<std::size_t>(sj.material)];
       const double rj = 0.5 * sj.diameter, massj = mass(sj, mj);
       const double inv_ej = (1 - mj.poisson_ratio * mj.poisson_ratio) / mj.youngs_modulus;
-      consider(massi * massj / (massi + massj), ri * rj / (ri + rj), 1.0 / (inv_ei + inv_ej),
-               si.name + "-" + sj.name);
+      consider(massi * massj / (massi + massj), ri * rj / (ri + rj), 1.0 / (inv_ei + inv_ej), si.name + "-" + sj.name);
     }
     const double inv_ew = (1 - wall.poisson_ratio * wall.poisson_ratio) / wall.youngs_modulus;
     consider(massi, ri, 1.0 / (inv_ei + inv_ew), si.name + "-wall");
   }
   if (c.dt > tc_min / kMinStepsPerCollision)
-    w.push_back(fmt::format("time.dt = {:.4g} s resolves the {} collision time {:.4g} s of the pair {} at {} m/s "
-                            "with only {:.1f} steps; use at least {} (time.dt <= {:.3g} s)",
-                            c.dt, name_of(c.contact.model), tc_min, tc_pair, kReferenceImpactSpeed, tc_min / c.dt,
-                            kMinStepsPerCollision, tc_min / kMinStepsPerCollision));
+    w.push_back(
+        fmt::format("time.dt = {:.4g} s resolves the {} collision time {:.4g} s of the pair {} at {} m/s "
+                    "with only {:.1f} steps; use at least {} (time.dt <= {:.3g} s)",
+                    c.dt, name_of(c.contact.model), tc_min, tc_pair, kReferenceImpactSpeed, tc_min / c.dt,
+                    kMinStepsPerCollision, tc_min / kMinStepsPerCollision));
 
   if (c.gas) {
     double d_max = 0;
@@ -100,16 +101,18 @@ std::vector<std::string> inspect_case(const Case& c) {
     for (int a = 0; a < 3; ++a) {
       const double h = (c.domain.hi[a] - c.domain.lo[a]) / c.gas->cells[static_cast<std::size_t>(a)];
       if (h < d_max)
-        w.push_back(fmt::format("gas cell size {:.4g} m along {} (gas.cells) is smaller than the largest particle "
-                                "diameter {:.4g} m (species '{}'); the locally averaged voidage needs cells at least "
-                                "one particle wide",
-                                h, axes[a], d_max, d_species));
+        w.push_back(
+            fmt::format("gas cell size {:.4g} m along {} (gas.cells) is smaller than the largest particle "
+                        "diameter {:.4g} m (species '{}'); the locally averaged voidage needs cells at least "
+                        "one particle wide",
+                        h, axes[a], d_max, d_species));
     }
     const double gas_step = c.dt * c.gas->coupling_interval;
     if (gas_step > kMaxGasStep)
-      w.push_back(fmt::format("the gas step time.dt x gas.coupling_interval = {:.4g} s is above {} s; reduce "
-                              "gas.coupling_interval",
-                              gas_step, kMaxGasStep));
+      w.push_back(
+          fmt::format("the gas step time.dt x gas.coupling_interval = {:.4g} s is above {} s; reduce "
+                      "gas.coupling_interval",
+                      gas_step, kMaxGasStep));
   }
   for (const auto& s : c.load_warnings) w.push_back(s);
   return w;

@@ -28,8 +28,8 @@ const char* const kNameRule = "a name of letters, digits, '.', '_' or '-'";
 
 bool valid_name(const std::string& s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
-    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' ||
-           ch == '_' || ch == '-';
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' ||
+           ch == '-';
   });
 }
 
@@ -86,8 +86,9 @@ void read_materials(const Reader& r, const MapView& root, Case& c) {
   const YAML::Node node = root.get("materials");
   if (!node.IsMap() || node.size() == 0)
     r.fail(node, "materials",
-           "found " + detail::describe(node) + "; expected a map of one or more materials, e.g. glass: {density: "
-           "2500, youngs_modulus: 1.0e8, poisson_ratio: 0.3}");
+           "found " + detail::describe(node) +
+               "; expected a map of one or more materials, e.g. glass: {density: "
+               "2500, youngs_modulus: 1.0e8, poisson_ratio: 0.3}");
   std::vector<std::string> names;
   for (auto it = node.begin(); it != node.end(); ++it) {
     const std::string name = read_name(r, it->first, "materials");
@@ -127,8 +128,8 @@ void read_contact(const Reader& r, const MapView& root, Case& c) {
   const std::string model(name_of(k.model));
   auto unused = [&](const char* key, const char* used_by) {
     if (m.has(key))
-      c.load_warnings.push_back(fmt::format("contact.{} is ignored with contact.model {} (it is used by {})", key,
-                                            model, used_by));
+      c.load_warnings.push_back(
+          fmt::format("contact.{} is ignored with contact.model {} (it is used by {})", key, model, used_by));
   };
   if (m.has("damping_prefactor")) {
     const double p = m.number("damping_prefactor", MapView::Range{}, std::nullopt);
@@ -182,8 +183,9 @@ std::string resolve_file(const Reader& r, const YAML::Node& n, const std::string
   p = p.lexically_normal();
   std::error_code ec;
   if (!fs::is_regular_file(p, ec))
-    r.fail(n, path, "found '" + given + "', but " + p.string() + " does not exist or is not a file; expected an " +
-                        "existing file (a relative path is relative to the case file)");
+    r.fail(n, path,
+           "found '" + given + "', but " + p.string() + " does not exist or is not a file; expected an " +
+               "existing file (a relative path is relative to the case file)");
   return p.string();
 }
 
@@ -195,8 +197,8 @@ void read_insertion_method(const Reader& r, const MapView& root, Case& c, const 
   if (c.insertion.method == InsertionMethod::random) {
     if (m.has("file")) c.load_warnings.push_back("insertion.file is ignored with insertion.method random");
   } else {
-    if (!m.has("file")) m.missing("file", "the packing file of insertion.method " +
-                                              std::string(name_of(c.insertion.method)));
+    if (!m.has("file"))
+      m.missing("file", "the packing file of insertion.method " + std::string(name_of(c.insertion.method)));
     c.insertion.file = resolve_file(r, m.get("file"), "insertion.file", case_file);
     if (m.has("region"))
       c.load_warnings.push_back("insertion.region is ignored with insertion.method " +
@@ -212,8 +214,9 @@ void read_species(const Reader& r, const MapView& root, Case& c, std::vector<boo
   const YAML::Node node = root.get("species");
   if (!node.IsSequence() || node.size() == 0)
     r.fail(node, "species",
-           "found " + detail::describe(node) + "; expected a list of one or more species, e.g. - {name: flotsam, "
-           "diameter: 0.001, count: 100, material: glass}");
+           "found " + detail::describe(node) +
+               "; expected a list of one or more species, e.g. - {name: flotsam, "
+               "diameter: 0.001, count: 100, material: glass}");
   std::vector<std::string> material_names;
   for (const auto& mat : c.materials) material_names.push_back(mat.name);
   for (std::size_t i = 0; i < node.size(); ++i) {
@@ -348,7 +351,8 @@ void read_gas(const Reader& r, const MapView& root, Case& c) {
   if (m.has("coupling_scheme")) {
     const YAML::Node n = m.get("coupling_scheme");
     const std::int64_t s = r.integer(n, "gas.coupling_scheme", "1, 2 or 3 (Feng & Yu 2004)");
-    if (s < 1 || s > 3) r.fail(n, "gas.coupling_scheme", "found " + n.Scalar() + "; expected 1, 2 or 3 (Feng & Yu 2004)");
+    if (s < 1 || s > 3)
+      r.fail(n, "gas.coupling_scheme", "found " + n.Scalar() + "; expected 1, 2 or 3 (Feng & Yu 2004)");
     g.coupling_scheme = static_cast<int>(s);
   }
   g.coupling_interval = static_cast<int>(m.integer("coupling_interval", 1, 1000000000, g.coupling_interval));
@@ -370,8 +374,8 @@ void read_gas(const Reader& r, const MapView& root, Case& c) {
     const YAML::Node domain = root.get("domain");
     const YAML::Node& cdomain = domain;  // const access: never inserts
     r.fail(cdomain["boundaries"]["z"], "domain.boundaries.z",
-             "periodic, but the gas enters at the bottom face and leaves at the top face; expected z: wall when "
-             "there is a gas block");
+           "periodic, but the gas enters at the bottom face and leaves at the top face; expected z: wall when "
+           "there is a gas block");
   }
   c.gas = g;
 }
@@ -381,8 +385,9 @@ void read_phases(const Reader& r, const MapView& root, Case& c) {
   const YAML::Node node = root.get("phases");
   if (!node.IsSequence() || node.size() == 0)
     r.fail(node, "phases",
-           "found " + detail::describe(node) + "; expected a list of one or more phases, e.g. - {name: settle, "
-           "duration: 0.5, gas: off}");
+           "found " + detail::describe(node) +
+               "; expected a list of one or more phases, e.g. - {name: settle, "
+               "duration: 0.5, gas: off}");
   for (std::size_t i = 0; i < node.size(); ++i) {
     const std::string path = "phases." + std::to_string(i);
     MapView m(r, node[i], path, {"name", "duration", "gas", "inlet_velocity"});
@@ -450,15 +455,16 @@ Case load_case_text(const std::string& text, const std::string& path, const std:
     try {
       root = YAML::Load(text);
     } catch (const YAML::ParserException& e) {
-      throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}; expected a YAML map of case keys (SPEC.md)",
-                                   path, e.mark.line + 1, e.mark.column + 1, e.msg));
+      throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}; expected a YAML map of case keys (SPEC.md)", path,
+                                   e.mark.line + 1, e.mark.column + 1, e.msg));
     } catch (const YAML::Exception& e) {
       throw InputError(path + ": YAML error: " + e.msg);
     }
   }
   if (root.IsNull() && sets.empty())
-    throw InputError(path + ":1:1: the case file is empty; expected a map with at least name, domain, materials, "
-                            "species and phases");
+    throw InputError(path +
+                     ":1:1: the case file is empty; expected a map with at least name, domain, materials, "
+                     "species and phases");
   const auto origins = detail::apply_overrides(root, sets, path);
   const Reader r(path, origins);
 

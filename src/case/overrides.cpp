@@ -70,8 +70,8 @@ std::vector<SetOrigin> apply_overrides(YAML::Node& root, const std::vector<std::
         const auto idx = parse_index(part);
         if (!idx)
           set_error(file, arg,
-                    "'" + path + "' is a list; expected an index 0.." + std::to_string(node.size() - 1) +
-                        " after '" + path + ".', found '" + part + "'");
+                    "'" + path + "' is a list; expected an index 0.." + std::to_string(node.size() - 1) + " after '" +
+                        path + ".', found '" + part + "'");
         if (*idx >= node.size())
           set_error(file, arg,
                     "index " + part + " is out of range: '" + path + "' has " + std::to_string(node.size()) +

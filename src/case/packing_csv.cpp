@@ -64,8 +64,7 @@ std::vector<PackedParticle> read_packing_csv(const std::string& path, const Case
     if (header.empty()) {
       for (const auto& l : layouts)
         if (fields == l) header = l;
-      if (header.empty())
-        fail(lineno, "found the header '" + t + "'; expected species,x,y,z[,vx,vy,vz][,wx,wy,wz]");
+      if (header.empty()) fail(lineno, "found the header '" + t + "'; expected species,x,y,z[,vx,vy,vz][,wx,wy,wz]");
       continue;
     }
     if (fields.size() != header.size())

@@ -114,7 +114,8 @@ double Reader::number(const YAML::Node& n, const std::string& path, const std::s
     if (auto v = parse_double(n.Scalar())) return *v;
   }
   std::string hint;
-  if (n.IsScalar() && is_quoted(n) && parse_double(n.Scalar())) hint = " (remove the quotes: a quoted number is a string)";
+  if (n.IsScalar() && is_quoted(n) && parse_double(n.Scalar()))
+    hint = " (remove the quotes: a quoted number is a string)";
   fail(n, path, "found " + describe(n) + hint + "; expected " + allowed);
 }
 
@@ -127,13 +128,15 @@ std::int64_t Reader::integer(const YAML::Node& n, const std::string& path, const
     if (!s.empty() && ec == std::errc() && p == s.data() + s.size()) return v;
     if (const auto d = parse_double(n.Scalar())) {
       if (*d == std::floor(*d) && std::fabs(*d) < 9e15)
-        fail(n, path, fmt::format("found {}, written as a floating-point number; expected {} (write {:.0f})",
-                                  describe(n), allowed, *d));
+        fail(n, path,
+             fmt::format("found {}, written as a floating-point number; expected {} (write {:.0f})", describe(n),
+                         allowed, *d));
       fail(n, path, "found " + describe(n) + ", which is not an integer; expected " + allowed);
     }
   }
   std::string hint;
-  if (n.IsScalar() && is_quoted(n) && parse_double(n.Scalar())) hint = " (remove the quotes: a quoted number is a string)";
+  if (n.IsScalar() && is_quoted(n) && parse_double(n.Scalar()))
+    hint = " (remove the quotes: a quoted number is a string)";
   fail(n, path, "found " + describe(n) + hint + "; expected " + allowed);
 }
 
@@ -177,8 +180,7 @@ MapView::MapView(const Reader& r, const YAML::Node& node, std::string path, std:
     : r_(r), node_(node), path_(std::move(path)) {
   std::string keys;
   for (const auto& k : allowed) keys += (keys.empty() ? "" : ", ") + k;
-  if (!node.IsMap())
-    r.fail(node, path_, "found " + describe(node) + "; expected a map with keys " + keys);
+  if (!node.IsMap()) r.fail(node, path_, "found " + describe(node) + "; expected a map with keys " + keys);
   for (auto it = node.begin(); it != node.end(); ++it) {
     const YAML::Node k = it->first;
     if (!k.IsScalar()) r.fail(k, path_, "found a key that is " + describe(k) + "; keys are names");
@@ -188,8 +190,9 @@ MapView::MapView(const Reader& r, const YAML::Node& node, std::string path, std:
       if (e.first == name) r.fail(k, p, "duplicate key '" + name + "'; each key may appear once");
     if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
       const std::string where_text = path_.empty() ? "at the top level" : "in " + path_;
-      r.fail(k, p, "unknown key '" + name + "'; " + did_you_mean(name, allowed) + "allowed keys " + where_text +
-                       " are: " + keys);
+      r.fail(k, p,
+             "unknown key '" + name + "'; " + did_you_mean(name, allowed) + "allowed keys " + where_text +
+                 " are: " + keys);
     }
     entries_.emplace_back(name, it->second);
   }

@@ -82,8 +82,8 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
 }
 
 template <class Law>
-void cell_fields_impl(const Law& law, const Coupling& c, const CellMoments& m, const CellMap& map,
-                      const Vec3* u_prev, CellFields& out) {
+void cell_fields_impl(const Law& law, const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev,
+                      CellFields& out) {
   const CouplingParams& P = c.params;
   const double dv = map.grid.cell_volume();
   const bool model_b = c.model_b();
@@ -145,8 +145,7 @@ void CellMoments::reset(std::size_t n) {
   sum_vv.assign(n, Vec3{});
 }
 
-void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev,
-             CellMoments& out) {
+void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev, CellMoments& out) {
   compute_weights(store, map, c.params.voidage, c.weights);
   const std::size_t n = store.n_owned;
   const std::size_t nc = map.n_local;
@@ -173,11 +172,15 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
       [&](const auto& law) {
         using L = std::decay_t<decltype(law)>;
         if (tri) {
-          if (has_dm) deposit_impl<L, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
-          else deposit_impl<L, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
+          if (has_dm)
+            deposit_impl<L, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
+          else
+            deposit_impl<L, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
         } else {
-          if (has_dm) deposit_impl<L, false, true>(law, c, store, map, prev, eps_f, u_f, acc);
-          else deposit_impl<L, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
+          if (has_dm)
+            deposit_impl<L, false, true>(law, c, store, map, prev, eps_f, u_f, acc);
+          else
+            deposit_impl<L, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
         }
       },
       c.law);
@@ -200,8 +203,7 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
   }
 }
 
-void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev,
-                 CellFields& out) {
+void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev, CellFields& out) {
   const std::size_t n = map.n_local;
   CCDM_CHECK(m.solid_volume.size() == n, "coupling: moments and cell map disagree in size");
   out.eps.assign(n, 1.0);
@@ -220,9 +222,8 @@ namespace {
 // One sweep over the owned particles, the formulation / scheme / interpolation options fixed at
 // compile time (the same expressions as the generic loop, so bit-identical results).
 template <bool Tri, bool ModelA, bool Surface, bool Scheme2>
-void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap& map,
-                          const CellFields& fields, const Vec3* u, const Vec3* grad_p, CellForces& out,
-                          ForceReport& rep) {
+void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
+                          const Vec3* u, const Vec3* grad_p, CellForces& out, ForceReport& rep) {
   const CouplingParams& P = c.params;
   const ParticleWeights& W = c.weights;
   const std::size_t n = store.n_owned;
@@ -287,14 +288,12 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
 
 }  // namespace
 
-ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map,
-                            const CellFields& fields, const Vec3* u, const Vec3* grad_p,
-                            CellForces& out) {
+ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
+                            const Vec3* u, const Vec3* grad_p, CellForces& out) {
   const CouplingParams& P = c.params;
   const ParticleWeights& W = c.weights;
   const std::size_t n = store.n_owned;
-  CCDM_CHECK(W.size() == n && c.k.size() == n,
-             "coupling: particles changed between deposit and particle_forces");
+  CCDM_CHECK(W.size() == n && c.k.size() == n, "coupling: particles changed between deposit and particle_forces");
   const double dv = map.grid.cell_volume();
   out.drag.assign(map.n_local, Vec3{});
   out.total.assign(map.n_local, Vec3{});
@@ -305,35 +304,50 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
   const bool scheme2 = P.scheme == 2;
   // The one dispatch of the sweep: 2 x 3 x 2 instantiations.
   auto run = [&]<bool Tri, bool ModelA, bool Surface>() {
-    if (scheme2) particle_forces_impl<Tri, ModelA, Surface, true>(c, store, map, fields, u, grad_p, out, rep);
-    else particle_forces_impl<Tri, ModelA, Surface, false>(c, store, map, fields, u, grad_p, out, rep);
+    if (scheme2)
+      particle_forces_impl<Tri, ModelA, Surface, true>(c, store, map, fields, u, grad_p, out, rep);
+    else
+      particle_forces_impl<Tri, ModelA, Surface, false>(c, store, map, fields, u, grad_p, out, rep);
   };
   auto by_form = [&]<bool Tri>() {
-    if (model_a) run.template operator()<Tri, true, false>();
-    else if (surface) run.template operator()<Tri, false, true>();
-    else run.template operator()<Tri, false, false>();
+    if (model_a)
+      run.template operator()<Tri, true, false>();
+    else if (surface)
+      run.template operator()<Tri, false, true>();
+    else
+      run.template operator()<Tri, false, false>();
   };
-  if (tri) by_form.template operator()<true>();
-  else by_form.template operator()<false>();
-  for (std::size_t i = 0; i < map.n_owned; ++i)
-    rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
+  if (tri)
+    by_form.template operator()<true>();
+  else
+    by_form.template operator()<false>();
+  for (std::size_t i = 0; i < map.n_owned; ++i) rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
   return rep;
 }
 
 std::string describe(const Coupling& c) {
   const CouplingParams& P = c.params;
-  const char* form = P.formulation == Formulation::A ? "A" : P.formulation == Formulation::A_surface ? "A-surface" : "B";
+  const char* form = P.formulation == Formulation::A           ? "A"
+                     : P.formulation == Formulation::A_surface ? "A-surface"
+                                                               : "B";
   std::string s = "coupling: formulation ";
   s += form;
   s += ", scheme " + std::to_string(P.scheme) + ", drag " +
-       std::string(std::visit([](const auto& l) -> std::string_view {
-         using L = std::decay_t<decltype(l)>;
-         if constexpr (std::is_same_v<L, DiFelice>) return l.form == DiFeliceForm::original ? "di-felice (original)" : "di-felice (feng2004)";
-         else if constexpr (std::is_same_v<L, ErgunWenYu>) return "ergun-wen-yu";
-         else if constexpr (std::is_same_v<L, KochHill>) return "koch-hill";
-         else if constexpr (std::is_same_v<L, Beetstra>) return "beetstra";
-         else return "schiller-naumann";
-       }, c.law));
+       std::string(std::visit(
+           [](const auto& l) -> std::string_view {
+             using L = std::decay_t<decltype(l)>;
+             if constexpr (std::is_same_v<L, DiFelice>)
+               return l.form == DiFeliceForm::original ? "di-felice (original)" : "di-felice (feng2004)";
+             else if constexpr (std::is_same_v<L, ErgunWenYu>)
+               return "ergun-wen-yu";
+             else if constexpr (std::is_same_v<L, KochHill>)
+               return "koch-hill";
+             else if constexpr (std::is_same_v<L, Beetstra>)
+               return "beetstra";
+             else
+               return "schiller-naumann";
+           },
+           c.law));
   s += P.voidage == VoidageMethod::divided ? ", voidage divided" : ", voidage centroid";
   s += P.interpolation == Interpolation::cell ? ", interpolation cell" : ", interpolation trilinear";
   return s;

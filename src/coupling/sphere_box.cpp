@@ -81,8 +81,8 @@ double wedge_unit_pos(double p, double q) {
   const double sq = std::sqrt(q2);
   const double ca = std::acos(std::clamp(q / std::sqrt(1.0 - p * p), -1.0, 1.0));
   const double cb = std::acos(std::clamp(p / std::sqrt(1.0 - q * q), -1.0, 1.0));
-  return (2.0 / 3.0) * (0.5 * pi - std::atan(p * q / sq)) + (2.0 / 3.0) * p * q * sq -
-         (p - p * p * p / 3.0) * ca - (q - q * q * q / 3.0) * cb;
+  return (2.0 / 3.0) * (0.5 * pi - std::atan(p * q / sq)) + (2.0 / 3.0) * p * q * sq - (p - p * p * p / 3.0) * ca -
+         (q - q * q * q / 3.0) * cb;
 }
 // vol{unit ball, x > p} (cap above p).
 double cap_unit_above(double p) {

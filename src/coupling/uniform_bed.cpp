@@ -5,8 +5,8 @@
 
 namespace ccdm::coupling {
 
-UniformBedResult uniform_binary_bed(const DragLawVariant& law, Formulation formulation,
-                                    const UniformBedSpec& s, double rho_g) {
+UniformBedResult uniform_binary_bed(const DragLawVariant& law, Formulation formulation, const UniformBedSpec& s,
+                                    double rho_g) {
   const int n1 = int(std::lround(s.n2 * std::pow(s.d2 / s.d1, 3)));
   const int n = n1 + s.n2;
   ParticleStore store;

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "ccdm/core/error.hpp"
@@ -30,8 +30,7 @@ struct Axes {
   bool any_periodic;
   const int* local_of_global;
   explicit Axes(const CellMap& map)
-      : any_periodic(map.periodic[0] || map.periodic[1] || map.periodic[2]),
-        local_of_global(map.local_of_global) {
+      : any_periodic(map.periodic[0] || map.periodic[1] || map.periodic[2]), local_of_global(map.local_of_global) {
     const CellGrid& g = map.grid;
     const Vec3 sp = g.spacing();
     for (int a = 0; a < 3; ++a) {
@@ -88,8 +87,7 @@ AxisSpan axis_span(const Axes& g, int a, double xc, double r) {
   return s;
 }
 
-void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r,
-                         ParticleWeights& out) {
+void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out) {
   const std::size_t row0 = out.cell.size();
   auto finish = [&] { out.offset.push_back(std::uint32_t(out.cell.size())); };
   if (method == VoidageMethod::centroid) {
@@ -107,8 +105,7 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
   // (. - lo) / h is monotone), which spares the division.
   int hi3[3];
   for (int a = 0; a < 3; ++a)
-    hi3[a] = (s[a].m == 1 && s[a].first >= 0 && s[a].first < map.n[a]) ? s[a].first
-                                                                       : map.home_index(a, x[a]);
+    hi3[a] = (s[a].m == 1 && s[a].first >= 0 && s[a].first < map.n[a]) ? s[a].first : map.home_index(a, x[a]);
   const int home = map.local(hi3[0], hi3[1], hi3[2]);
   CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
   out.home.push_back(home);
@@ -135,15 +132,13 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
     for (int i = 0; i <= m0; ++i) G[i][0] = 0.0;
     for (int k = 0; k <= m1; ++k) G[0][k] = 0.0;
     for (int i = 1; i <= m0; ++i)
-      for (int k = 1; k <= m1; ++k)
-        G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], a1 >= 0 ? s[a1].edge[k] : inf);
+      for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], a1 >= 0 ? s[a1].edge[k] : inf);
     double total = 0.0;
     bool folded = false;
     int idx[3] = {s[0].first, s[1].first, s[2].first};
     for (int i = 0; i < m0; ++i)
       for (int k = 0; k < m1; ++k) {
-        const double v = a1 >= 0 ? G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k]
-                                 : G[i + 1][1] - G[i][1];
+        const double v = a1 >= 0 ? G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k] : G[i + 1][1] - G[i][1];
         if (!(v > 0.0)) continue;
         idx[a0] = s[a0].first + i;
         if (a1 >= 0) idx[a1] = s[a1].first + k;
@@ -178,15 +173,14 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
   for (int i = 0; i <= s[0].m; ++i)
     for (int j = 0; j <= s[1].m; ++j)
       for (int k = 0; k <= s[2].m; ++k)
-        G[i][j][k] = (i == 0 || j == 0 || k == 0)
-                         ? 0.0
-                         : sphere_corner_volume(r, s[0].edge[i], s[1].edge[j], s[2].edge[k]);
+        G[i][j][k] =
+            (i == 0 || j == 0 || k == 0) ? 0.0 : sphere_corner_volume(r, s[0].edge[i], s[1].edge[j], s[2].edge[k]);
   double total = 0.0;
   for (int i = 0; i < s[0].m; ++i)
     for (int j = 0; j < s[1].m; ++j)
       for (int k = 0; k < s[2].m; ++k) {
-        double v = G[i + 1][j + 1][k + 1] - G[i][j + 1][k + 1] - G[i + 1][j][k + 1] -
-                   G[i + 1][j + 1][k] + G[i][j][k + 1] + G[i][j + 1][k] + G[i + 1][j][k] - G[i][j][k];
+        double v = G[i + 1][j + 1][k + 1] - G[i][j + 1][k + 1] - G[i + 1][j][k + 1] - G[i + 1][j + 1][k] +
+                   G[i][j][k + 1] + G[i][j + 1][k] + G[i + 1][j][k] - G[i][j][k];
         if (!(v > 0.0)) continue;  // empty corner cells (and round-off negatives)
         int c = map.local(s[0].first + i, s[1].first + j, s[2].first + k);
         if (c < 0) {
@@ -213,13 +207,11 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
 
 }  // namespace
 
-void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r,
-                    ParticleWeights& out) {
+void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out) {
   sphere_weights_impl(Axes(map), method, x, r, out);
 }
 
-void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method,
-                     ParticleWeights& out) {
+void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out) {
   out.clear();
   const std::size_t n = store.n_owned;
   out.home.reserve(n);

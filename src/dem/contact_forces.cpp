@@ -39,7 +39,7 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   std::int64_t n_contacts = 0, n_wall = 0;
 
   // One pair (i, nbr[k]); WriteB: the neighbour is owned and receives its reaction.
-  auto pair = [&]<bool WriteB>(std::size_t i, std::uint32_t k, Vec3& fi, Vec3& ti) __attribute__((always_inline)) {
+  auto pair = [&]<bool WriteB>(std::size_t i, std::uint32_t k, Vec3 & fi, Vec3 & ti) __attribute__((always_inline)) {
     const std::size_t j = nbr[k];
     const double rs = r[i] + r[j];
     const double d2 = norm2(x[j] - x[i]);
@@ -63,8 +63,7 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     if constexpr (Rolling) cs.omega_rel = w[a] - w[b];
     Vec3 dummy;
     Vec3& h = Friction ? hist[k] : dummy;
-    const ContactForce cf =
-        model.template force<Friction, Rolling>(model.table.at(sp[a], sp[b]), cs, h, dt);
+    const ContactForce cf = model.template force<Friction, Rolling>(model.table.at(sp[a], sp[b]), cs, h, dt);
     const Vec3 F = cf.fn + cf.ft;
     Vec3 ta, tb;
     if constexpr (Friction) {

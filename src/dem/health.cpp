@@ -62,8 +62,8 @@ bool overlap_exceeded(const ContactStats& st, double limit, std::string* message
     if (st.max_overlap_id_b >= 0)
       o << " with particle id " << st.max_overlap_id_b;
     else
-      o << " with the " << "xxyyzz"[-1 - st.max_overlap_id_b] << ((-1 - st.max_overlap_id_b) % 2 ? "+" : "-")
-        << " wall";
+      o << " with the "
+        << "xxyyzz"[-1 - st.max_overlap_id_b] << ((-1 - st.max_overlap_id_b) % 2 ? "+" : "-") << " wall";
     o << " (likely remedy: a smaller time.dt or stiffer/softer contact parameters)";
     *message = o.str();
   }

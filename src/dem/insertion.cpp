@@ -88,9 +88,9 @@ std::vector<InsertedParticle> random_insertion(const Case& c, Vec3 lo, Vec3 hi, 
       }
       if (!ok) {
         std::ostringstream o;
-        o << "random insertion: could not place particle " << q + 1 << " of " << sp.count << " of species '"
-          << sp.name << "' (diameter " << sp.diameter << " m) without overlap in the region " << region_str()
-          << " after " << max_attempts_per_particle << " attempts; " << out.size() << " of " << total
+        o << "random insertion: could not place particle " << q + 1 << " of " << sp.count << " of species '" << sp.name
+          << "' (diameter " << sp.diameter << " m) without overlap in the region " << region_str() << " after "
+          << max_attempts_per_particle << " attempts; " << out.size() << " of " << total
           << " particles placed, solids fraction " << placed_volume / region_volume
           << ". Enlarge insertion.region or reduce the species counts.";
         throw InputError(o.str());

@@ -28,8 +28,7 @@ struct BinGrid {
 // about max(64, 2 m) cells (a sparse cloud gets larger cells; still correct).
 BinGrid make_grid(const std::vector<Vec3>& x, std::size_t m, double min_edge) {
   BinGrid g;
-  Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
-          std::numeric_limits<double>::max()};
+  Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
   Vec3 hi = -lo;
   for (std::size_t i = 0; i < m; ++i)
     for (int a = 0; a < 3; ++a) {
@@ -117,8 +116,7 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
     std::sort(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end());
     offsets_[i + 1] = std::uint32_t(nbr_.size());
     ghost_begin_[i] = std::uint32_t(
-        std::lower_bound(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end(), std::uint32_t(n_owned_)) -
-        nbr_.begin());
+        std::lower_bound(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end(), std::uint32_t(n_owned_)) - nbr_.begin());
   }
 
   ids_.assign(s.id.begin(), s.id.begin() + std::ptrdiff_t(n));

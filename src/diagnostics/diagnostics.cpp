@@ -95,8 +95,7 @@ std::array<double, 2> bed_extent_local(const ParticleStore& p) {
   return {lo, neg_hi};
 }
 
-std::vector<double> profile_local_sums(const ParticleStore& p, int n_species, double z_lo, double z_hi,
-                                       int layers) {
+std::vector<double> profile_local_sums(const ParticleStore& p, int n_species, double z_lo, double z_hi, int layers) {
   CCDM_CHECK(layers > 0, "profile: layers must be positive");
   std::vector<double> out(std::size_t(2 * layers * n_species), 0.0);
   const double h = (z_hi - z_lo) / layers;

@@ -29,7 +29,8 @@ GasParams GasParams::from_case(const Case& c) {
   p.grid.n = g.cells;
   p.formulation = g.formulation;
   p.walls = g.walls;
-  for (int a = 0; a < 3; ++a) p.periodic[std::size_t(a)] = c.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;
+  for (int a = 0; a < 3; ++a)
+    p.periodic[std::size_t(a)] = c.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;
   p.rtol = g.solver.rtol;
   p.petsc_options = g.solver.petsc_options;
   return p;
@@ -240,7 +241,6 @@ void GasSolver::Impl::setup() {
     for (int a = 0; a < 3; ++a)
       if (active[std::size_t(a)]) msolver[std::size_t(a)] = std::make_unique<detail::PressureSolver>(halo, mc, "");
   }
-
 }
 
 void GasSolver::Impl::exchange_inputs() {
@@ -287,7 +287,8 @@ void GasSolver::Impl::check_inputs() const {
   for (int c = 0; c < no && bad < 0; ++c) {
     const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
     bool ok = std::isfinite(e) && e > 0 && e <= 1 + 1e-12 && std::isfinite(b) && b >= 0;
-    for (int a = 0; a < 3; ++a) ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
+    for (int a = 0; a < 3; ++a)
+      ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
     if (!ok) bad = halo.global_of_local(c);
   }
   const std::int64_t g = first_bad_global(bad >= 0, bad);
@@ -331,8 +332,10 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         const double m = -0.5 * rho * (flux_lo_old(c, a) + flux_hi_old(c, a));
         if (m < 0) {
           diag += -m / vol;
-          if (M >= 0) kn[2 * a] += -m / vol;
-          else r += -m * ulo_bc / vol;
+          if (M >= 0)
+            kn[2 * a] += -m / vol;
+          else
+            r += -m * ulo_bc / vol;
         }
       }
       if (!outlet) {  // front face (centre of N), outward +a; the outlet is zero-gradient
@@ -372,8 +375,10 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         // lagged or implicit), plus the explicit transpose and dilatation parts
         // eps mu d_a u_a - (2/3) eps mu div u.
         diag += ec * mu / (ha * ha);
-        if (M >= 0) kn[2 * a] += ec * mu / (ha * ha);
-        else r += ec * mu * ulo_bc / (ha * ha);
+        if (M >= 0)
+          kn[2 * a] += ec * mu / (ha * ha);
+        else
+          r += ec * mu * ulo_bc / (ha * ha);
         const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) / ha;
         double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * div_u(c));
         double tau_N = 0;
@@ -468,7 +473,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         const int N = nbr(2 * a + 1, c);
         const double gp = N >= 0 ? (p[std::size_t(N)] - p[std::size_t(c)]) / h[std::size_t(a)]
                                  : (N == kOutlet ? -2.0 * p[std::size_t(c)] / h[std::size_t(a)] : 0.0);
-        const double th = dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(face_eps(eps, c, a, uf_prev[std::size_t(c)][a]));
+        const double th =
+            dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(face_eps(eps, c, a, uf_prev[std::size_t(c)][a]));
         mrhs[std::size_t(c)] = rfix[std::size_t(c)][a] - th * gp;
         xbuf[std::size_t(c)] = uf[std::size_t(c)][a];
       }
@@ -477,7 +483,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       if (res.reason < 0 || !std::isfinite(res.residual_norm)) {
         const std::int64_t g = first_bad_global(halo.n_owned() > 0, halo.n_owned() > 0 ? halo.global_of_local(0) : 0);
         fail_cell(g < 0 ? 0 : g, "implicit momentum solve (component " + std::to_string(a) + ") diverged (KSP reason " +
-                                     std::to_string(res.reason) + ", residual norm " + std::to_string(res.residual_norm) + ")");
+                                     std::to_string(res.reason) + ", residual norm " +
+                                     std::to_string(res.residual_norm) + ")");
       }
       for (int c = 0; c < no; ++c) {
         const int N = nbr(2 * a + 1, c);
@@ -570,7 +577,8 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         continue;
       }
       const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
-      uf[std::size_t(c)][a] = ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
+      uf[std::size_t(c)][a] =
+          ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
     }
   update_flux(false);
   constexpr int k = 6;  // u and flux in one exchange
@@ -595,8 +603,10 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
       const int N = nbr(2 * a + 1, c);
       if (N >= 0 || N == kOutlet) r += face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * Aa * uf[std::size_t(c)][a];
       const int M = nbr(2 * a, c);
-      if (M >= 0) r -= face_eps(eps, M, a, uf_prev[std::size_t(M)][a]) * Aa * uf[std::size_t(M)][a];
-      else if (M == kInlet) r -= uin_new * Aa;
+      if (M >= 0)
+        r -= face_eps(eps, M, a, uf_prev[std::size_t(M)][a]) * Aa * uf[std::size_t(M)][a];
+      else if (M == kInlet)
+        r -= uin_new * Aa;
     }
     mass_res[std::size_t(c)] = r;
   }
@@ -608,10 +618,10 @@ void GasSolver::Impl::update_flux(bool exchange) {
   for (int c = 0; c < no; ++c)
     for (int a = 0; a < 3; ++a) {
       const int N = nbr(2 * a + 1, c);
-      flux[std::size_t(c)][a] = (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
-                                    ? face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * uf[std::size_t(c)][a] *
-                                          area[std::size_t(a)]
-                                    : 0.0;
+      flux[std::size_t(c)][a] =
+          (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
+              ? face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * uf[std::size_t(c)][a] * area[std::size_t(a)]
+              : 0.0;
     }
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
@@ -704,7 +714,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   }
   const double t_new = m.time + dt;
   double uin_new = m.ramp_to;
-  if (m.prm.periodic[2]) uin_new = 0;
+  if (m.prm.periodic[2])
+    uin_new = 0;
   else if (m.prm.inlet_ramp_time > 0)
     uin_new = m.ramp_from + (m.ramp_to - m.ramp_from) * std::min(1.0, (t_new - m.ramp_t0) / m.prm.inlet_ramp_time);
 
@@ -716,8 +727,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
   m.force_matrix = false;
   std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
   // Mass-balance tolerance relative to the throughput: ||r|| <= rtol max(||b||, ||gross flux||).
-  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
-                                    m.prm.periodic[2] ? -1.0 : m.rhs_norm);
+  const auto res =
+      m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm, m.prm.periodic[2] ? -1.0 : m.rhs_norm);
   st.ksp_iterations = res.iterations;
   st.ksp_reason = res.reason;
   st.residual_norm = res.residual_norm;
@@ -749,8 +760,7 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
          !std::isfinite(m.mass_res[std::size_t(c)])))
       loc[2] = -double(m.halo.global_of_local(c));
     loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
-    for (int a = 0; a < 3; ++a)
-      loc[1] = std::max(loc[1], std::abs(m.uf[std::size_t(c)][a]) * m.area[std::size_t(a)]);
+    for (int a = 0; a < 3; ++a) loc[1] = std::max(loc[1], std::abs(m.uf[std::size_t(c)][a]) * m.area[std::size_t(a)]);
   }
   double glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_MAX, m.comm);
@@ -804,12 +814,8 @@ GasState GasSolver::state() const {
   field("gas_voidage_old", [&](int c) { return m.eps_old[std::size_t(c)]; });
   // the current voidage: the cell velocities (outputs) are computed with it
   field("gas_voidage", [&](int c) { return m.eps[std::size_t(c)]; });
-  s.scalars = {{"gas_time", m.time},
-               {"gas_inlet_velocity", m.u_in},
-               {"gas_ramp_from", m.ramp_from},
-               {"gas_ramp_to", m.ramp_to},
-               {"gas_ramp_t0", m.ramp_t0},
-               {"gas_started", m.first_step ? 0.0 : 1.0}};
+  s.scalars = {{"gas_time", m.time},       {"gas_inlet_velocity", m.u_in}, {"gas_ramp_from", m.ramp_from},
+               {"gas_ramp_to", m.ramp_to}, {"gas_ramp_t0", m.ramp_t0},     {"gas_started", m.first_step ? 0.0 : 1.0}};
   return s;
 }
 

@@ -33,9 +33,9 @@ struct PressureSolver::Impl {
   bool symmetric = true;
   bool have_matrix = false;
   bool options_checked = false;
-  int pc_lag = 1;             // max matrix updates between preconditioner rebuilds
-  int since_rebuild = 0;      // matrix updates since the last rebuild
-  int base_iterations = -1;   // KSP iterations of the first solve after a rebuild
+  int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
+  int since_rebuild = 0;     // matrix updates since the last rebuild
+  int base_iterations = -1;  // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
   double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
   std::vector<std::string> inserted;  // option names this solver put into the database
@@ -88,7 +88,8 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
     CCDM_PETSC(PCSetType(pc, halo.size() == 1 ? PCILU : PCBJACOBI));
   } else if (halo.size() == 1 && !cfg.singular &&
              (halo.n_global() <= kSmallDirect3d ||
-              (halo.n_global() <= kSmallDirect && std::min({halo.grid().n[0], halo.grid().n[1], halo.grid().n[2]}) == 1))) {
+              (halo.n_global() <= kSmallDirect &&
+               std::min({halo.grid().n[0], halo.grid().n[1], halo.grid().n[2]}) == 1))) {
     CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));
@@ -174,8 +175,8 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
   // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up.
-  bool rebuild = m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag ||
-                 m.last_iterations > (3 * m.base_iterations) / 2 + 2;
+  bool rebuild =
+      m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag || m.last_iterations > (3 * m.base_iterations) / 2 + 2;
   if (rebuild) {
     m.since_rebuild = 0;
     m.base_iterations = -1;

@@ -26,14 +26,14 @@ struct PressureSolveResult {
   int reason = 0;
   double residual_norm = 0;
   double rhs_norm = 0;
-  double tolerance = 0;  // max(rtol ||b||, atol) of this solve
+  double tolerance = 0;                // max(rtol ||b||, atol) of this solve
   std::int64_t worst_packed_row = -1;  // row of the largest |residual| (only if diverged)
   double worst_residual = 0;
 };
 
 struct LinearSolverConfig {
-  bool symmetric = true;   // SPD (pressure): CG + GAMG; otherwise BiCGStab + (block) ILU
-  bool singular = false;   // constant null space (no Dirichlet boundary)
+  bool symmetric = true;         // SPD (pressure): CG + GAMG; otherwise BiCGStab + (block) ILU
+  bool singular = false;         // constant null space (no Dirichlet boundary)
   const char* prefix = nullptr;  // PETSc options prefix (nullptr: none)
   double rtol = 1e-8, atol = 1e-50;
   int pc_lag = 1;

@@ -150,8 +150,7 @@ void read_particle_rows(hid_t g, ParticleStore& store, std::int64_t offset, std:
     if (!(roles & field_state)) return;
     using T = typename std::remove_reference_t<decltype(vec)>::value_type;
     if (!exists(g, name)) {
-      CCDM_CHECK(std::string(name) == "wall_history",
-                 std::string("checkpoint has no particle field ") + name);
+      CCDM_CHECK(std::string(name) == "wall_history", std::string("checkpoint has no particle field ") + name);
       return;  // zeroed by resize
     }
     read_rows(g, name, H5Elem<T>::type(), vec.data(), n, offset, H5Elem<T>::inner());
@@ -209,8 +208,7 @@ void read_state(hid_t file, SimState& state) {
 
 CheckpointReadInfo read_header(hid_t file, const std::string& path) {
   CCDM_CHECK(read_attr_string(file, "format") == "ccdm-checkpoint", path + " is not a ccdm checkpoint");
-  CCDM_CHECK(read_attr_ints(file, "version").at(0) == checkpoint_version,
-             path + ": unsupported checkpoint version");
+  CCDM_CHECK(read_attr_ints(file, "version").at(0) == checkpoint_version, path + ": unsupported checkpoint version");
   CheckpointReadInfo info;
   info.ranks_written = int(read_attr_ints(file, "ranks").at(0));
   H5 gp = open_group(file, "particles");
@@ -233,8 +231,8 @@ CheckpointReadInfo read_checkpoint_header(const std::string& path, MPI_Comm comm
 
 CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const OwnerFn& owner_of,
                                    ParticleStore& store, std::vector<ContactHistoryEntry>& history,
-                                   std::span<const std::int64_t> owned_cells,
-                                   std::vector<GasFieldValues>& gas_fields, SimState& state) {
+                                   std::span<const std::int64_t> owned_cells, std::vector<GasFieldValues>& gas_fields,
+                                   SimState& state) {
   const int rank = comm_rank(comm), size = comm_size(comm);
   CCDM_CHECK(fs::exists(path), "checkpoint " + path + " does not exist");
   H5 file = open_file(path, comm);
@@ -341,8 +339,8 @@ CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const
     });
     std::vector<char> keep(mine.size(), 0);
     for (std::size_t k = 0; k < idx.size(); ++k)
-      keep[idx[k]] = k == 0 || mine[idx[k]].id_lo != mine[idx[k - 1]].id_lo ||
-                     mine[idx[k]].id_hi != mine[idx[k - 1]].id_hi;
+      keep[idx[k]] =
+          k == 0 || mine[idx[k]].id_lo != mine[idx[k - 1]].id_lo || mine[idx[k]].id_hi != mine[idx[k - 1]].id_hi;
     for (std::size_t k = 0; k < mine.size(); ++k)
       if (keep[k]) history.push_back({mine[k].id_lo, mine[k].id_hi, mine[k].d});
   }

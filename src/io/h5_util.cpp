@@ -49,8 +49,7 @@ H5 fapl_mpio(MPI_Comm comm) {
 
 H5 create_file(const std::string& path, MPI_Comm comm) {
   H5 fapl = fapl_mpio(comm);
-  return H5(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose,
-            ("cannot create " + path).c_str());
+  return H5(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose, ("cannot create " + path).c_str());
 }
 H5 open_file(const std::string& path, MPI_Comm comm) {
   H5 fapl = fapl_mpio(comm);
@@ -127,8 +126,8 @@ std::vector<hsize_t> shape_of(hid_t loc, const std::string& name) {
   return dims;
 }
 
-void read_rows(hid_t loc, const std::string& name, hid_t type, void* data, std::int64_t n_local,
-               std::int64_t offset, const std::vector<hsize_t>& inner) {
+void read_rows(hid_t loc, const std::string& name, hid_t type, void* data, std::int64_t n_local, std::int64_t offset,
+               const std::vector<hsize_t>& inner) {
   H5 dset(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, ("no dataset " + name).c_str());
   H5 fspace(H5Dget_space(dset), H5Sclose, "H5Dget_space");
   const int nd = H5Sget_simple_extent_ndims(fspace);
@@ -266,8 +265,8 @@ std::pair<std::int64_t, std::int64_t> offset_and_total(std::int64_t n, MPI_Comm 
 std::vector<char> alltoallv(const std::vector<std::vector<char>>& send, MPI_Comm comm) {
   const int size = comm_size(comm);
   CCDM_CHECK(int(send.size()) == size, "alltoallv: one buffer per rank");
-  std::vector<int> scount(static_cast<std::size_t>(size)), rcount(static_cast<std::size_t>(size)), sdisp(static_cast<std::size_t>(size)),
-      rdisp(static_cast<std::size_t>(size));
+  std::vector<int> scount(static_cast<std::size_t>(size)), rcount(static_cast<std::size_t>(size)),
+      sdisp(static_cast<std::size_t>(size)), rdisp(static_cast<std::size_t>(size));
   std::vector<char> sbuf;
   for (int r = 0; r < size; ++r) {
     CCDM_CHECK(send[std::size_t(r)].size() < std::size_t(1) << 31, "alltoallv: message too large");
@@ -284,8 +283,8 @@ std::vector<char> alltoallv(const std::vector<std::vector<char>>& send, MPI_Comm
   CCDM_CHECK(total < std::int64_t(1) << 31, "alltoallv: receive too large");
   std::vector<char> rbuf(std::size_t(std::max<std::int64_t>(total, 1)));
   sbuf.resize(std::max<std::size_t>(sbuf.size(), 1));
-  MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_BYTE, rbuf.data(), rcount.data(), rdisp.data(),
-                MPI_BYTE, comm);
+  MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_BYTE, rbuf.data(), rcount.data(), rdisp.data(), MPI_BYTE,
+                comm);
   rbuf.resize(std::size_t(total));
   return rbuf;
 }

@@ -110,8 +110,8 @@ void write_rows(hid_t loc, const std::string& name, hid_t type, const void* data
                 std::int64_t offset, std::int64_t n_total, const std::vector<hsize_t>& inner);
 // Read rows [offset, offset + n_local) of dataset `name` into data (collective). Checks the
 // inner dimensions.
-void read_rows(hid_t loc, const std::string& name, hid_t type, void* data, std::int64_t n_local,
-               std::int64_t offset, const std::vector<hsize_t>& inner);
+void read_rows(hid_t loc, const std::string& name, hid_t type, void* data, std::int64_t n_local, std::int64_t offset,
+               const std::vector<hsize_t>& inner);
 // Shape of a dataset.
 std::vector<hsize_t> shape_of(hid_t loc, const std::string& name);
 

@@ -46,8 +46,7 @@ TimeseriesWriter::TimeseriesWriter(const std::string& path, std::vector<std::str
   out_.flush();
 }
 
-TimeseriesWriter::TimeseriesWriter(const std::string& path, std::vector<std::string> species_names,
-                                   double restart_time)
+TimeseriesWriter::TimeseriesWriter(const std::string& path, std::vector<std::string> species_names, double restart_time)
     : path_(path), species_(std::move(species_names)) {
   std::string kept = header() + '\n';
   if (fs::exists(path_)) {
@@ -82,9 +81,9 @@ std::string TimeseriesWriter::header() const {
 void TimeseriesWriter::write(const TimeseriesRow& r) {
   CCDM_CHECK(r.mean_z.size() == species_.size() && r.fz_fluid_over_weight.size() == species_.size(),
              "timeseries row: one value per species expected");
-  std::string line = fmt::format("{},{},{},{},{},{},{},{}", cell(r.time), r.step, csv_text(r.phase), r.n_particles,
-                                 cell(r.kinetic_energy), cell(r.max_overlap_ratio), cell(r.pressure_drop),
-                                 cell(r.lacey_index));
+  std::string line =
+      fmt::format("{},{},{},{},{},{},{},{}", cell(r.time), r.step, csv_text(r.phase), r.n_particles,
+                  cell(r.kinetic_energy), cell(r.max_overlap_ratio), cell(r.pressure_drop), cell(r.lacey_index));
   for (std::size_t s = 0; s < species_.size(); ++s)
     line.append(",").append(cell(r.mean_z[s])).append(",").append(cell(r.fz_fluid_over_weight[s]));
   out_ << line << '\n';
@@ -103,17 +102,16 @@ nlohmann::json make_run_json(const RunInfo& i) {
   j["simulated_time"] = i.simulated_time;
   j["wall_seconds"] = i.wall_seconds;
   j["particle_steps_per_second"] = i.particle_steps_per_second;
-  j["timers"] = {{"contact", i.timers.contact},   {"neighbor", i.timers.neighbor}, {"integrate", i.timers.integrate},
-                 {"gas", i.timers.gas},           {"coupling", i.timers.coupling}, {"comm", i.timers.comm},
+  j["timers"] = {{"contact", i.timers.contact}, {"neighbor", i.timers.neighbor}, {"integrate", i.timers.integrate},
+                 {"gas", i.timers.gas},         {"coupling", i.timers.coupling}, {"comm", i.timers.comm},
                  {"output", i.timers.output}};
   return j;
 }
 
 void write_run_json(const std::string& path, const nlohmann::json& j) { write_file_atomic(path, j.dump(2) + "\n"); }
 
-void write_profile_csv(const std::string& path, std::span<const std::string> species,
-                       std::span<const double> z_edges, std::span<const double> count,
-                       std::span<const double> mass_fraction) {
+void write_profile_csv(const std::string& path, std::span<const std::string> species, std::span<const double> z_edges,
+                       std::span<const double> count, std::span<const double> mass_fraction) {
   const std::size_t ns = species.size();
   CCDM_CHECK(!z_edges.empty(), "profile: no layer edges");
   const std::size_t layers = z_edges.size() - 1;

@@ -39,7 +39,8 @@ SnapshotInfo write_particles(const std::string& path, ParticleStore& store, doub
     using T = typename std::remove_reference_t<decltype(vec)>::value_type;
     write_rows(file, name, H5Elem<T>::type(), vec.data(), n, offset, total, H5Elem<T>::inner());
     auto inner = H5Elem<T>::inner();
-    info.datasets.push_back({name, {inner.begin(), inner.end()}, H5Elem<T>::integer, int(H5Tget_size(H5Elem<T>::type()))});
+    info.datasets.push_back(
+        {name, {inner.begin(), inner.end()}, H5Elem<T>::integer, int(H5Tget_size(H5Elem<T>::type()))});
   });
   std::vector<double> d(store.n_owned);
   for (std::size_t i = 0; i < store.n_owned; ++i) d[i] = 2 * store.radius[i];
@@ -76,8 +77,7 @@ void select_flat_range(hid_t fspace, std::int64_t a, std::int64_t b, const std::
       count[2] = hsize_t(nx);
       len = planes * nx * ny;
     }
-    h5_check_err(H5Sselect_hyperslab(fspace, H5S_SELECT_OR, start, nullptr, count, nullptr),
-                 "H5Sselect_hyperslab");
+    h5_check_err(H5Sselect_hyperslab(fspace, H5S_SELECT_OR, start, nullptr, count, nullptr), "H5Sselect_hyperslab");
     a += len;
   }
 }
@@ -97,7 +97,8 @@ SnapshotInfo write_fields(const std::string& path, const CellGrid& grid, std::sp
   for (std::size_t i = 0; i < owned_cells.size(); ++i) {
     std::size_t w = 0;
     for (const auto& f : fields)
-      for (int c = 0; c < f.components; ++c) packed[i * std::size_t(width) + w++] = f.values[i * std::size_t(f.components) + std::size_t(c)];
+      for (int c = 0; c < f.components; ++c)
+        packed[i * std::size_t(width) + w++] = f.values[i * std::size_t(f.components) + std::size_t(c)];
   }
   const std::vector<double> block = cells_to_blocks(owned_cells, packed.data(), width, n_cells, comm);
   const std::int64_t lo = block_lo(n_cells, size, rank), hi = block_lo(n_cells, size, rank + 1);

@@ -20,11 +20,20 @@ std::string xml_escape(const std::string& s) {
   std::string r;
   for (char c : s) {
     switch (c) {
-      case '&': r += "&amp;"; break;
-      case '<': r += "&lt;"; break;
-      case '>': r += "&gt;"; break;
-      case '"': r += "&quot;"; break;
-      default: r += c;
+      case '&':
+        r += "&amp;";
+        break;
+      case '<':
+        r += "&lt;";
+        break;
+      case '>':
+        r += "&gt;";
+        break;
+      case '"':
+        r += "&quot;";
+        break;
+      default:
+        r += c;
     }
   }
   return r;
@@ -32,8 +41,8 @@ std::string xml_escape(const std::string& s) {
 std::string num(double v) { return fmt::format("{:.17g}", v); }
 
 std::string data_item(const std::string& dims, const DatasetInfo& d, const std::string& file) {
-  return fmt::format(R"(<DataItem Dimensions="{}" NumberType="{}" Precision="{}" Format="HDF">{}:/{}</DataItem>)",
-                     dims, d.integer ? "Int" : "Float", d.precision, xml_escape(file), xml_escape(d.name));
+  return fmt::format(R"(<DataItem Dimensions="{}" NumberType="{}" Precision="{}" Format="HDF">{}:/{}</DataItem>)", dims,
+                     d.integer ? "Int" : "Float", d.precision, xml_escape(file), xml_escape(d.name));
 }
 }  // namespace
 
@@ -85,8 +94,8 @@ void XdmfSeries::write() const {
                      num(s.time));
     if (kind_ == Kind::particles) {
       const std::int64_t n = s.n_particles;
-      x += fmt::format(
-          "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n);
+      x +=
+          fmt::format("    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n);
       for (const auto& d : s.datasets)
         if (d.name == "position")
           x += fmt::format("    <Geometry GeometryType=\"XYZ\">\n     {}\n    </Geometry>\n",
@@ -95,9 +104,10 @@ void XdmfSeries::write() const {
         if (d.name == "position") continue;
         if (!(d.inner.empty() || (d.inner.size() == 1 && d.inner[0] == 3))) continue;
         const bool vec = !d.inner.empty();
-        x += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n     {}\n    </Attribute>\n",
-                         xml_escape(d.name), vec ? "Vector" : "Scalar",
-                         data_item(vec ? fmt::format("{} 3", n) : fmt::format("{}", n), d, file));
+        x +=
+            fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n     {}\n    </Attribute>\n",
+                        xml_escape(d.name), vec ? "Vector" : "Scalar",
+                        data_item(vec ? fmt::format("{} 3", n) : fmt::format("{}", n), d, file));
       }
     } else {
       const auto& c = s.cells;
@@ -111,9 +121,11 @@ void XdmfSeries::write() const {
           num(s.origin.z), num(s.origin.y), num(s.origin.x), num(s.spacing.z), num(s.spacing.y), num(s.spacing.x));
       for (const auto& d : s.datasets) {
         const bool vec = !d.inner.empty();
-        const std::string dims = vec ? fmt::format("{} {} {} 3", c[2], c[1], c[0]) : fmt::format("{} {} {}", c[2], c[1], c[0]);
-        x += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Cell\">\n     {}\n    </Attribute>\n",
-                         xml_escape(d.name), vec ? "Vector" : "Scalar", data_item(dims, d, file));
+        const std::string dims =
+            vec ? fmt::format("{} {} {} 3", c[2], c[1], c[0]) : fmt::format("{} {} {}", c[2], c[1], c[0]);
+        x +=
+            fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Cell\">\n     {}\n    </Attribute>\n",
+                        xml_escape(d.name), vec ? "Vector" : "Scalar", data_item(dims, d, file));
       }
     }
     x += "   </Grid>\n";
@@ -170,8 +182,9 @@ SnapshotInfo read_snapshot_info(const std::string& path, XdmfSeries::Kind kind) 
     s.datasets.push_back(std::move(d));
   }
   // position first, as write_particles reports it
-  std::stable_sort(s.datasets.begin(), s.datasets.end(),
-                   [](const DatasetInfo& a, const DatasetInfo& b) { return a.name == "position" && b.name != "position"; });
+  std::stable_sort(s.datasets.begin(), s.datasets.end(), [](const DatasetInfo& a, const DatasetInfo& b) {
+    return a.name == "position" && b.name != "position";
+  });
   return s;
 }
 

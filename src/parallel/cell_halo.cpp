@@ -77,7 +77,8 @@ CellHalo::CellHalo(const Partition& partition, int width, MPI_Comm comm, std::ar
   std::vector<int> req_count(std::size_t(size_), 0);
   for (int l = n_owned_; l < n_local(); ++l) ++req_count[std::size_t(owner_[std::size_t(global_[std::size_t(l)])])];
   std::vector<std::vector<int>> by_rank(static_cast<std::size_t>(size_));
-  for (int l = n_owned_; l < n_local(); ++l) by_rank[std::size_t(owner_[std::size_t(global_[std::size_t(l)])])].push_back(l);
+  for (int l = n_owned_; l < n_local(); ++l)
+    by_rank[std::size_t(owner_[std::size_t(global_[std::size_t(l)])])].push_back(l);
   recv_ptr_.push_back(0);
   for (int r = 0; r < size_; ++r) {
     if (by_rank[std::size_t(r)].empty()) continue;
@@ -150,22 +151,26 @@ void CellHalo::exchange(double* data, int ncomp, bool reverse) const {
   }
   for (std::size_t p = 0; p < out_idx.size(); ++p)
     for (int c = 0; c < ncomp; ++c)
-      send_buf_[p * std::size_t(ncomp) + std::size_t(c)] = data[std::size_t(out_idx[p]) * std::size_t(ncomp) + std::size_t(c)];
+      send_buf_[p * std::size_t(ncomp) + std::size_t(c)] =
+          data[std::size_t(out_idx[p]) * std::size_t(ncomp) + std::size_t(c)];
   for (std::size_t i = 0; i < out_rank.size(); ++i) {
     const int b = out_ptr[i] * ncomp, cnt = (out_ptr[i + 1] - out_ptr[i]) * ncomp;
-    mpi_check(MPI_Isend(send_buf_.data() + b, cnt, MPI_DOUBLE, out_rank[i], tag, comm_, &requests_[std::size_t(nreq++)]),
-              "Isend");
+    mpi_check(
+        MPI_Isend(send_buf_.data() + b, cnt, MPI_DOUBLE, out_rank[i], tag, comm_, &requests_[std::size_t(nreq++)]),
+        "Isend");
   }
   mpi_check(MPI_Waitall(nreq, requests_.data(), MPI_STATUSES_IGNORE), "Waitall");
   if (!reverse) {
     for (std::size_t p = 0; p < in_idx.size(); ++p)
       for (int c = 0; c < ncomp; ++c)
-        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] = recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
+        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] =
+            recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
   } else {
     // Sum in a fixed order (by sending rank, then request order): deterministic results.
     for (std::size_t p = 0; p < in_idx.size(); ++p)
       for (int c = 0; c < ncomp; ++c)
-        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] += recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
+        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] +=
+            recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
   }
 }
 

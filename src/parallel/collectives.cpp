@@ -44,8 +44,7 @@ void sum_in_place(std::vector<double>& values, MPI_Comm comm) {
   if (!values.empty()) MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, comm);
 }
 void sum_in_place(std::vector<std::int64_t>& values, MPI_Comm comm) {
-  if (!values.empty())
-    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_INT64_T, MPI_SUM, comm);
+  if (!values.empty()) MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_INT64_T, MPI_SUM, comm);
 }
 void max_in_place(std::vector<double>& values, MPI_Comm comm) {
   if (!values.empty()) MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MAX, comm);

@@ -34,8 +34,8 @@ int floor_div(int u, int n) { return u >= 0 ? u / n : -((-u + n - 1) / n); }
 
 // Field-major packing of the `role` fields of particles idx[k] (the position gets shift[k]).
 // One memcpy per element; a field's block is contiguous so unpacking is one memcpy per field.
-void pack_fields(ParticleStore& s, unsigned role, const std::vector<std::uint32_t>& idx,
-                 const std::vector<Vec3>& shift, char* out) {
+void pack_fields(ParticleStore& s, unsigned role, const std::vector<std::uint32_t>& idx, const std::vector<Vec3>& shift,
+                 char* out) {
   const std::size_t n = idx.size();
   s.for_each_field([&](const char*, auto& vec, unsigned r) {
     if (!(r & role)) return;
@@ -275,8 +275,7 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
   // Counts with every neighbour (the neighbour relation is symmetric).
   std::vector<std::uint64_t> send_count(nn), recv_count(nn);
   std::vector<MPI_Request> reqs(2 * nn, MPI_REQUEST_NULL);
-  for (std::size_t k = 0; k < nn; ++k)
-    MPI_Irecv(&recv_count[k], 1, MPI_UINT64_T, nbrs_[k], tag_count, comm_, &reqs[k]);
+  for (std::size_t k = 0; k < nn; ++k) MPI_Irecv(&recv_count[k], 1, MPI_UINT64_T, nbrs_[k], tag_count, comm_, &reqs[k]);
   for (std::size_t k = 0; k < nn; ++k) {
     send_count[k] = send_[k].idx.size();
     MPI_Isend(&send_count[k], 1, MPI_UINT64_T, nbrs_[k], tag_count, comm_, &reqs[nn + k]);
@@ -307,8 +306,7 @@ void ParticleExchange::build_ghosts(ParticleStore& s, double cutoff) {
     recv_.push_back(std::move(l));
   }
   if (!self_placed) place_self();
-  send_.erase(std::remove_if(send_.begin(), send_.end(), [](const SendLink& l) { return l.idx.empty(); }),
-              send_.end());
+  send_.erase(std::remove_if(send_.begin(), send_.end(), [](const SendLink& l) { return l.idx.empty(); }), send_.end());
 
   const std::size_t n_owned = s.n_owned;
   s.resize(n_owned + off);

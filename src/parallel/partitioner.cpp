@@ -112,12 +112,12 @@ std::vector<int> partition_cells(const CellGrid& grid, const std::vector<double>
   options[METIS_OPTION_SEED] = 1;
   options[METIS_OPTION_CONTIG] = 1;
   options[METIS_OPTION_UFACTOR] = 20;  // allowed imbalance 1.02
-  int rc = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr, &np,
-                               nullptr, nullptr, options, &objval, part.data());
+  int rc = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr, &np, nullptr,
+                               nullptr, options, &objval, part.data());
   if (rc != METIS_OK) {  // contiguity can fail on awkward weights: retry without it
     options[METIS_OPTION_CONTIG] = 0;
-    rc = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr, &np,
-                             nullptr, nullptr, options, &objval, part.data());
+    rc = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr, &np, nullptr,
+                             nullptr, options, &objval, part.data());
   }
   if (rc != METIS_OK)
     throw Error(ExitCode::other, "METIS_PartGraphKway failed (status " + std::to_string(rc) + ") partitioning " +

@@ -11,16 +11,16 @@
 
 #include "ccdm/case/case.hpp"
 #include "ccdm/core/cell_grid.hpp"
+#include "ccdm/coupling/coupling.hpp"
 #include "ccdm/dem/contact_forces.hpp"
 #include "ccdm/dem/contact_model.hpp"
 #include "ccdm/dem/neighbor_list.hpp"
 #include "ccdm/dem/walls.hpp"
-#include "ccdm/coupling/coupling.hpp"
 #include "ccdm/gas/gas_solver.hpp"
 #include "ccdm/io/checkpoint.hpp"
 #include "ccdm/io/run_files.hpp"
-#include "ccdm/parallel/cell_halo.hpp"
 #include "ccdm/io/xdmf.hpp"
+#include "ccdm/parallel/cell_halo.hpp"
 #include "ccdm/particles/particle_store.hpp"
 #include "ccdm/sim/simulation.hpp"
 #include "timers.hpp"
@@ -126,10 +126,10 @@ class Driver {
   std::string out_;
   std::unique_ptr<io::TimeseriesWriter> timeseries_;
   std::unique_ptr<io::XdmfSeries> particles_xdmf_, fields_xdmf_;
-  long long phase_step_ = 0;       // steps done in the current phase
-  bool force_rebuild_ = false;     // rebuild in the next step (it ends with a checkpoint)
+  long long phase_step_ = 0;    // steps done in the current phase
+  bool force_rebuild_ = false;  // rebuild in the next step (it ends with a checkpoint)
   int stop_signal_ = 0;
-  bool stop_pending_ = false;      // SIGTERM/SIGINT seen: checkpoint after the next step and stop
+  bool stop_pending_ = false;                         // SIGTERM/SIGINT seen: checkpoint after the next step and stop
   std::vector<ContactHistoryEntry> pending_history_;  // history restored from a checkpoint
   bool have_pending_history_ = false;
   // last good state (for the checkpoint written on a numerical failure)

@@ -34,8 +34,8 @@ void Progress::update(const std::string& phase, double time, long long step) {
   const double rate = elapsed > 0 ? double(step - step0_) / elapsed : 0.0;
   const double sim_rate = elapsed > 0 ? (time - time0_) / elapsed : 0.0;
   const double eta = sim_rate > 0 ? (total_time_ - time) / sim_rate : -1.0;
-  const std::string line = fmt::format("ccdm: {:<10} t = {:.4f} / {:.4f} s  step {}  {:.0f} steps/s  ETA {}",
-                                       phase, time, total_time_, step, rate, format_duration(eta));
+  const std::string line = fmt::format("ccdm: {:<10} t = {:.4f} / {:.4f} s  step {}  {:.0f} steps/s  ETA {}", phase,
+                                       time, total_time_, step, rate, format_duration(eta));
   if (tty_) {
     std::fprintf(stderr, "\r%-100s", line.c_str());
     dirty_ = true;

@@ -19,12 +19,12 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
-#include <limits>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
-#include "ccdm/core/error.hpp"
 #include "ccdm/case/load.hpp"
+#include "ccdm/core/error.hpp"
 #include "ccdm/dem/contact_forces.hpp"
 #include "ccdm/dem/contact_model.hpp"
 #include "ccdm/dem/health.hpp"
@@ -92,7 +92,6 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
   if (const char* e = std::getenv("CCDM_INJECT_NAN_STEP")) inject_nan_step_ = std::atoll(e);
 }
 
-
 std::string Driver::phase_name() const {
   return phase_ < int(c_.phases.size()) ? c_.phases[std::size_t(phase_)].name : std::string("end");
 }
@@ -131,8 +130,8 @@ void Driver::insert_particles() {
     }
     ++k;
   }
-  exchange_ = std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_,
-                                                           comm_);
+  exchange_ =
+      std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_, comm_);
 }
 
 // Reads a checkpoint. continue_phases: --restart (continue the phase list where it stopped);
@@ -167,8 +166,8 @@ void Driver::restore(const std::string& path, bool continue_phases) {
       io::read_checkpoint(path, comm_, owner_of, loaded, history, owned_cells, gas_fields, state);
   if (!gas_enabled_ || info.gas_cells != grid_.n || !continue_phases) gas_fields.clear();
   store_ = std::move(loaded);
-  exchange_ = std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_,
-                                                           comm_);
+  exchange_ =
+      std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_, comm_);
   if (!(continue_phases && info.same_layout) && size_ > 1) {
     // Another rank count, or a new case from a packing: balance the particles per rank.
     dem::init_particle_properties(store_, c_);
@@ -441,7 +440,7 @@ void Driver::write_checkpoint(const std::string& path, bool last_good) {
 void Driver::write_run_json(const std::string& status) {
   ScopedTimer t(timers_.output);
   double wall = wall_now() - wall_start_;
-  std::vector<double> tm{timers_.contact, timers_.neighbor, timers_.integrate, timers_.gas,
+  std::vector<double> tm{timers_.contact,  timers_.neighbor, timers_.integrate, timers_.gas,
                          timers_.coupling, timers_.comm,     timers_.output};
   std::vector<double> tmax = tm;
   MPI_Allreduce(MPI_IN_PLACE, tmax.data(), int(tmax.size()), MPI_DOUBLE, MPI_MAX, comm_);
@@ -588,7 +587,8 @@ int Driver::run() {
   wall_seconds_ = wall_now() - wall_start_;
   write_run_json("completed");
   if (rank_ == 0 && !opts_.quiet) {
-    std::fprintf(stderr, "ccdm: finished %lld steps, %.6g s simulated, %.1f s wall, %.3g particle-steps/s; run folder %s\n",
+    std::fprintf(stderr,
+                 "ccdm: finished %lld steps, %.6g s simulated, %.1f s wall, %.3g particle-steps/s; run folder %s\n",
                  step_, time_, wall_seconds_,
                  double(n_global_) * double(steps_this_run_) / std::max(wall_seconds_, 1e-9), out_.c_str());
   }

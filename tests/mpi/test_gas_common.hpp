@@ -45,7 +45,8 @@ inline Partition slab_partition(const CellGrid& g, MPI_Comm comm) {
   p.rank = comm_rank(comm);
   p.size = comm_size(comm);
   p.owner.resize(std::size_t(g.count()));
-  for (std::int64_t c = 0; c < g.count(); ++c) p.owner[std::size_t(c)] = int(std::int64_t(g.ijk(c)[2]) * p.size / g.n[2]);
+  for (std::int64_t c = 0; c < g.count(); ++c)
+    p.owner[std::size_t(c)] = int(std::int64_t(g.ijk(c)[2]) * p.size / g.n[2]);
   return p;
 }
 
@@ -59,7 +60,8 @@ inline Partition irregular_partition(const CellGrid& g, MPI_Comm comm) {
   p.owner.resize(std::size_t(g.count()));
   for (std::int64_t c = 0; c < g.count(); ++c) {
     const auto ijk = g.ijk(c);
-    const std::uint64_t blk = std::uint64_t(ijk[0] / 3) * 7919u + std::uint64_t(ijk[1] / 2) * 104729u + std::uint64_t(ijk[2] / 5) * 31u;
+    const std::uint64_t blk =
+        std::uint64_t(ijk[0] / 3) * 7919u + std::uint64_t(ijk[1] / 2) * 104729u + std::uint64_t(ijk[2] / 5) * 31u;
     p.owner[std::size_t(c)] = int((blk * 2654435761u >> 7) % std::uint64_t(p.size));
   }
   return p;

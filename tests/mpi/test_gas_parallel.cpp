@@ -25,7 +25,8 @@ void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step) {
     eps = std::min(eps, 1.0);
     g.voidage()[std::size_t(c)] = eps;
     g.beta()[std::size_t(c)] = eps < 1 ? 3000.0 * (1 - eps) / (eps * eps) : 0.0;
-    g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0.01 * std::cos(90 * z), 0.05 * std::cos(80 * x)};
+    g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0.01 * std::cos(90 * z),
+                                             0.05 * std::cos(80 * x)};
     g.source()[std::size_t(c)] = {0.5 * std::sin(50 * z), 0, 0};
   }
 }
@@ -60,7 +61,7 @@ void compare_with_serial(Formulation f, bool irregular, const CellGrid& grid = k
     pscale = std::max(pscale, std::abs(gs.pressure()[std::size_t(c)]));
     uscale = std::max(uscale, norm(gs.face_velocity()[std::size_t(c)]));
   }
-  ASSERT_GT(pscale, 100.0);  // a real bed pressure drop
+  ASSERT_GT(pscale, 100.0);                 // a real bed pressure drop
   for (int c = 0; c < hw.n_local(); ++c) {  // owned and ghost values
     const int l = hs.local_of_global(hw.global_of_local(c));
     EXPECT_NEAR(gw.pressure()[std::size_t(c)], gs.pressure()[std::size_t(l)], 1e-8 * pscale);

@@ -59,7 +59,8 @@ inline void write_test_checkpoint(const std::string& path, MPI_Comm comm, std::i
   ParticleStore p = make_store(n, comm, owner, true);
   const auto hist = local_history(n, rank, owner);
   const Gas g = make_gas(rank, size);
-  const std::vector<io::CellField> gas{io::CellField::scalar("pressure", g.p), io::CellField::vector("gas_velocity", g.u)};
+  const std::vector<io::CellField> gas{io::CellField::scalar("pressure", g.p),
+                                       io::CellField::vector("gas_velocity", g.u)};
   io::write_checkpoint(path, p, hist, grid, g.cells, gas, make_state(), comm);
 }
 

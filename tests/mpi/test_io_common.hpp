@@ -45,7 +45,8 @@ inline void fill_particle(ccdm::ParticleStore& p, std::size_t i, std::int64_t g)
   p.omega[i] = {std::sqrt(double(g)), -double(g) * 1e-3, 3.0};
   p.fluid_force[i] = {1e-5 * double(g), std::exp(-double(g)), -2e-5};
   if (p.has_wall_history)
-    for (int w = 0; w < 6; ++w) p.wall_history[i][std::size_t(w)] = {double(w) * 1e-7, double(g) * 1e-9, -double(w + g)};
+    for (int w = 0; w < 6; ++w)
+      p.wall_history[i][std::size_t(w)] = {double(w) * 1e-7, double(g) * 1e-9, -double(w + g)};
 }
 inline std::int64_t g_of_id(std::int64_t id) { return (id - 1000) / 3; }
 

@@ -230,9 +230,11 @@ TEST(IoSnapshot, XdmfSeries) {
   io::XdmfSeries px(dir + "/particles.xdmf", io::XdmfSeries::Kind::particles);
   io::XdmfSeries fx(dir + "/fields.xdmf", io::XdmfSeries::Kind::fields);
   for (std::int64_t step : {0, 400, 800}) {
-    ParticleStore p = make_store(200 + step / 100, comm, [size](const Vec3& x) { return owner_z(x, size); }, false);
+    ParticleStore p = make_store(
+        200 + step / 100, comm, [size](const Vec3& x) { return owner_z(x, size); }, false);
     const auto pi = io::write_particles(io::particles_file_name(dir, step), p, 1e-3 * double(step), step, comm);
-    const auto fi = io::write_fields(io::fields_file_name(dir, step), grid, o.cells, fields, 1e-3 * double(step), step, comm);
+    const auto fi =
+        io::write_fields(io::fields_file_name(dir, step), grid, o.cells, fields, 1e-3 * double(step), step, comm);
     if (rank == 0) {
       px.add(pi);
       fx.add(fi);

@@ -67,7 +67,7 @@ std::vector<Config> ghost_configs() {
       {"dem_all_periodic", dem, {true, true, true}, 0.1, 300},
       {"cfd_thin_y_walls", cfd, {false, false, false}, 0.025, 300},
       {"cfd_thin_y_periodic_xy", cfd, {true, true, false}, 0.025, 300},  // cutoff > 2 L_y
-      {"fine_cells_periodic_x", fine, {true, false, false}, 0.25, 200},   // cutoff = 2.5 cells
+      {"fine_cells_periodic_x", fine, {true, false, false}, 0.25, 200},  // cutoff = 2.5 cells
   };
 }
 
@@ -310,7 +310,8 @@ std::int64_t check_ghosts(const Config& cfg) {
     bool near_mine = false;
     for (int kk = i0[2]; kk <= i1[2] && !near_mine; ++kk)
       for (int jj = i0[1]; jj <= i1[1] && !near_mine; ++jj)
-        for (int ii = i0[0]; ii <= i1[0] && !near_mine; ++ii) near_mine = part.owner[std::size_t(g.index(ii, jj, kk))] == me;
+        for (int ii = i0[0]; ii <= i1[0] && !near_mine; ++ii)
+          near_mine = part.owner[std::size_t(g.index(ii, jj, kk))] == me;
     EXPECT_TRUE(near_mine) << "ghost " << s.id[k] << " far from every cell of rank " << me;
   }
   for (const auto& [id, slots] : ghosts_of)
@@ -388,8 +389,8 @@ std::int64_t check_ghosts(const Config& cfg) {
   MPI_Allgather(&ng, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 0; r < np; ++r) displ[std::size_t(r) + 1] = displ[std::size_t(r)] + counts[std::size_t(r)];
   std::vector<std::int64_t> all_ghost_ids(static_cast<std::size_t>(displ.back()));
-  MPI_Allgatherv(my_ghost_ids.data(), ng, MPI_INT64_T, all_ghost_ids.data(), counts.data(), displ.data(),
-                 MPI_INT64_T, MPI_COMM_WORLD);
+  MPI_Allgatherv(my_ghost_ids.data(), ng, MPI_INT64_T, all_ghost_ids.data(), counts.data(), displ.data(), MPI_INT64_T,
+                 MPI_COMM_WORLD);
   std::unordered_map<std::int64_t, int> copies;
   for (auto id : all_ghost_ids) ++copies[id];
   // forward() is neighbour-only: at most one message per neighbour rank, and exactly the
@@ -470,8 +471,8 @@ TEST(ParallelExchange, TwoRunsGiveIdenticalStores) {
 TEST(ParallelExchange, RepartitionBalancesABed) {
   const CellGrid g = make_grid({0, 0, 0}, {1, 0.5, 2}, {8, 4, 16});
   // Uniform-volume slabs along z, particles only in the bottom quarter.
-  ParticleExchange ex(slab_part(g, std::vector<double>(std::size_t(g.count()), 1.0)), g.lo, g.hi,
-                      {false, false, false}, MPI_COMM_WORLD);
+  ParticleExchange ex(slab_part(g, std::vector<double>(std::size_t(g.count()), 1.0)), g.lo, g.hi, {false, false, false},
+                      MPI_COMM_WORLD);
   ParticleStore s = random_store(world_rank(), 400, g.lo, g.hi, 41, false);
   for (std::size_t i = 0; i < s.n_owned; ++i) s.x[i].z *= 0.25;
   std::vector<ContactHistoryEntry> hist;

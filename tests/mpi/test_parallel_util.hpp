@@ -58,8 +58,8 @@ inline ParticleStore random_store(int rank, std::size_t n, const Vec3& lo, const
 // Every rank's owned particles (field_state), concatenated in rank order on every rank.
 struct Gathered {
   ParticleStore all;
-  std::vector<int> rank_of;       // owning rank of each gathered particle
-  std::vector<char> bytes;        // packed field_state of all, particle-major
+  std::vector<int> rank_of;  // owning rank of each gathered particle
+  std::vector<char> bytes;   // packed field_state of all, particle-major
   std::size_t bpp = 0;
 };
 
@@ -79,8 +79,7 @@ inline Gathered gather_all(ParticleStore& s, MPI_Comm comm = MPI_COMM_WORLD) {
     displ[std::size_t(r) + 1] = displ[std::size_t(r)] + bytes[std::size_t(r)];
   }
   g.bytes.resize(std::size_t(displ[std::size_t(size)]));
-  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_BYTE, g.bytes.data(), bytes.data(), displ.data(), MPI_BYTE,
-                 comm);
+  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_BYTE, g.bytes.data(), bytes.data(), displ.data(), MPI_BYTE, comm);
   const std::size_t total = g.bytes.size() / (g.bpp ? g.bpp : 1);
   g.all.has_wall_history = s.has_wall_history;
   g.all.resize(total);

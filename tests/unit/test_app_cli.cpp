@@ -37,7 +37,8 @@ std::string yaml_part(const std::string& out) { return out.substr(0, out.find("\
 TEST(AppCli, VersionNamesEveryLibrary) {
   const auto r = run_program({kExe, "version"});
   EXPECT_EQ(r.code, 0) << r.err;
-  for (const char* w : {"ccdm 0.", "git revision: ", "MPI: ", "Open MPI", "PETSc: 3.", "HDF5: 1.", "METIS: 5.", "Eigen: 3."})
+  for (const char* w :
+       {"ccdm 0.", "git revision: ", "MPI: ", "Open MPI", "PETSc: 3.", "HDF5: 1.", "METIS: 5.", "Eigen: 3."})
     EXPECT_TRUE(contains(r.out, w)) << w << " missing in:\n" << r.out;
 }
 
@@ -82,12 +83,12 @@ TEST(AppCli, CheckPrintsResolvedCaseModulesAndCost) {
 
   const auto f = run_program({kExe, "check", kFull, "--set", "gas.drag=beetstra", "--set", "time.dt=5e-6"});
   ASSERT_EQ(f.code, 0) << f.err;
-  for (const char* w : {"gas: on — 1600 cells (20 x 1 x 80)", "formulation: A-surface", "drag: beetstra",
-                        "coupling scheme 2, every 4 DEM step(s)", "gas is two-dimensional: one cell along y",
-                        "tangential friction: on", "rolling friction: on", "per-species diagnostics: on (2 species)",
-                        "snapshots: off — snapshot_every is 0", "periodic boundaries: on along x",
-                        "# warning: time.dt = 5e-06 s is", "of the Rayleigh time",
-                        "# warning: gas.di_felice_form is ignored with gas.drag beetstra"})
+  for (const char* w :
+       {"gas: on — 1600 cells (20 x 1 x 80)", "formulation: A-surface", "drag: beetstra",
+        "coupling scheme 2, every 4 DEM step(s)", "gas is two-dimensional: one cell along y", "tangential friction: on",
+        "rolling friction: on", "per-species diagnostics: on (2 species)", "snapshots: off — snapshot_every is 0",
+        "periodic boundaries: on along x", "# warning: time.dt = 5e-06 s is", "of the Rayleigh time",
+        "# warning: gas.di_felice_form is ignored with gas.drag beetstra"})
     EXPECT_TRUE(contains(f.out, w)) << w << " missing in:\n" << f.out;
 }
 

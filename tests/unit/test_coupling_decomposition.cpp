@@ -34,7 +34,8 @@ void halo_sum(std::vector<Rank>& ranks, std::vector<CellMoments>& m, const std::
       m[r].for_each_field([&](const char*, double* d, int k) { src.push_back({d, k}); });
       m[owner[g]].for_each_field([&](const char*, double* d, int k) { dst.push_back({d, k}); });
       for (std::size_t f = 0; f < src.size(); ++f)
-        for (int k = 0; k < src[f].second; ++k) dst[f].first[lo * src[f].second + k] += src[f].first[l * src[f].second + k];
+        for (int k = 0; k < src[f].second; ++k)
+          dst[f].first[lo * src[f].second + k] += src[f].first[l * src[f].second + k];
     }
   }
   // ghosts = owners
@@ -46,7 +47,8 @@ void halo_sum(std::vector<Rank>& ranks, std::vector<CellMoments>& m, const std::
       m[owner[g]].for_each_field([&](const char*, double* d, int k) { src.push_back({d, k}); });
       m[r].for_each_field([&](const char*, double* d, int k) { dst.push_back({d, k}); });
       for (std::size_t f = 0; f < src.size(); ++f)
-        for (int k = 0; k < src[f].second; ++k) dst[f].first[l * src[f].second + k] = src[f].first[lo * src[f].second + k];
+        for (int k = 0; k < src[f].second; ++k)
+          dst[f].first[l * src[f].second + k] = src[f].first[lo * src[f].second + k];
     }
   }
 }
@@ -131,14 +133,15 @@ TEST(CouplingDecomposition, TwoRanksMatchSerial) {
       halo_sum(ranks, mr, owner);
       for (int r = 0; r < 2; ++r) cell_fields(cr[r], mr[r], ranks[r].map, nullptr, fr[r]);
       for (int r = 0; r < 2; ++r)
-        deposit(cr[r], ranks[r].store, ranks[r].map,
-                PreviousField{fr[r].eps.data(), ul[r].data(), fr[r].d_mean.data()}, mr[r]);
+        deposit(cr[r], ranks[r].store, ranks[r].map, PreviousField{fr[r].eps.data(), ul[r].data(), fr[r].d_mean.data()},
+                mr[r]);
       halo_sum(ranks, mr, owner);
       Vec3 gas{}, part{};
       for (int r = 0; r < 2; ++r) {
         cell_fields(cr[r], mr[r], ranks[r].map, ul[r].data(), fr[r]);
         CellForces cf;
-        const ForceReport rep = particle_forces(cr[r], ranks[r].store, ranks[r].map, fr[r], ul[r].data(), gl[r].data(), cf);
+        const ForceReport rep =
+            particle_forces(cr[r], ranks[r].store, ranks[r].map, fr[r], ul[r].data(), gl[r].data(), cf);
         gas += rep.gas_drag;
         part += rep.particle_drag;
         for (std::size_t l = 0; l < ranks[r].map.n_local; ++l) {

@@ -71,7 +71,11 @@ struct Sim {
   ContactStats stats;
 
   explicit Sim(const Case& cs, double skin = 2e-4)
-      : c(cs), model(make_contact_model(cs)), walls(make_walls(cs)), nl(skin, has_friction(model)), g(cs.domain.gravity) {}
+      : c(cs),
+        model(make_contact_model(cs)),
+        walls(make_walls(cs)),
+        nl(skin, has_friction(model)),
+        g(cs.domain.gravity) {}
 
   std::size_t add(int species, Vec3 x, Vec3 v = {}, Vec3 w = {}, std::int64_t id = -1) {
     const std::size_t i = s.size();

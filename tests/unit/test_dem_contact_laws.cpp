@@ -7,8 +7,8 @@
 #include <random>
 #include <set>
 
-#include "test_dem_common.hpp"
 #include "ccdm/dem/time_scales.hpp"
+#include "test_dem_common.hpp"
 
 using namespace ccdm;
 using namespace ccdm::dem;
@@ -116,10 +116,10 @@ TEST(DemContactLaws, DampingDissipatesAndClampNeverPulls) {
       for (int k = 0; k < 200; ++k) {
         const ContactState s = random_state(rng, 1e-7 + 1e-5 * uniform01(rng()));
         Vec3 h{}, h0{};
-        const ContactForce f = std::visit(
-            [&](const auto& x) { return x.template force<false, false>(x.table.at(0, 0), s, h, 0.0); }, m);
-        const ContactForce f0 = std::visit(
-            [&](const auto& x) { return x.template force<false, false>(x.table.at(0, 0), s, h0, 0.0); }, m0);
+        const ContactForce f =
+            std::visit([&](const auto& x) { return x.template force<false, false>(x.table.at(0, 0), s, h, 0.0); }, m);
+        const ContactForce f0 =
+            std::visit([&](const auto& x) { return x.template force<false, false>(x.table.at(0, 0), s, h0, 0.0); }, m0);
         if (clamp) {
           EXPECT_LE(dot(f.fn, s.n), 0.0);  // force on a never points towards b
         } else {

@@ -3,8 +3,8 @@
 
 #include <limits>
 
-#include "test_dem_common.hpp"
 #include "ccdm/dem/health.hpp"
+#include "test_dem_common.hpp"
 
 using namespace ccdm;
 using namespace ccdm::dem;
@@ -91,7 +91,7 @@ TEST(DemHealth, OverlapLimitFromSweep) {
   Case c = make_case({0.001}, 0.3);
   Sim sim(c, 1e-4);
   sim.add(0, {0, 0, 0}, {}, {}, 21);
-  sim.add(0, {0.0009, 0, 0}, {}, {}, 22);                 // 10 % overlap with 21
+  sim.add(0, {0.0009, 0, 0}, {}, {}, 22);                   // 10 % overlap with 21
   sim.add(0, {0, 0, c.domain.lo.z + 0.00049}, {}, {}, 23);  // 1 % of d into the z- wall
   sim.start();
   EXPECT_NEAR(sim.stats.max_overlap_ratio, 0.1, 1e-9);

@@ -223,8 +223,10 @@ TEST(DiagnosticsSums, SplitOverRanksEqualsSerial) {
   EXPECT_TRUE(std::isfinite(m_all));
   EXPECT_NEAR(m_split, m_all, 1e-12);
   const auto st_all = finish_species_stats(species_sums(all, 2, {0, 0, -9.81}), 2);
-  const auto st_split =
-      finish_species_stats(sum3([&](const ParticleStore& p) { return species_sums(p, 2, {0, 0, -9.81}); }), 2);
+  const auto st_split = finish_species_stats(sum3([&](const ParticleStore& p) {
+                                               return species_sums(p, 2, {0, 0, -9.81});
+                                             }),
+                                             2);
   for (int sp = 0; sp < 2; ++sp) {
     EXPECT_EQ(st_split.count[std::size_t(sp)], st_all.count[std::size_t(sp)]);
     EXPECT_NEAR(st_split.mean_z[std::size_t(sp)], st_all.mean_z[std::size_t(sp)], 1e-14);
@@ -242,8 +244,10 @@ TEST(DiagnosticsSums, SplitOverRanksEqualsSerial) {
   const auto ea = bed_extent_local(all);
   EXPECT_EQ(ext, ea);
   const auto pa = finish_profile(profile_local_sums(all, 2, ea[0], -ea[1], 10), 2, ea[0], -ea[1], 10);
-  const auto ps = finish_profile(
-      sum3([&](const ParticleStore& p) { return profile_local_sums(p, 2, ext[0], -ext[1], 10); }), 2, ext[0], -ext[1], 10);
+  const auto ps =
+      finish_profile(sum3([&](const ParticleStore& p) { return profile_local_sums(p, 2, ext[0], -ext[1], 10); }), 2,
+                     ext[0], -ext[1], 10);
   EXPECT_EQ(ps.count, pa.count);
-  for (std::size_t i = 0; i < pa.mass_fraction.size(); ++i) EXPECT_NEAR(ps.mass_fraction[i], pa.mass_fraction[i], 1e-14);
+  for (std::size_t i = 0; i < pa.mass_fraction.size(); ++i)
+    EXPECT_NEAR(ps.mass_fraction[i], pa.mass_fraction[i], 1e-14);
 }

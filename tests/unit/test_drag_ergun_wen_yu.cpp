@@ -18,7 +18,8 @@ TEST(DragErgunWenYu, ReproducesErgun) {
   // and exactly the Ergun equation (viscous + inertial) at other states
   for (double eps : {0.36, 0.45, 0.7}) {
     const double d = 1.5e-3, U = 0.8, phi = 1 - eps;
-    const double ergun = 150 * mu * U * phi * phi / (eps * eps * eps * d * d) + 1.75 * rho_g * U * U * phi / (eps * eps * eps * d);
+    const double ergun =
+        150 * mu * U * phi * phi / (eps * eps * eps * d * d) + 1.75 * rho_g * U * U * phi / (eps * eps * eps * d);
     EXPECT_NEAR(n_per_volume(d, eps) * fb_bed(law, d, eps, U), ergun, 1e-12 * ergun);
   }
   EXPECT_NEAR(fb_bed(law, 1e-3, 0.4, 0.5), 1.0940e-5, 0.5e-9);

@@ -113,8 +113,8 @@ TEST(IoRunFiles, RunJsonHasTheSpecKeys) {
   EXPECT_FALSE(std::filesystem::exists("io_run_files_run.json.tmp"));
   std::ifstream in("io_run_files_run.json");
   const auto r = nlohmann::json::parse(in);
-  for (const char* k : {"version", "git_revision", "ranks", "case", "status", "steps", "simulated_time",
-                        "wall_seconds", "particle_steps_per_second", "timers"})
+  for (const char* k : {"version", "git_revision", "ranks", "case", "status", "steps", "simulated_time", "wall_seconds",
+                        "particle_steps_per_second", "timers"})
     EXPECT_TRUE(r.contains(k)) << k;
   for (const char* k : {"contact", "neighbor", "integrate", "gas", "coupling", "comm", "output"})
     EXPECT_TRUE(r["timers"].contains(k)) << k;

@@ -21,7 +21,7 @@ struct Impact {
   double t_c = 0;           // duration of overlap (interpolated to the zero crossing)
   double t_force_zero = 0;  // first time the (clamped) normal force is zero while overlapping
   double delta_max = 0;
-  double ke_ratio = 0;      // kinetic energy after / before
+  double ke_ratio = 0;  // kinetic energy after / before
 };
 
 // d2 = 0: impact of particle 1 on the z- wall. Otherwise particle 1 (d1) at speed v hits

@@ -77,7 +77,8 @@ std::vector<double> fv_reference(int nx, double eps_mu, double beta, double s) {
   }
   std::vector<double> v(static_cast<std::size_t>(nx));
   v[std::size_t(nx) - 1] = d[std::size_t(nx) - 1] / b[std::size_t(nx) - 1];
-  for (int i = nx - 2; i >= 0; --i) v[std::size_t(i)] = (d[std::size_t(i)] - c[std::size_t(i)] * v[std::size_t(i) + 1]) / b[std::size_t(i)];
+  for (int i = nx - 2; i >= 0; --i)
+    v[std::size_t(i)] = (d[std::size_t(i)] - c[std::size_t(i)] * v[std::size_t(i) + 1]) / b[std::size_t(i)];
   return v;
 }
 

@@ -48,8 +48,8 @@ struct Contact {
   ContactModel model = ContactModel::hertz_mindlin;
   double damping_prefactor = 6;  // hertz-mindlin: 6 or 8 (PHYSICS.md 1.2)
   TensileForce tensile_force = TensileForce::allow;
-  double restitution = 0.9;      // hertz-restitution, linear-spring-dashpot
-  double normal_stiffness = 0;   // linear-spring-dashpot, N/m
+  double restitution = 0.9;         // hertz-restitution, linear-spring-dashpot
+  double normal_stiffness = 0;      // linear-spring-dashpot, N/m
   double tangential_stiffness = 0;  // linear-spring-dashpot, N/m (default 2/7 normal)
 };
 
@@ -81,8 +81,8 @@ struct Gas {
 
 struct Phase {
   std::string name;
-  double duration = 0;      // s
-  bool gas = true;          // false: no gas solve, no fluid force
+  double duration = 0;        // s
+  bool gas = true;            // false: no gas solve, no fluid force
   double inlet_velocity = 0;  // superficial, m/s
 };
 
@@ -93,7 +93,7 @@ struct LaceyOutput {
 
 struct Output {
   double timeseries_every = 1e-3;
-  double snapshot_every = 0.05;  // 0 = none
+  double snapshot_every = 0.05;   // 0 = none
   double checkpoint_every = 0.5;  // 0 = only at the end and on failure
   LaceyOutput lacey;
   int profile_layers = 20;
@@ -112,7 +112,7 @@ struct Case {
   std::optional<Gas> gas;  // absent: no gas solver is built or run
   std::vector<Phase> phases;
   Output output;
-  std::string resolved_yaml;  // the resolved case, all defaults filled in (for check/run.json)
+  std::string resolved_yaml;               // the resolved case, all defaults filled in (for check/run.json)
   std::vector<std::string> load_warnings;  // keys the chosen models ignore, etc. (see inspect_case)
 
   bool has_gas() const { return gas.has_value(); }

@@ -12,7 +12,7 @@ namespace ccdm::input {
 
 template <class E>
 struct EnumEntry {
-  std::string_view name;         // as written in the case file
+  std::string_view name;  // as written in the case file
   E value;
   std::string_view description;  // one line, for messages and docs
 };

@@ -12,9 +12,9 @@ namespace ccdm::coupling {
 
 struct CellMap {
   CellGrid grid;
-  const int* local_of_global = nullptr;  // grid.count() entries; nullptr: local == global (serial)
-  std::size_t n_local = 0;               // owned + ghost cells
-  std::size_t n_owned = 0;               // owned cells are local [0, n_owned)
+  const int* local_of_global = nullptr;               // grid.count() entries; nullptr: local == global (serial)
+  std::size_t n_local = 0;                            // owned + ghost cells
+  std::size_t n_owned = 0;                            // owned cells are local [0, n_owned)
   std::array<bool, 3> periodic{false, false, false};  // periodic axes wrap, others clamp
 
   int local(std::int64_t global) const {

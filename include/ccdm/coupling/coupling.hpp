@@ -97,13 +97,13 @@ struct CellMoments {
 
 // What the gas solver needs, per local cell (owned + ghost).
 struct CellFields {
-  std::vector<double> eps;     // gas volume fraction, clipped at eps_min
-  std::vector<double> beta;    // interphase coefficient (model A or B form), kg m^-3 s^-1
-  std::vector<Vec3> u_s;       // particle velocity the gas is dragged towards, m/s
-  std::vector<double> d_mean;  // Sauter mean diameter (0 in empty cells), m
+  std::vector<double> eps;                          // gas volume fraction, clipped at eps_min
+  std::vector<double> beta;                         // interphase coefficient (model A or B form), kg m^-3 s^-1
+  std::vector<Vec3> u_s;                            // particle velocity the gas is dragged towards, m/s
+  std::vector<double> d_mean;                       // Sauter mean diameter (0 in empty cells), m
   std::vector<double> solid_volume, count, sum_d2;  // copies of the summed moments
-  std::size_t n_clipped = 0;        // local cells whose voidage was clipped
-  std::size_t n_clipped_owned = 0;  // of which owned (sum this over ranks for the log)
+  std::size_t n_clipped = 0;                        // local cells whose voidage was clipped
+  std::size_t n_clipped_owned = 0;                  // of which owned (sum this over ranks for the log)
 };
 
 // The previous gas field at the local cells (nullptr eps: eps = 1; nullptr u: u = 0;
@@ -121,9 +121,9 @@ struct CellForces {
 };
 
 struct ForceReport {
-  Vec3 particle_drag;    // sum over owned particles of f_drag,i
-  Vec3 gas_drag;         // sum over owned cells of beta_c dV (u_c - u_s,c): minus the gas sink
-  Vec3 particle_total;   // sum over owned particles of f_pf,i
+  Vec3 particle_drag;                // sum over owned particles of f_drag,i
+  Vec3 gas_drag;                     // sum over owned cells of beta_c dV (u_c - u_s,c): minus the gas sink
+  Vec3 particle_total;               // sum over owned particles of f_pf,i
   std::size_t n_interp_missing = 0;  // trilinear stencils that fell back to the cell value
   // After summing the vectors over ranks: |particle_drag - gas_drag| / max(|gas_drag|, tiny).
   static double mismatch(const Vec3& particle_drag, const Vec3& gas_drag) {
@@ -150,19 +150,16 @@ struct Coupling {
 };
 
 // (i) particles -> cells. Resets and fills `out` (local cells).
-void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev,
-             CellMoments& out);
+void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev, CellMoments& out);
 
 // Cell fields from halo-summed moments; u_prev (cell gas velocity, may be nullptr = 0) is
 // needed by schemes 1 and 2 (cell-average slip).
-void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev,
-                 CellFields& out);
+void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev, CellFields& out);
 
 // (ii) cells -> particles after the gas solve: writes store.fluid_force[0, n_owned), fills
 // `out` (local cells; owners sum ghosts for output) and returns the momentum diagnostic.
-ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map,
-                            const CellFields& fields, const Vec3* u, const Vec3* grad_p,
-                            CellForces& out);
+ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
+                            const Vec3* u, const Vec3* grad_p, CellForces& out);
 
 // The CFD grid of a case (domain box, gas.cells) and its periodic axes, for building a CellMap.
 inline CellGrid gas_grid(const Case& c) {

@@ -68,8 +68,8 @@ T interpolate_trilinear(const CellMap& map, const T* field, const Vec3& x, int f
 
 // The interpolated value of particle row p (store position x) under the chosen option.
 template <class T>
-T interpolate(Interpolation how, const CellMap& map, const ParticleWeights& wts, std::size_t p,
-              const Vec3& x, const T* field, std::size_t* missing = nullptr) {
+T interpolate(Interpolation how, const CellMap& map, const ParticleWeights& wts, std::size_t p, const Vec3& x,
+              const T* field, std::size_t* missing = nullptr) {
   if (how == Interpolation::cell) return interpolate_cell(wts, p, field);
   return interpolate_trilinear(map, field, x, wts.home[p], missing);
 }

@@ -9,10 +9,10 @@
 namespace ccdm::coupling {
 
 struct UniformBedSpec {
-  double eps = 0.4;      // bed voidage
-  double U = 1.0;        // superficial gas velocity, m/s (along +z)
+  double eps = 0.4;             // bed voidage
+  double U = 1.0;               // superficial gas velocity, m/s (along +z)
   double d1 = 1e-3, d2 = 2e-3;  // the two diameters (equal solid volume of each)
-  int n2 = 10;           // particles of size 2; size 1 gets n2 (d2/d1)^3 (rounded)
+  int n2 = 10;                  // particles of size 2; size 1 gets n2 (d2/d1)^3 (rounded)
   double rho_p = 2500.0;
   double g = 9.81;
 };
@@ -20,13 +20,13 @@ struct UniformBedSpec {
 struct UniformBedResult {
   double force_over_weight_1 = 0;  // vertical dynamic force (f_pf minus static buoyancy) / (m g)
   double force_over_weight_2 = 0;
-  double dynamic_force_sum = 0;    // sum over particles of that vertical force, N
-  double minus_dpdz = 0;           // Pa/m
-  double cell_eps = 0;             // voidage computed by the deposit
+  double dynamic_force_sum = 0;  // sum over particles of that vertical force, N
+  double minus_dpdz = 0;         // Pa/m
+  double cell_eps = 0;           // voidage computed by the deposit
   ForceReport report;
 };
 
-UniformBedResult uniform_binary_bed(const DragLawVariant& law, Formulation formulation,
-                                    const UniformBedSpec& spec, double rho_g = 1.205);
+UniformBedResult uniform_binary_bed(const DragLawVariant& law, Formulation formulation, const UniformBedSpec& spec,
+                                    double rho_g = 1.205);
 
 }  // namespace ccdm::coupling

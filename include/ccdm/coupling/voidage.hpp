@@ -24,9 +24,9 @@ namespace ccdm::coupling {
 // CSR table over the owned particles: row p = entries [offset[p], offset[p+1]).
 struct ParticleWeights {
   std::vector<std::uint32_t> offset{0};
-  std::vector<int> cell;   // local cell index
-  std::vector<double> w;   // weight, a row sums to 1
-  std::vector<int> home;   // local cell of the particle centre
+  std::vector<int> cell;  // local cell index
+  std::vector<double> w;  // weight, a row sums to 1
+  std::vector<int> home;  // local cell of the particle centre
   std::size_t n_folded = 0;
 
   std::size_t size() const { return home.size(); }
@@ -40,11 +40,9 @@ struct ParticleWeights {
 };
 
 // Weights of one sphere (centre x, radius r): appends (local cell, weight) pairs to `out`.
-void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r,
-                    ParticleWeights& out);
+void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out);
 
 // Weights of the owned particles of `store`.
-void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method,
-                     ParticleWeights& out);
+void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
 
 }  // namespace ccdm::coupling

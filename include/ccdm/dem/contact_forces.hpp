@@ -18,10 +18,10 @@
 namespace ccdm::dem {
 
 struct ContactStats {
-  double max_overlap_ratio = 0;      // max over contacts of dn / (smaller diameter); wall: dn / d
+  double max_overlap_ratio = 0;        // max over contacts of dn / (smaller diameter); wall: dn / d
   std::int64_t max_overlap_id_a = -1;  // ids of that contact (id_b = -1 - face for a wall)
   std::int64_t max_overlap_id_b = -1;
-  std::int64_t n_contacts = 0;       // particle-particle contacts (an owned-ghost pair counts once per rank)
+  std::int64_t n_contacts = 0;  // particle-particle contacts (an owned-ghost pair counts once per rank)
   std::int64_t n_wall_contacts = 0;
 };
 

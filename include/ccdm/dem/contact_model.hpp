@@ -18,8 +18,8 @@ namespace ccdm::dem {
 using ContactModel = std::variant<HertzMindlin, HertzRestitution, LinearSpringDashpot>;
 
 struct ContactModelInfo {
-  std::string_view name;       // as in the case file (contact.model)
-  ::ccdm::ContactModel kind;   // Case enum
+  std::string_view name;      // as in the case file (contact.model)
+  ::ccdm::ContactModel kind;  // Case enum
   ContactModel (*make)(const Case&);
   std::string_view description;
   std::string_view reference;

@@ -57,7 +57,7 @@ class NeighborList {
   // ---- access for the force sweep ----
   std::size_t n_rows() const { return n_owned_; }
   std::size_t n_pairs() const { return nbr_.size(); }
-  const std::vector<std::uint32_t>& offsets() const { return offsets_; }  // n_rows + 1
+  const std::vector<std::uint32_t>& offsets() const { return offsets_; }          // n_rows + 1
   const std::vector<std::uint32_t>& ghost_begin() const { return ghost_begin_; }  // per row
   const std::vector<std::uint32_t>& neighbors() const { return nbr_; }
   std::vector<Vec3>& history() { return hist_; }  // per pair (empty without history)

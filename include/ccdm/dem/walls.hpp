@@ -12,9 +12,9 @@
 namespace ccdm::dem {
 
 struct Walls {
-  Vec3 lo, hi;                  // the box
+  Vec3 lo, hi;                   // the box
   std::array<bool, 6> active{};  // per face (see above)
-  int material = 0;             // index into Case::materials
+  int material = 0;              // index into Case::materials
 
   bool any() const {
     for (bool a : active)

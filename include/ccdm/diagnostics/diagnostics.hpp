@@ -81,8 +81,7 @@ double finish_lacey(std::span<const double> global_sums, const LaceySampling& s,
 // When the bed has zero height (all centres at one z, or one particle) every particle is in
 // layer 0.
 std::array<double, 2> bed_extent_local(const ParticleStore& p);
-std::vector<double> profile_local_sums(const ParticleStore& p, int n_species, double z_lo, double z_hi,
-                                       int layers);
+std::vector<double> profile_local_sums(const ParticleStore& p, int n_species, double z_lo, double z_hi, int layers);
 struct Profile {
   int layers = 0;
   int n_species = 0;
@@ -90,8 +89,7 @@ struct Profile {
   std::vector<double> count;          // [l * n_species + s]
   std::vector<double> mass_fraction;  // [l * n_species + s]
 };
-Profile finish_profile(std::span<const double> global_sums, int n_species, double z_lo, double z_hi,
-                       int layers);
+Profile finish_profile(std::span<const double> global_sums, int n_species, double z_lo, double z_hi, int layers);
 
 // ---------------------------------------------------------------------------------------
 // Pressure drop (SPEC timeseries): area-averaged pressure of the bottom cell layer (k = 0)

@@ -66,16 +66,16 @@
 namespace ccdm::gas {
 
 struct GasParams {
-  double density = 1.205;    // rho_g, kg/m^3
-  double viscosity = 1.8e-5;  // mu, Pa s
-  CellGrid grid;              // the CFD grid (must equal the halo's grid)
+  double density = 1.205;                    // rho_g, kg/m^3
+  double viscosity = 1.8e-5;                 // mu, Pa s
+  CellGrid grid;                             // the CFD grid (must equal the halo's grid)
   Formulation formulation = Formulation::B;  // theta = eps for A and A-surface, 1 for B
   GasWalls walls = GasWalls::no_slip;
   std::array<bool, 3> periodic{false, false, false};
-  double rtol = 1e-8;         // KSP relative tolerance (relative to the larger of the right-hand
-                              // side and the gross volume flux through the cells)
-  double atol = 1e-50;        // KSP absolute tolerance (m^3/s of mass-balance residual)
-  std::string petsc_options;  // inserted into the PETSc options database (e.g. "-pc_type hypre")
+  double rtol = 1e-8;                // KSP relative tolerance (relative to the larger of the right-hand
+                                     // side and the gross volume flux through the cells)
+  double atol = 1e-50;               // KSP absolute tolerance (m^3/s of mass-balance residual)
+  std::string petsc_options;         // inserted into the PETSc options database (e.g. "-pc_type hypre")
   Vec3 driving_pressure_gradient{};  // G = imposed mean -grad p (Pa/m), applied as theta G
   double inlet_ramp_time = 5e-3;     // s; 0 = jump to a new inlet velocity at once
   // Preconditioner set-up at most every pc_lag matrix updates (sooner if the KSP iterations grow
@@ -96,15 +96,15 @@ struct GasParams {
 
 struct GasStepStats {
   int ksp_iterations = 0;
-  int ksp_reason = 0;             // KSPConvergedReason (> 0 converged)
+  int ksp_reason = 0;  // KSPConvergedReason (> 0 converged)
   bool converged = false;
-  double residual_norm = 0;       // true residual 2-norm of the pressure system (m^3/s)
-  double rhs_norm = 0;            // 2-norm of its right-hand side (m^3/s)
-  double tolerance = 0;           // residual bound of the solve: rtol * max(rhs_norm, gross flux norm)
-  double max_mass_residual = 0;   // max over cells of |V deps/dt + sum eps A u| (m^3/s)
+  double residual_norm = 0;           // true residual 2-norm of the pressure system (m^3/s)
+  double rhs_norm = 0;                // 2-norm of its right-hand side (m^3/s)
+  double tolerance = 0;               // residual bound of the solve: rtol * max(rhs_norm, gross flux norm)
+  double max_mass_residual = 0;       // max over cells of |V deps/dt + sum eps A u| (m^3/s)
   double relative_mass_residual = 0;  // max_mass_residual / reference flux (inlet flux, or max face flux)
-  double inlet_velocity = 0;      // superficial inlet velocity applied this step (after the ramp)
-  bool matrix_rebuilt = false;    // pressure matrix values changed this step
+  double inlet_velocity = 0;          // superficial inlet velocity applied this step (after the ramp)
+  bool matrix_rebuilt = false;        // pressure matrix values changed this step
 };
 
 // One named per-owned-cell field of the checkpoint state.

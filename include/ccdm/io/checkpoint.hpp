@@ -36,8 +36,8 @@ struct SimState {
   double next_timeseries_time = 0;
   double next_snapshot_time = 0;
   double next_checkpoint_time = 0;
-  std::string case_yaml;               // the resolved case
-  std::vector<int> partition_owner;    // optional: owner rank of every partition cell
+  std::string case_yaml;                // the resolved case
+  std::vector<int> partition_owner;     // optional: owner rank of every partition cell
   std::map<std::string, double> extra;  // anything else the driver wants back
 };
 
@@ -68,7 +68,7 @@ struct CheckpointReadInfo {
   int ranks_written = 0;
   bool same_layout = false;  // each rank read back exactly its own block (bit-identical restart)
   std::int64_t n_particles = 0;
-  std::int64_t n_history = 0;  // entries in the file (before dedupe)
+  std::int64_t n_history = 0;             // entries in the file (before dedupe)
   std::array<int, 3> gas_cells{0, 0, 0};  // the grid the gas fields were written on (nx, ny, nz):
                                           // compare with this run's grid before using them
 };
@@ -84,8 +84,8 @@ struct CheckpointReadInfo {
 // Gas fields: every field in the file, for `owned_cells` (check info.gas_cells first).
 CheckpointReadInfo read_checkpoint(const std::string& path, MPI_Comm comm, const OwnerFn& owner_of,
                                    ParticleStore& store, std::vector<ContactHistoryEntry>& history,
-                                   std::span<const std::int64_t> owned_cells,
-                                   std::vector<GasFieldValues>& gas_fields, SimState& state);
+                                   std::span<const std::int64_t> owned_cells, std::vector<GasFieldValues>& gas_fields,
+                                   SimState& state);
 
 // Collective, cheap: the replicated state and the counts of a checkpoint without reading the
 // particles (e.g. to take state.partition_owner before choosing the restart partition).

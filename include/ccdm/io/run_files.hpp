@@ -59,7 +59,7 @@ struct RunInfo {
   nlohmann::json resolved_case;  // the resolved case (a YAML string or a JSON object)
   std::string status;            // "completed", "running", or "failed: <message>"
   std::int64_t steps = 0;
-  double simulated_time = 0;     // s
+  double simulated_time = 0;  // s
   double wall_seconds = 0;
   double particle_steps_per_second = 0;
   RunTimers timers;

@@ -46,9 +46,9 @@ struct SnapshotInfo {
   std::string file;  // path as written
   double time = 0;
   std::int64_t step = 0;
-  std::int64_t n_particles = 0;                  // particles files
-  std::array<int, 3> cells{0, 0, 0};             // fields files: nx, ny, nz
-  Vec3 origin, spacing;                          // fields files
+  std::int64_t n_particles = 0;       // particles files
+  std::array<int, 3> cells{0, 0, 0};  // fields files: nx, ny, nz
+  Vec3 origin, spacing;               // fields files
   std::vector<DatasetInfo> datasets;
 };
 

@@ -28,8 +28,7 @@ namespace ccdm::parallel {
 class CellHalo {
  public:
   // Collective over comm. periodic[a]: axis a wraps (domain.boundaries periodic).
-  CellHalo(const Partition& partition, int width, MPI_Comm comm,
-           std::array<bool, 3> periodic = {false, false, false});
+  CellHalo(const Partition& partition, int width, MPI_Comm comm, std::array<bool, 3> periodic = {false, false, false});
   CellHalo(const CellHalo&) = delete;
   CellHalo& operator=(const CellHalo&) = delete;
   ~CellHalo();
@@ -70,9 +69,7 @@ class CellHalo {
   void reduce_to_owners(std::vector<Vec3>& v) const { reduce_to_owners(checked(v), 3); }
   // n_local * ncomp doubles.
   void update_ghosts(std::vector<double>& v, int ncomp) const { update_ghosts(checked(v, ncomp), ncomp); }
-  void reduce_to_owners(std::vector<double>& v, int ncomp) const {
-    reduce_to_owners(checked(v, ncomp), ncomp);
-  }
+  void reduce_to_owners(std::vector<double>& v, int ncomp) const { reduce_to_owners(checked(v, ncomp), ncomp); }
 
  private:
   double* checked(std::vector<double>& v, int ncomp) const;
@@ -85,11 +82,11 @@ class CellHalo {
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;
   int n_owned_ = 0;
-  std::vector<std::int64_t> global_;   // local -> global
-  std::vector<int> local_;             // global -> local or -1 (replicated)
-  std::vector<int> owner_;             // global -> owner rank (replicated)
-  std::vector<int> owner_local_;       // global -> index among its owner's cells (replicated)
-  std::vector<std::int64_t> offset_;   // size + 1 packed offsets
+  std::vector<std::int64_t> global_;  // local -> global
+  std::vector<int> local_;            // global -> local or -1 (replicated)
+  std::vector<int> owner_;            // global -> owner rank (replicated)
+  std::vector<int> owner_local_;      // global -> index among its owner's cells (replicated)
+  std::vector<std::int64_t> offset_;  // size + 1 packed offsets
 
   // Neighbour pattern. recv: ghosts owned by recv_rank_[i] are
   // recv_idx_[recv_ptr_[i] .. recv_ptr_[i+1]) (local indices); send: owned cells

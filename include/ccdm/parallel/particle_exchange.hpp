@@ -31,12 +31,12 @@ namespace ccdm::parallel {
 
 // Cumulative communication counters of one ParticleExchange (for run.json; the caller times).
 struct ExchangeStats {
-  std::uint64_t bytes_sent = 0;     // all messages below (self copies not counted)
+  std::uint64_t bytes_sent = 0;  // all messages below (self copies not counted)
   std::uint64_t messages_sent = 0;
-  std::uint64_t migrate_bytes = 0;  // particles + contact history
-  std::uint64_t ghost_bytes = 0;    // build_ghosts
-  std::uint64_t forward_bytes = 0;  // forward
-  std::uint64_t reverse_bytes = 0;  // reverse_forces
+  std::uint64_t migrate_bytes = 0;       // particles + contact history
+  std::uint64_t ghost_bytes = 0;         // build_ghosts
+  std::uint64_t forward_bytes = 0;       // forward
+  std::uint64_t reverse_bytes = 0;       // reverse_forces
   std::uint64_t particles_migrated = 0;  // particles this rank sent away
   std::uint64_t ghosts_last_build = 0;   // ghosts received at the last build (incl. self images)
   std::uint64_t n_migrate = 0, n_build = 0, n_forward = 0;
@@ -46,8 +46,8 @@ class ParticleExchange {
  public:
   // Collective (duplicates comm). periodic[a]: axis a is periodic with length hi[a] - lo[a];
   // the partition grid must then span [lo[a], hi[a]].
-  ParticleExchange(Partition partition, const Vec3& domain_lo, const Vec3& domain_hi,
-                   std::array<bool, 3> periodic, MPI_Comm comm);
+  ParticleExchange(Partition partition, const Vec3& domain_lo, const Vec3& domain_hi, std::array<bool, 3> periodic,
+                   MPI_Comm comm);
   ~ParticleExchange();
   ParticleExchange(const ParticleExchange&) = delete;
   ParticleExchange& operator=(const ParticleExchange&) = delete;
@@ -117,8 +117,8 @@ class ParticleExchange {
   // Cell window for the current cutoff (recomputed when the cutoff or partition changes).
   double window_cutoff_ = -1;
   double cutoff_eff_ = 0;
-  std::array<int, 3> m_{0, 0, 0};       // neighbour cells searched per axis
-  std::vector<char> boundary_cell_;     // per global cell: needs ghost search (owned cells only)
+  std::array<int, 3> m_{0, 0, 0};    // neighbour cells searched per axis
+  std::vector<char> boundary_cell_;  // per global cell: needs ghost search (owned cells only)
   std::vector<int> nbrs_;
 
   // Ghost plan of the last build.

@@ -24,15 +24,15 @@ using WallHistory = std::array<Vec3, 6>;
 
 struct ParticleStore {
   // --- state (owned + ghost) ---
-  std::vector<std::int64_t> id;      // global id, unique, stable for the run
-  std::vector<std::int32_t> species; // index into Case::species
-  std::vector<double> radius;        // m
-  std::vector<double> inv_mass;      // 1/kg
-  std::vector<double> inv_inertia;   // 1/(kg m^2), solid sphere 2/5 m r^2
-  std::vector<Vec3> x;               // position, m
-  std::vector<Vec3> v;               // velocity, m/s
-  std::vector<Vec3> omega;           // angular velocity, rad/s
-  std::vector<Vec3> fluid_force;     // particle-fluid force held between gas steps, N
+  std::vector<std::int64_t> id;           // global id, unique, stable for the run
+  std::vector<std::int32_t> species;      // index into Case::species
+  std::vector<double> radius;             // m
+  std::vector<double> inv_mass;           // 1/kg
+  std::vector<double> inv_inertia;        // 1/(kg m^2), solid sphere 2/5 m r^2
+  std::vector<Vec3> x;                    // position, m
+  std::vector<Vec3> v;                    // velocity, m/s
+  std::vector<Vec3> omega;                // angular velocity, rad/s
+  std::vector<Vec3> fluid_force;          // particle-fluid force held between gas steps, N
   std::vector<WallHistory> wall_history;  // optional (friction > 0): tangential wall springs
   // --- per-step accumulators: state too, because velocity Verlet's next half kick uses the
   // forces of the last step (a checkpoint must carry them for an exact restart) ---

@@ -8,11 +8,11 @@
 namespace ccdm {
 
 struct RunOptions {
-  std::string out_dir;            // run folder (created if missing)
-  std::string restart_file;       // empty: fresh start
+  std::string out_dir;                  // run folder (created if missing)
+  std::string restart_file;             // empty: fresh start
   std::vector<std::string> petsc_args;  // everything after `--` on the command line
   bool quiet = false;
-  std::string command_line;       // for run.json
+  std::string command_line;  // for run.json
 };
 
 // Runs the case on MPI_COMM_WORLD. Collective. Returns the process exit code (SPEC.md);

@@ -34,8 +34,7 @@ struct Beetstra {
     const double phi = 1.0 - eps;
     const double f0 = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(phi));
     if (re_s <= 0.0) return f0;
-    const double f1 = 0.413 * re_s / (24.0 * eps * eps) *
-                      (1.0 / eps + 3.0 * phi * eps + 8.4 * std::pow(re_s, -0.343)) /
+    const double f1 = 0.413 * re_s / (24.0 * eps * eps) * (1.0 / eps + 3.0 * phi * eps + 8.4 * std::pow(re_s, -0.343)) /
                       (1.0 + std::pow(10.0, 3.0 * phi) * std::pow(re_s, -0.5 * (1.0 + 4.0 * phi)));
     return f0 + f1;
   }

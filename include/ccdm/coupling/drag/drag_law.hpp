@@ -33,8 +33,7 @@ inline constexpr std::array<DragRegistryRow, 5> drag_registry{{
      "Ergun, Chem. Eng. Prog. 48 (1952) 89; Wen & Yu, CEP Symp. Ser. 62 (1966) 100; Gidaspow (1994)"},
     {"koch-hill", DragLaw::koch_hill, "lattice-Boltzmann fit for random arrays (Benyahia 2006 form)",
      "Koch & Hill, Annu. Rev. Fluid Mech. 33 (2001) 619"},
-    {"beetstra", DragLaw::beetstra,
-     "lattice-Boltzmann fit with a per-size correction y = d/<d> for polydisperse beds",
+    {"beetstra", DragLaw::beetstra, "lattice-Boltzmann fit with a per-size correction y = d/<d> for polydisperse beds",
      "Beetstra, van der Hoef & Kuipers, AIChE J. 53 (2007) 489"},
     {"schiller-naumann", DragLaw::schiller_naumann, "isolated sphere, no voidage correction",
      "Schiller & Naumann, Z. Ver. Dtsch. Ing. 77 (1933) 318"},
@@ -47,14 +46,18 @@ inline const DragRegistryRow& drag_row(DragLaw law) {
 }
 
 // The concrete law for a case's gas block.
-inline DragLawVariant make_drag_law(DragLaw law, double rho_g, double mu,
-                                    DiFeliceForm form = DiFeliceForm::original) {
+inline DragLawVariant make_drag_law(DragLaw law, double rho_g, double mu, DiFeliceForm form = DiFeliceForm::original) {
   switch (law) {
-    case DragLaw::di_felice: return DiFelice{rho_g, mu, form};
-    case DragLaw::ergun_wen_yu: return ErgunWenYu{rho_g, mu};
-    case DragLaw::koch_hill: return KochHill{rho_g, mu};
-    case DragLaw::beetstra: return Beetstra{rho_g, mu};
-    case DragLaw::schiller_naumann: return SchillerNaumann{rho_g, mu};
+    case DragLaw::di_felice:
+      return DiFelice{rho_g, mu, form};
+    case DragLaw::ergun_wen_yu:
+      return ErgunWenYu{rho_g, mu};
+    case DragLaw::koch_hill:
+      return KochHill{rho_g, mu};
+    case DragLaw::beetstra:
+      return Beetstra{rho_g, mu};
+    case DragLaw::schiller_naumann:
+      return SchillerNaumann{rho_g, mu};
   }
   return DiFelice{rho_g, mu, form};
 }

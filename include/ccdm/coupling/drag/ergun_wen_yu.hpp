@@ -33,9 +33,8 @@ struct ErgunWenYu {
       return vp * (150.0 * eps_s * mu / (in.eps * in.d * in.d) + 1.75 * rho_g * in.w / in.d);
     }
     const double re_s = rho_g * in.d * in.eps * in.w / mu;
-    const double cd_w = re_s < 1000.0
-                            ? 24.0 * mu / (rho_g * in.d * in.eps) * (1.0 + 0.15 * std::pow(re_s, 0.687))
-                            : 0.44 * in.w;
+    const double cd_w =
+        re_s < 1000.0 ? 24.0 * mu / (rho_g * in.d * in.eps) * (1.0 + 0.15 * std::pow(re_s, 0.687)) : 0.44 * in.w;
     return vp * 0.75 * cd_w * in.eps * rho_g / in.d * std::pow(in.eps, -2.65);
   }
   double k_b(const DragInput& in) const { return k_a(in) / in.eps; }

@@ -32,12 +32,12 @@ namespace ccdm::dem {
 
 // Kinematic state of one contact, as seen from a (canonical orientation).
 struct ContactState {
-  Vec3 n;              // unit normal from a to b
-  double dn = 0;       // overlap, m (> 0)
-  double r_star = 0;   // effective radius, m
-  double m_star = 0;   // effective mass, kg
-  Vec3 v_rel;          // relative velocity of a w.r.t. b at the contact point, m/s
-  Vec3 omega_rel;      // w_a - w_b (wall: w_a), rad/s; used only by rolling resistance
+  Vec3 n;             // unit normal from a to b
+  double dn = 0;      // overlap, m (> 0)
+  double r_star = 0;  // effective radius, m
+  double m_star = 0;  // effective mass, kg
+  Vec3 v_rel;         // relative velocity of a w.r.t. b at the contact point, m/s
+  Vec3 omega_rel;     // w_a - w_b (wall: w_a), rad/s; used only by rolling resistance
 };
 
 // What a pair kernel returns: forces on a (b gets the opposite).
@@ -131,7 +131,6 @@ inline Vec3 rolling_torque(double mu_r, double fn_abs, const Vec3& omega_rel) {
   if (w2 == 0.0 || mu_r == 0.0) return {};
   return omega_rel * (-mu_r * fn_abs / std::sqrt(w2));
 }
-
 
 // Tangential spring-dashpot with a Coulomb cap on the TOTAL force: F_t = -k_t h - g_t v_t;
 // when |F_t| > f_max (sliding) it is scaled to f_max and the spring carries the whole sliding

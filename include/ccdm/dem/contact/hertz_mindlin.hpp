@@ -72,8 +72,8 @@ struct HertzMindlin {
   template <bool Friction, bool Rolling>
   inline ContactForce force(const Coeff& c, const ContactState& s, Vec3& h, double dt) const {
     ContactForce out;
-    const double sq = std::sqrt(s.r_star * s.dn);              // sqrt(R* dn)
-    const double fcn = (4.0 / 3.0) * c.e_star * sq * s.dn;     // |F_cn|
+    const double sq = std::sqrt(s.r_star * s.dn);           // sqrt(R* dn)
+    const double fcn = (4.0 / 3.0) * c.e_star * sq * s.dn;  // |F_cn|
     const double vn = dot(s.v_rel, s.n);
     const double cdn = c.c_n * std::sqrt(damping_prefactor * s.m_star * c.e_star * sq);
     double fn = fcn + cdn * vn;  // scalar normal force, repulsive > 0

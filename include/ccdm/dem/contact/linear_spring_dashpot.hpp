@@ -30,9 +30,9 @@ struct LinearSpringDashpot {
   };
 
   CoeffTable<Coeff> table;
-  double k_n = 0;    // N/m
-  double k_t = 0;    // N/m
-  double zeta = 0;   // damping ratio from e
+  double k_n = 0;   // N/m
+  double k_t = 0;   // N/m
+  double zeta = 0;  // damping ratio from e
   bool clamp = false;
   bool friction = false;
   bool rolling = false;
