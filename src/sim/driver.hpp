@@ -88,6 +88,7 @@ class Driver {
   coupling::CellFields fields_;
   coupling::CellForces forces_;
   std::vector<double> eps_prev_, dmean_prev_;  // previous coupling field (local cells)
+  std::vector<double> halo_buffer_;            // all cell moments packed for one halo exchange
   bool have_prev_ = false;
   std::vector<io::GasFieldValues> restored_gas_;
   std::map<std::string, double> restored_scalars_;

@@ -68,10 +68,27 @@ void Driver::update_cell_fields(bool with_prev) {
     prev.d_mean = dmean_prev_.data();
   }
   coupling::deposit(*coupling_, store_, map_, prev, moments_);
-  // (the halo sums are part of the coupling time)
+  // Halo sums of all moments in one message each way (they are part of the coupling time):
+  // pack the fields cell-major into one buffer, sum ghosts into owners, copy back to ghosts.
+  const std::size_t nl = map_.n_local;
+  int width = 0;
+  moments_.for_each_field([&](const char*, double*, int ncomp) { width += ncomp; });
+  halo_buffer_.resize(nl * std::size_t(width));
+  int off = 0;
   moments_.for_each_field([&](const char*, double* data, int ncomp) {
-    halo_->reduce_to_owners(data, ncomp);
-    halo_->update_ghosts(data, ncomp);
+    for (std::size_t l = 0; l < nl; ++l)
+      for (int k = 0; k < ncomp; ++k)
+        halo_buffer_[l * std::size_t(width) + std::size_t(off + k)] = data[l * std::size_t(ncomp) + std::size_t(k)];
+    off += ncomp;
+  });
+  halo_->reduce_to_owners(halo_buffer_.data(), width);
+  halo_->update_ghosts(halo_buffer_.data(), width);
+  off = 0;
+  moments_.for_each_field([&](const char*, double* data, int ncomp) {
+    for (std::size_t l = 0; l < nl; ++l)
+      for (int k = 0; k < ncomp; ++k)
+        data[l * std::size_t(ncomp) + std::size_t(k)] = halo_buffer_[l * std::size_t(width) + std::size_t(off + k)];
+    off += ncomp;
   });
   coupling::cell_fields(*coupling_, moments_, map_, with_prev && have_prev_ ? gas_->cell_velocity().data() : nullptr,
                         fields_);
