@@ -6,7 +6,7 @@ packages=(build-essential cmake pkg-config git
   libopenmpi-dev openmpi-bin petsc-dev libmetis-dev libhdf5-openmpi-dev hdf5-tools
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev clang libclang-rt-14-dev
-  python3-h5py python3-matplotlib python3-numpy)
+  python3-h5py python3-matplotlib python3-numpy python3-yaml)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
