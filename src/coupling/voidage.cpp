@@ -63,6 +63,20 @@ struct Axes {
 };
 
 // int(std::floor(q)) for |q| < 2^31 (std::floor is a library call without SSE4.1).
+// Appends weight v of cell c to the row starting at row0, or adds it to an entry of the same
+// cell when `may_repeat` (a periodic wrap or a fold can map two cuts onto one cell; distinct
+// cells otherwise have distinct local indices, so the search would find nothing).
+inline void add_weight(ParticleWeights& out, std::size_t row0, int c, double v, bool may_repeat) {
+  if (may_repeat)
+    for (std::size_t e = row0; e < out.cell.size(); ++e)
+      if (out.cell[e] == c) {
+        out.w[e] += v;
+        return;
+      }
+  out.cell.push_back(c);
+  out.w.push_back(v);
+}
+
 inline int floor_int(double q) {
   const int i = int(q);
   return q < double(i) ? i - 1 : i;
@@ -148,20 +162,7 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
           ++out.n_folded;
           folded = true;
         }
-        // Duplicates come only from a periodic wrap or a fold (distinct cells have distinct
-        // local indices), so the search is skipped otherwise (it would find nothing).
-        bool merged = false;
-        if (map.any_periodic || folded)
-          for (std::size_t e = row0; e < out.cell.size(); ++e)
-            if (out.cell[e] == c) {
-              out.w[e] += v;
-              merged = true;
-              break;
-            }
-        if (!merged) {
-          out.cell.push_back(c);
-          out.w.push_back(v);
-        }
+        add_weight(out, row0, c, v, map.any_periodic || folded);
         total += v;
       }
     for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
@@ -187,18 +188,8 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
           c = home;
           ++out.n_folded;
         }
-        // merge duplicates (periodic wrap onto the same cell, or folding)
-        bool merged = false;
-        for (std::size_t e = row0; e < out.cell.size(); ++e)
-          if (out.cell[e] == c) {
-            out.w[e] += v;
-            merged = true;
-            break;
-          }
-        if (!merged) {
-          out.cell.push_back(c);
-          out.w.push_back(v);
-        }
+        // duplicates come from a periodic wrap onto the same cell, or from folding
+        add_weight(out, row0, c, v, true);
         total += v;
       }
   for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;

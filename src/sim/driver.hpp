@@ -67,7 +67,7 @@ class Driver {
   dem::Walls walls_;
   dem::NeighborList nlist_;
   dem::ContactStats last_contact_;
-  double d_max_ = 0, skin_ = 0, cutoff_ = 0;
+  double skin_ = 0, cutoff_ = 0;
   std::array<bool, 3> periodic_{};
   std::int64_t n_global_ = 0;
   long long n_rebuilds_ = 0;
@@ -142,7 +142,6 @@ class Driver {
   // bookkeeping
   Timers timers_;
   double wall_start_ = 0;
-  double wall_seconds_ = 0;
   long long steps_this_run_ = 0;
 };
 

@@ -71,7 +71,6 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
     d_max = std::max(d_max, s.diameter);
     d_min = std::min(d_min, s.diameter);
   }
-  d_max_ = d_max;
   skin_ = 0.2 * d_min;
   cutoff_ = d_max + skin_;
   nlist_ = dem::NeighborList(skin_, dem::has_friction(model_));
@@ -584,13 +583,13 @@ int Driver::run() {
   if (step_ % ts_every_ != 0) write_timeseries_row();
   if (snap_every_ > 0 && step_ % snap_every_ != 0) write_snapshot();
   write_checkpoint(io::checkpoint_file_name(out_, step_), false);
-  wall_seconds_ = wall_now() - wall_start_;
+  const double wall_seconds = wall_now() - wall_start_;
   write_run_json("completed");
   if (rank_ == 0 && !opts_.quiet) {
     std::fprintf(stderr,
                  "ccdm: finished %lld steps, %.6g s simulated, %.1f s wall, %.3g particle-steps/s; run folder %s\n",
-                 step_, time_, wall_seconds_,
-                 double(n_global_) * double(steps_this_run_) / std::max(wall_seconds_, 1e-9), out_.c_str());
+                 step_, time_, wall_seconds, double(n_global_) * double(steps_this_run_) / std::max(wall_seconds, 1e-9),
+                 out_.c_str());
   }
   return 0;
 }
