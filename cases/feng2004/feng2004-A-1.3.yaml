@@ -1,9 +1,16 @@
-# Feng & Yu 2004 (Ind. Eng. Chem. Res. 43:8378), Table 2: the binary bed of 25 000 glass
-# spheres in a 65 x 8.1 x 260 mm bed, model A, U = 1.3 m/s, Di Felice drag in the paper's
-# reading (feng2004: the printed force is the model-B drag, PHYSICS.md 2.2), scheme 3.
-# Protocol: random packing, 0.6 s settling, fluidization, then a frozen bed (gas off) whose
-# layers give the flotsam concentration profile. tools/feng2004_matrix.py runs the matrix
-# from one shared settled packing.
+# Feng & Yu 2004 (Ind. Eng. Chem. Res. 43:8378), Table 2: the binary bed of 25 000 glass spheres
+# (22 223 x 1 mm flotsam, 2 777 x 2 mm jetsam) in a 65 x 8.1 x 260 mm bed, 20 x 1 x 80 cells.
+# This case: model A (dynamic-pressure force shared by particle volume), U = 1.3 m/s, Di Felice drag in the paper's reading
+# (di_felice_form feng2004: the printed force is the model-B drag, PHYSICS.md 2.2), scheme 3.
+# Part of the Feng & Yu 2004 matrix (cases/feng2004/README.md). Run on its own, this file is the
+# paper's whole protocol: random packing (seed 1), 0.6 s settling without gas, 5 s of gas
+# at U, 0.5 s frozen bed (gas off) whose layers give profile_freeze.csv. tools/feng2004_matrix.py
+# and jobs/feng2004_array.slurm run it instead from the one settled packing that every case of
+# the matrix shares (feng2004-settle.yaml): they drop the settle phase and add
+#   --set 'insertion={method: checkpoint, file: <settle run>/checkpoint_NNNNNN.h5}'
+#   --set 'phases=[<the phases below without settle>]'
+# so that there the time axis starts when the gas comes on. Only the gas block and the phases
+# may differ between the cases of the matrix (the driver checks it).
 name: feng2004-A-1.3
 domain:
   lo: [0.0, 0.0, 0.0]
@@ -46,6 +53,6 @@ phases:
 output:
   timeseries_every: 1.0e-3
   snapshot_every: 0.05
-  checkpoint_every: 0.5
+  checkpoint_every: 0.1
   lacey: {cells: [10, 1, 20], min_particles: 5}
   profile: {layers: 20}

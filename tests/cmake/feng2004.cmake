@@ -1,0 +1,11 @@
+# The Feng & Yu 2004 matrix tooling end to end on tiny beds (tests/feng2004/test_matrix_smoke.py):
+# tools/feng2004_matrix.py --smoke (shared settle run, two cases side by side, stopped by a
+# SIGTERM to the driver, continued from their checkpoints, skipped once completed) and
+# tools/feng2004_figures.py on the partial and on the completed runs.
+add_test(NAME verification_feng2004_matrix_smoke
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/feng2004/test_matrix_smoke.py --ccdm $<TARGET_FILE:ccdm>
+                 --launcher "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} {ranks} --oversubscribe --bind-to none"
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/feng2004_matrix_smoke
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(verification_feng2004_matrix_smoke PROPERTIES LABELS verification TIMEOUT 180 PROCESSORS 2
+                     ENVIRONMENT "${CCDM_TEST_ENV}")
