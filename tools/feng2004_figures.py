@@ -60,6 +60,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_run  # noqa: E402
 
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 MODELS = ["A", "A-surface", "B"]
 MODEL_STYLE = {"A": ("black", "-"), "A-surface": ("tab:blue", "--"), "B": ("0.55", "-")}  # paper: A black, B gray
 SPECIES_COLORS = plot_run.COLORS
@@ -92,7 +93,7 @@ class Run:
         case = self.info.get("case")
         if isinstance(case, str):
             try:
-                case = yaml.safe_load(case)
+                case = yaml.load(case, Loader=YAML_LOADER)
             except yaml.YAMLError:
                 case = None
         self.case = case if isinstance(case, dict) else {}

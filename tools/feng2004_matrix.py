@@ -52,6 +52,7 @@ import time
 
 import yaml
 
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SETTLE = "feng2004-settle"
 
@@ -88,7 +89,7 @@ class Case:
     def __init__(self, path):
         self.path = os.path.abspath(path)
         with open(path) as f:
-            self.doc = yaml.safe_load(f)
+            self.doc = yaml.load(f, Loader=YAML_LOADER)
         if not isinstance(self.doc, dict) or "name" not in self.doc or "phases" not in self.doc:
             raise CaseError(f"{path}: not a ccdm case (no name or phases)")
         self.name = str(self.doc["name"])
