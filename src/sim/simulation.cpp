@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <numbers>
 
 #include "ccdm/case/load.hpp"
 #include "ccdm/core/error.hpp"
@@ -60,6 +61,47 @@ namespace fs = std::filesystem;
 }  // namespace
 
 namespace sim {
+
+namespace {
+// The step rule of the case inspection (src/case/inspect.cpp, PHYSICS.md 1.4) at impact speed
+// v: time.dt <= 0.2 x the smallest Rayleigh time and <= 1/10 of the smallest collision time of
+// any species pair or species-wall contact (Hertz: t_c ~ v^(-1/5); linear spring: no v).
+struct StepRule {
+  double safe_dt = 0;         // the largest step the rule allows
+  double collision_time = 0;  // smallest collision time at speed v
+};
+StepRule step_rule(const Case& c, double v) {
+  StepRule r{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  v = std::max(v, 1e-3);
+  auto mass = [&](const Species& s) {
+    return c.materials[std::size_t(s.material)].density * std::numbers::pi / 6.0 * s.diameter * s.diameter * s.diameter;
+  };
+  auto inv_e = [&](const Material& m) { return (1 - m.poisson_ratio * m.poisson_ratio) / m.youngs_modulus; };
+  auto tc = [&](double m_eff, double r_eff, double e_eff) {
+    return c.contact.model == ContactModel::linear_spring_dashpot
+               ? std::numbers::pi * std::sqrt(m_eff / c.contact.normal_stiffness)
+               : input::hertz_collision_time(m_eff, r_eff, e_eff, v);
+  };
+  const Material& wall = c.materials[std::size_t(c.wall_material)];
+  for (std::size_t i = 0; i < c.species.size(); ++i) {
+    const Species& si = c.species[i];
+    const Material& mi = c.materials[std::size_t(si.material)];
+    r.safe_dt = std::min(
+        r.safe_dt, 0.2 * input::rayleigh_time(0.5 * si.diameter, mi.density, mi.youngs_modulus, mi.poisson_ratio));
+    const double ri = 0.5 * si.diameter, ma = mass(si);
+    for (std::size_t j = i; j < c.species.size(); ++j) {
+      const Species& sj = c.species[j];
+      const double rj = 0.5 * sj.diameter, mb = mass(sj);
+      r.collision_time =
+          std::min(r.collision_time, tc(ma * mb / (ma + mb), ri * rj / (ri + rj),
+                                        1.0 / (inv_e(mi) + inv_e(c.materials[std::size_t(sj.material)]))));
+    }
+    r.collision_time = std::min(r.collision_time, tc(ma, ri, 1.0 / (inv_e(mi) + inv_e(wall))));
+  }
+  r.safe_dt = std::min(r.safe_dt, r.collision_time / 10);
+  return r;
+}
+}  // namespace
 
 Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm_(MPI_COMM_WORLD) {
   MPI_Comm_rank(comm_, &rank_);
@@ -308,6 +350,19 @@ void Driver::check_health() {
   parallel::HealthRecord rec;
   std::string msg;
   std::array<bool, 3> axes{!periodic_[0], !periodic_[1], !periodic_[2]};
+  // Fastest owned particle (finite speeds only): a contact at that speed must span at least
+  // kMinStepsPerCollision steps, or velocity Verlet gains energy in every collision.
+  constexpr double kMinStepsPerCollision = 3;
+  double v_max = 0;
+  std::size_t i_fast = 0;
+  for (std::size_t i = 0; i < store_.n_owned; ++i) {
+    const double v = norm(store_.v[i]);
+    if (std::isfinite(v) && v > v_max) {
+      v_max = v;
+      i_fast = i;
+    }
+  }
+  double v_unresolved = 0;  // v_max when the collision-resolution check fails on this rank
   const int bad = dem::find_unhealthy(store_, c_.domain.lo, c_.domain.hi, &msg, axes);
   if (bad >= 0) {
     rec.bad = 1;
@@ -317,17 +372,35 @@ void Driver::check_health() {
     rec.bad = 1;
     rec.particle_id = last_contact_.max_overlap_id_a;
     rec.what = msg;
+  } else if (v_max > 0) {
+    const StepRule rule = step_rule(c_, v_max);
+    if (dt_ * kMinStepsPerCollision > rule.collision_time) {
+      v_unresolved = v_max;
+      rec.bad = 1;
+      rec.particle_id = store_.id[i_fast];
+      rec.what = fmt::format(
+          "particle id {} moves at {:.4g} m/s; a collision at that speed lasts {:.4g} s, which time.dt = {:.4g} s "
+          "resolves with only {:.2f} steps (unstable below {}: contacts gain energy)",
+          rec.particle_id, v_max, rule.collision_time, dt_, rule.collision_time / dt_, kMinStepsPerCollision);
+    }
   }
   rec.step_time = time_;
   const parallel::HealthRecord r = parallel::reduce_health(rec, comm_);
   if (r.bad) {
-    const bool has_remedy = r.what.find("time.dt") != std::string::npos;
+    // The safe step: the case inspection's rule at 1 m/s (that of `ccdm check`), or at the speed
+    // of an unresolved collision if that was the failure; halved once more if the step already
+    // obeys it. (After a blow-up the speeds mean nothing, hence not the current fastest one.)
+    const double v = std::max(parallel::max(v_unresolved, comm_), 1.0);
+    const StepRule rule = step_rule(c_, v);
+    const double safe = dt_ <= rule.safe_dt ? 0.5 * dt_ : rule.safe_dt;
     throw NumericalError(fmt::format(
-        "numerical failure at step {} (t = {:.6g} s): {}{}", step_, time_, r.what,
-        has_remedy ? std::string()
-                   : fmt::format(". Likely remedy: a smaller time.dt (now {:g} s; `ccdm check` prints the Rayleigh "
-                                 "time of the smallest particle and the Hertz collision time)",
-                                 dt_)));
+        "numerical failure at step {} (t = {:.6g} s): {}. Use a smaller step: time.dt <= {:.3g} s (now {:.4g} s; {})",
+        step_, time_, r.what, safe, dt_,
+        dt_ <= rule.safe_dt ? "the step already obeys the collision-time rule of `ccdm check`: halve it, or check "
+                              "the contact parameters and the initial state"
+                            : fmt::format("1/10 of the collision time {:.4g} s at {:.3g} m/s and 0.2 of the Rayleigh "
+                                          "time, the rule of `ccdm check`",
+                                          rule.collision_time, v)));
   }
 }
 

@@ -83,3 +83,11 @@ ccdm_add_stability_test(NAME broken_snapshot_restart SCRIPT test_broken_snapshot
 # 3b. SIGTERM to one rank process only (the driver reduces the stop flag over all ranks).
 ccdm_add_stability_test(NAME sigterm_one_rank_np2 SCRIPT test_sigterm.py LABELS stability
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --target one-rank)
+
+# 10. DEM step sweep 1/50 .. 1.5 x t_c on beads that collide at once: up to t_c/5 bounded
+#     overlap and energy; from t_c/2 exit 3 at the first health check naming the step, the
+#     particle and a safe step, which then runs.
+ccdm_add_stability_test(NAME dt_sweep_np1 SCRIPT test_dt_sweep.py LABELS stability
+                        TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
+ccdm_add_stability_test(NAME dt_sweep_np2 SCRIPT test_dt_sweep.py LABELS stability
+                        TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)
