@@ -67,6 +67,7 @@ SPECIES_COLORS = plot_run.COLORS
 FAMILY_TITLE = {"di-felice-feng2004": "Di Felice, feng2004 reading (the paper's)",
                 "di-felice-original": "Di Felice, original reading",
                 "ergun-wen-yu": "Ergun + Wen & Yu"}
+FAMILY_ORDER = ["di-felice-feng2004", "ergun-wen-yu", "di-felice-original"]
 G = 9.81
 
 
@@ -402,17 +403,19 @@ def profiles_figure(fam, title, path):
     return path
 
 
-def comparison_figure(runs, select, label_of, title, path, keys=("lacey_index",)):
-    """One panel per model and key at U = 1.3 m/s; one line per run chosen by `select`."""
+def comparison_figure(runs, select, label_of, order, title, path, keys=("lacey_index",)):
+    """One panel per model and key at U = 1.3 m/s; one line per run chosen by `select`, in the
+    order of `order` (the reference first, drawn black). Models with a single line are left out."""
     chosen = [r for r in runs if r.U is not None and abs(r.U - 1.3) < 1e-9 and select(r)]
-    if len({label_of(r) for r in chosen}) < 2:
+    ms = [m for m in MODELS if len({label_of(r) for r in chosen if r.model == m}) >= 2]
+    if not ms:
         return None
-    ms = [m for m in MODELS if any(r.model == m for r in chosen)]
     ylab = {"lacey_index": "Lacey index M", "pressure_drop": "pressure drop (Pa)"}
     fig, axes = plt.subplots(len(keys), len(ms), figsize=(3.6 * len(ms) + 0.4, 2.8 * len(keys) + 0.6),
                              squeeze=False, sharex=True)
     styles = ["black", "tab:red", "tab:blue", "tab:green", "tab:orange"]
-    labels = sorted({label_of(r) for r in chosen})
+    labels = [x for x in order if x in {label_of(r) for r in chosen}]
+    labels += sorted({label_of(r) for r in chosen} - set(labels))
     for j, m in enumerate(ms):
         for i, key in enumerate(keys):
             ax = axes[i][j]
@@ -566,7 +569,7 @@ def main(argv=None):
     note(f"{len(runs)} run(s): " + ", ".join(f"{r.name} ({r.t_reached():.3g} s)" for r in runs))
     pngs = []
     P = lambda n: os.path.join(out, n)  # noqa: E731
-    for family in sorted({r.family for r in runs}):
+    for family in sorted({r.family for r in runs}, key=lambda f: (FAMILY_ORDER + [f]).index(f)):
         fam = main_family(runs, family)
         if not fam:
             continue
@@ -584,15 +587,18 @@ def main(argv=None):
                                      P(f"force_over_weight_{family}.png"), hline_fn=lambda r: 1.0, smooth=0.05))
         pngs.append(profiles_figure(fam, title, P(f"profiles_{family}.png")))
     pngs.append(comparison_figure(runs, lambda r: r.family == "di-felice-feng2004", lambda r: f"scheme {r.scheme}",
+                                  ["scheme 3", "scheme 1", "scheme 2"],
                                   "coupling schemes 1, 2, 3 (Di Felice, feng2004 reading)", P("schemes_1.3.png"),
                                   keys=("lacey_index", "pressure_drop")))
     pngs.append(comparison_figure(runs, lambda r: r.scheme == 3, lambda r: FAMILY_TITLE.get(r.family, r.family),
+                                  [FAMILY_TITLE[k] for k in FAMILY_ORDER],
                                   "drag laws at 1.3 m/s, scheme 3 (Figs. 12-14 vs 4)", P("drag_1.3.png")))
     if not a.no_figure9:
         pngs.append(run_figure9(out))
     pngs = [p for p in pngs if p]
     rows = [summarize(r, a.lacey_at, a.window) for r in
-            sorted(runs, key=lambda r: (r.family, r.scheme, MODELS.index(r.model) if r.model in MODELS else 9, r.U))]
+            sorted(runs, key=lambda r: (FAMILY_ORDER.index(r.family) if r.family in FAMILY_ORDER else 9, r.scheme != 3,
+                                        r.scheme, MODELS.index(r.model) if r.model in MODELS else 9, r.U))]
     c, m = write_summary(rows, out, a.lacey_at, a.window)
     note(f"{len(pngs)} figure(s) and {os.path.basename(c)}, {os.path.basename(m)} -> {out}")
     for p in pngs:
