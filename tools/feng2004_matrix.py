@@ -200,8 +200,24 @@ def last_time(run):
     return None
 
 
+def running_pid(run):
+    """The pid of a ccdm launcher still running on this run folder (ccdm.pid, written by a
+    driver), or None: a second driver never starts a run that another one is running."""
+    try:
+        with open(os.path.join(run, "ccdm.pid")) as f:
+            pid = int(f.read().split()[0])
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
+    except (OSError, ValueError, IndexError):
+        return None
+    return pid if f" {os.path.abspath(run)} " in f" {cmd} " else None
+
+
 def state_of(run):
-    """(state, detail): new | completed | resumable | failed | started."""
+    """(state, detail): new | running | completed | resumable | failed | started."""
+    pid = running_pid(run)
+    if pid is not None:
+        return "running", f"pid {pid}"
     rj = read_run_json(run)
     ck = checkpoints(run)
     if rj is None:
@@ -332,6 +348,10 @@ class Runner:
         if state == "completed":
             self.results[name] = "completed"
             return False
+        if state == "running":
+            say(f"{name}: already running ({detail}, another driver); not started")
+            self.results[name] = "running elsewhere"
+            return False
         if state == "failed" and not self.a.retry_failed:
             say(f"{name}: failed earlier ({detail}); not retried (--retry-failed to retry)")
             self.results[name] = "failed"
@@ -357,6 +377,8 @@ class Runner:
         # its own session: a Ctrl-C in the terminal reaches the driver only, which sends one SIGTERM
         p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                              start_new_session=True)
+        with open(os.path.join(plan.run, "ccdm.pid"), "w") as f:
+            f.write(f"{p.pid}\n")
         self.running[name] = (p, plan, time.time(), log)
         return True
 
@@ -367,6 +389,10 @@ class Runner:
             if rc is None:
                 continue
             log.close()
+            try:
+                os.remove(os.path.join(plan.run, "ccdm.pid"))
+            except OSError:
+                pass
             state, detail = state_of(plan.run)
             if rc == 0 and state == "completed":
                 res = "completed"
@@ -526,6 +552,9 @@ def main(argv=None):
             say("the shared packing: settle run first")
             runner.run_all([settle_plan(a, settle)])
             packing = packing_of(a)
+            if runner.results.get(SETTLE) == "running elsewhere":
+                say("wait for the settle run of the other driver, then run this again")
+                return 3
     else:
         packing = packing_of(a)
     if a.dry_run and packing is None:
