@@ -487,7 +487,7 @@ def parse(argv):
     ap.add_argument("--status", action="store_true", help="print the status table and exit")
     ap.add_argument("--jobs", type=int, default=1, help="runs side by side (1)")
     ap.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (1)")
-    ap.add_argument("--settle-ranks", type=int, default=None, help="ranks of the settle run (jobs x ranks)")
+    ap.add_argument("--settle-ranks", type=int, default=None, help="ranks of the settle run (jobs x ranks, at most the cores here)")
     ap.add_argument("--ccdm", default=os.environ.get("CCDM", os.path.join(ROOT, "build", "bin", "ccdm")),
                     help="the ccdm binary ($CCDM, else build/bin/ccdm)")
     ap.add_argument("--launcher", default=os.environ.get("CCDM_LAUNCHER",
@@ -508,8 +508,8 @@ def parse(argv):
     a = ap.parse_args(argv)
     if a.jobs < 1 or a.ranks < 1:
         ap.error("--jobs and --ranks must be at least 1")
-    if a.settle_ranks is None:
-        a.settle_ranks = a.jobs * a.ranks
+    if a.settle_ranks is None:  # the cores the matrix runs use, but never more than the machine has
+        a.settle_ranks = max(a.ranks, min(a.jobs * a.ranks, os.cpu_count() or 1))
     a.out = os.path.abspath(a.out)
     return a
 
