@@ -1,0 +1,532 @@
+#!/usr/bin/python3
+"""workprec.py: work-precision study of ccdm: run time against error for the settings that
+trade accuracy for time.
+
+    tools/workprec.py run    [--problems bed,packed,fluidized,terminal] [--settings dt,coupling,...]
+                             [--repeats 3] [--np 1] [--ccdm EXE] [--work DIR] [--results DIR]
+    tools/workprec.py reference [--problems bed]      (re)run the fine reference of the bed
+    tools/workprec.py front  [--results DIR]          Pareto fronts -> pareto.csv
+    tools/workprec.py plot   [--results DIR]          workprec_<problem>.png
+    tools/workprec.py all    [run options]            run + front + plot
+    tools/workprec.py list                            the points of each problem
+
+Problems (errors are relative, |value / reference - 1|):
+  bed        cases/feng2004/reduced.yaml (1800 particles, model B, 1.3 m/s, the README's
+             default bed), shortened: every point starts from ONE settled packing (the
+             case's settle phase, 0.15 s, run once at the case's own settings, used through
+             insertion.method checkpoint) and fluidizes for --bed-fluidize seconds (default
+             0.35 s, so t = 0.5 s from the start of the case). Errors against a fine
+             reference run (time.dt halved, KSP rtol 1e-10, otherwise the case's settings) of
+             three quantities: the mean pressure drop over the second half of the
+             fluidization, the Lacey index at its end (a fixed time) and the mean bed height
+             (count-weighted mean particle height, mean over the same window). A second run
+             of the reference on 2 ranks measures the chaotic spread (round-off only).
+  packed     cases/verification/packed_bed.yaml: time-averaged pressure_drop against the
+             drag law at the measured layer voidage (as tests/verification/test_e2e_coupled.py).
+  fluidized  cases/verification/fluidized_bed.yaml: time-averaged pressure_drop against the
+             momentum- and bottom-layer-corrected buoyant weight over the area (as the e2e test).
+  terminal   cases/verification/terminal_velocity.yaml (1 mm, Di Felice, model B): slip against
+             the terminal velocity at the particle's voidage (as the e2e test).
+  Restitution and Poiseuille flow exist only as unit tests (tests/verification/
+  test_dem_restitution.cpp, test_gas_channel.cpp, no case file), so they are not swept.
+
+Settings (one at a time around the problem's own settings; `combo` points combine some):
+  dt        time.dt
+  coupling  gas.coupling_interval (DEM steps per gas step; this is also the gas step)
+  cells     gas.cells (grid)
+  voidage   gas.voidage centroid | divided
+  rtol      gas.solver.rtol (KSP)
+  youngs    materials.*.youngs_modulus reduced, with time.dt scaled by sqrt(E0/E) (the
+            Rayleigh-time limit): a PHYSICS CHANGE (contact stiffness), flagged in the CSV
+  combo     Young's modulus reduction together with a longer coupling interval
+  The neighbour skin has no case key (fixed at 0.2 d_min in src/sim/simulation.cpp): not swept.
+
+Each point: wall time (run.json wall_seconds, median of --repeats runs; the repeats cycle
+through all points so that the load of the machine hits every point alike) and the errors;
+the base point (the case's own settings) is run in the same invocation, so time ratios are
+taken within one invocation. Results (small files only) under tools/results/workprec/:
+points.csv, pareto.csv, workprec_<problem>.png, reference_bed.json.
+"""
+import argparse
+import copy
+import csv
+import glob
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(ROOT, "tests", "verification"))
+import test_e2e_coupled as e2e  # noqa: E402  (analytic checks of the verification cases)
+
+RESULTS = os.path.join(ROOT, "tools", "results", "workprec")
+BED_CASE = os.path.join(ROOT, "cases", "feng2004", "reduced.yaml")
+VER = os.path.join(ROOT, "cases", "verification")
+METRICS = {"bed": ["pressure_drop", "lacey", "bed_height"], "packed": ["pressure_drop"],
+           "fluidized": ["pressure_drop"], "terminal": ["slip"]}
+
+
+# ------------------------------------------------------------------------------------------
+# cases and points
+
+def set_path(case, path, value):
+    keys = path.split(".")
+    d = case
+    for k in keys[:-1]:
+        d = d[int(k)] if isinstance(d, list) else d.setdefault(k, {})
+    last = keys[-1]
+    if isinstance(d, list):
+        d[int(last)] = value
+    else:
+        d[last] = value
+
+
+def get_path(case, path):
+    d = case
+    for k in path.split("."):
+        d = d[int(k)] if isinstance(d, list) else d[k]
+    return d
+
+
+def youngs_mods(case, e):
+    """Young's modulus e for every material, dt scaled by sqrt(E0/e) (Rayleigh time ~ E^-1/2)."""
+    mats = list(case["materials"])
+    e0 = float(case["materials"][mats[0]]["youngs_modulus"])
+    dt = float(case["time"]["dt"]) * math.sqrt(e0 / e)
+    mods = {"materials.%s.youngs_modulus" % m: float(e) for m in mats}
+    mods["time.dt"] = float("%.3g" % dt)
+    return mods
+
+
+QUICK = {"dt": ("x1.5", "x2"), "coupling": (2, 5, 10), "cells": (0.5,), "rtol": (1e-3,),
+         "youngs": (0.1, 0.01), "combo": ((0.05, 4), (0.01, 2), (0.01, 5))}
+
+
+def points_for(problem, case, quick=False):
+    """(setting, label, mods, physics_change) around the case's own settings; quick: a
+    shorter list (QUICK) for a loaded machine."""
+    P = full_points(problem, case)
+    if not quick:
+        return P
+    dt = float(case["time"]["dt"])
+    ci = int(case.get("gas", {}).get("coupling_interval", 1))
+    keep = []
+    for p in P:
+        s, label, mods = p[0], p[1], p[2]
+        if s == "dt":
+            ok = any(abs(mods["time.dt"] - dt * float(f[1:])) < 1e-3 * dt for f in QUICK["dt"])
+        elif s == "coupling":
+            ok = mods["gas.coupling_interval"] in [ci * c if ci > 1 else c for c in QUICK["coupling"]]
+        elif s == "cells":
+            ok = "0.5" in [str(f) for f in QUICK["cells"]] and p == [q for q in P if q[0] == "cells"][0]
+        elif s == "rtol":
+            ok = mods["gas.solver.rtol"] in QUICK["rtol"]
+        elif s == "youngs":
+            ok = label.split()[0] in ["E=%.2g" % (e0_of(case) * f) for f in QUICK["youngs"]]
+        elif s == "combo":
+            ok = label.split()[0] + " " + label.split()[2] in ["E=%.2g ci=%d" % (e0_of(case) * f, ci * c)
+                                                               for f, c in QUICK["combo"]]
+        else:
+            ok = True
+        if ok:
+            keep.append(p)
+    return keep
+
+
+def e0_of(case):
+    return float(case["materials"][list(case["materials"])[0]]["youngs_modulus"])
+
+
+def full_points(problem, case):
+    """(setting, label, mods, physics_change) around the case's own settings."""
+    dt = float(case["time"]["dt"])
+    g = case.get("gas", {})
+    ci = int(g.get("coupling_interval", 1))
+    cells = list(g.get("cells", [1, 1, 1]))
+    mats = list(case["materials"])
+    e0 = float(case["materials"][mats[0]]["youngs_modulus"])
+    P = [("base", "own settings", {}, False)]
+    for f in (0.5, 1.5, 2.0):
+        if problem == "bed" and f == 0.5:
+            continue  # that is the reference's step
+        P.append(("dt", "dt=%.3g" % (dt * f), {"time.dt": float("%.3g" % (dt * f))}, False))
+    for c in sorted({1, 2, 5, 10, 20} - {ci} | ({2 * ci, 4 * ci} if ci > 1 else set())):
+        P.append(("coupling", "coupling_interval=%d" % c, {"gas.coupling_interval": c}, False))
+    if problem != "terminal":
+        for f in (0.5, 2.0):
+            cc = [max(1, int(round(n * f))) if n > 1 else 1 for n in cells]
+            if problem == "packed" or problem == "fluidized":
+                cc = [cells[0], cells[1], max(1, int(round(cells[2] * f)))]
+            P.append(("cells", "cells=%s" % "x".join(map(str, cc)), {"gas.cells": cc}, False))
+        other = "centroid" if g.get("voidage", "divided") == "divided" else "divided"
+        P.append(("voidage", "voidage=" + other, {"gas.voidage": other}, False))
+    for r in (1e-6, 1e-4, 1e-3):
+        P.append(("rtol", "rtol=%g" % r, {"gas.solver.rtol": r}, False))
+    if problem != "terminal":
+        bed = problem == "bed"
+        for f in ((0.1, 0.05, 0.01) if bed else (0.1, 0.01)):
+            e = e0 * f
+            P.append(("youngs", "E=%.2g dt=%.3g" % (e, youngs_mods(case, e)["time.dt"]), youngs_mods(case, e), True))
+        for f, c in (((0.1, 2), (0.05, 4), (0.01, 2), (0.01, 5)) if bed else ((0.1, 2),)):
+            m = youngs_mods(case, e0 * f)
+            m["gas.coupling_interval"] = ci * c
+            P.append(("combo", "E=%.2g dt=%.3g ci=%d" % (e0 * f, m["time.dt"], ci * c), m, True))
+    return P
+
+
+def sets_text(mods):
+    return " ".join("--set %s=%s" % (k, json.dumps(v).replace(" ", "")) for k, v in mods.items())
+
+
+# ------------------------------------------------------------------------------------------
+# running
+
+class Runner:
+    def __init__(self, a):
+        self.a = a
+        os.makedirs(a.work, exist_ok=True)
+
+    def run(self, case, tag, np_=None):
+        np_ = np_ or self.a.np
+        d = os.path.join(self.a.work, tag)
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+        cf = os.path.join(d, "case.yaml")
+        with open(cf, "w") as fh:
+            yaml.safe_dump(case, fh, default_flow_style=None, sort_keys=False)
+        out = os.path.join(d, "run")
+        env = dict(os.environ)
+        env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        cmd = [self.a.mpiexec, "--oversubscribe", "--bind-to", "none", "-np", str(np_), self.a.ccdm, "run", cf,
+               "--out", out, "--quiet"]
+        t0 = time.time()
+        p = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if p.returncode != 0:
+            print("  %s: exit %d (%.1f s): %s" % (tag, p.returncode, time.time() - t0,
+                                                  p.stdout.strip().splitlines()[-1:] if p.stdout else ""), flush=True)
+            return None
+        return out
+
+
+def run_metrics(problem, out):
+    """Measured values of the problem's quantities, and their analytic targets (verification)."""
+    run = e2e.Run(out)
+    if problem == "bed":
+        fl = run.phase == "fluidize"
+        t = run.ts["time"][fl]
+        win = fl & (run.ts["time"] >= t.min() + 0.5 * (t.max() - t.min()) - 1e-12)
+        counts = [s["count"] for s in run.case["species"]]
+        names = [s["name"] for s in run.case["species"]]
+        mz = sum(c * run.ts["mean_z_" + n] for c, n in zip(counts, names)) / sum(counts)
+        last = np.where(fl)[0][-1]
+        return {"pressure_drop": float(np.mean(run.ts["pressure_drop"][win])),
+                "lacey": float(run.ts["lacey_index"][last]),
+                "bed_height": float(np.mean(mz[win]))}, None
+    if problem == "packed":
+        win = run.phase_window("flow", 0.5)
+        dp = float(np.mean(run.ts["pressure_drop"][win]))
+        pred, _ = e2e.packed_prediction(run, run.last("fields"))
+        return {"pressure_drop": dp}, {"pressure_drop": pred}
+    if problem == "fluidized":
+        dp, expect, _ = e2e.fluidized_check(run, "workprec")
+        return {"pressure_drop": dp}, {"pressure_drop": expect}
+    if problem == "terminal":
+        s, rho_p = run.species()
+        d = s["diameter"]
+        gas = run.gas()
+        p, f = run.last("particles"), run.last("fields")
+        z = p["position"][0, 2]
+        v = p["velocity"][0]
+        eps = f["voidage"][:, 0, 0]
+        u = f["gas_velocity"][:, 0, 0, :]
+        dz = float(f.attrs["spacing"][2])
+        wts = np.array([e2e.sphere_slab_fraction(z, 0.5 * d, k * dz, (k + 1) * dz) for k in range(len(eps))])
+        eps_p = float(np.dot(wts, eps))
+        slip = float(np.linalg.norm(wts @ u - v))
+        wt = e2e.terminal_slip(gas["drag"], gas.get("di_felice_form", "original"), d, rho_p, eps_p, run.gravity())
+        return {"slip": slip}, {"slip": wt}
+    raise ValueError(problem)
+
+
+def base_case(problem, a, runner):
+    """The problem's case (dict) with its set-up; for the bed, the settled packing first."""
+    if problem == "bed":
+        case = yaml.safe_load(open(BED_CASE))
+        settle = [p for p in case["phases"] if p.get("gas", True) is False][0]
+        pack = os.path.join(a.work, "bed_settled_packing.h5")
+        if not os.path.exists(pack):
+            c = copy.deepcopy(case)
+            c["phases"] = [settle]
+            c["output"].update({"snapshot_every": 0, "checkpoint_every": 0})
+            print("bed: settling the shared packing (%.3g s at the case's settings)" % settle["duration"], flush=True)
+            out = runner.run(c, "bed_settle", np_=1)
+            if out is None:
+                raise SystemExit("bed settling failed")
+            ck = sorted(glob.glob(os.path.join(out, "checkpoint_*.h5")))[-1]
+            shutil.copy(ck, pack)
+        case["insertion"] = {"method": "checkpoint", "file": pack}
+        for s in case["species"]:
+            s.pop("count", None)
+        fl = [p for p in case["phases"] if "inlet_velocity" in p][0]
+        fl = dict(fl, duration=a.bed_fluidize)
+        case["phases"] = [fl]
+        case["output"].update({"snapshot_every": 0, "checkpoint_every": 0})
+        return case
+    if problem == "terminal":
+        case = yaml.safe_load(open(os.path.join(VER, "terminal_velocity.yaml")))
+        d, width, height, law = 0.001, 0.008, 0.08, "di-felice"
+        dz = height / 10
+        eps0 = 1.0 - math.pi * d ** 3 / 6.0 / (width * width * dz)
+        wt0 = e2e.terminal_slip(law, "original", d, 2500.0, eps0, 9.81)
+        zc, h = 4.5 * dz, 0.5 * d + 1e-5
+        case["insertion"]["region"] = {"lo": [0.5 * width - h, 0.5 * width - h, zc - h],
+                                       "hi": [0.5 * width + h, 0.5 * width + h, zc + h]}
+        case["phases"][0]["inlet_velocity"] = float(eps0 * wt0)
+        return case
+    return yaml.safe_load(open(os.path.join(VER, problem + "_bed.yaml")))
+
+
+def apply(case, mods):
+    c = copy.deepcopy(case)
+    for k, v in mods.items():
+        set_path(c, k, v)
+    return c
+
+
+def bed_reference(a, runner, case, force=False):
+    path = os.path.join(a.results, "reference_bed.json")
+    if os.path.exists(path) and not force:
+        return json.load(open(path))
+    dt = float(case["time"]["dt"])
+    mods = {"time.dt": dt / 2, "gas.solver.rtol": 1e-10}
+    ref = {"mods": mods, "command_sets": sets_text(mods), "fluidize_s": a.bed_fluidize}
+    for np_ in ((1, 2) if a.spread else (1,)):
+        t0 = time.time()
+        out = runner.run(apply(case, mods), "bed_reference_np%d" % np_, np_=np_)
+        if out is None:
+            raise SystemExit("bed reference run failed")
+        m, _ = run_metrics("bed", out)
+        ref["np%d" % np_] = {"values": m, "wall_s": json.load(open(os.path.join(out, "run.json")))["wall_seconds"]}
+        print("bed reference np%d (%.0f s): %s" % (np_, time.time() - t0, m), flush=True)
+    v1 = ref["np1"]["values"]
+    ref["values"] = v1
+    if a.spread:
+        v2 = ref["np2"]["values"]
+        ref["chaotic_spread"] = {k: abs(v2[k] / v1[k] - 1) for k in v1}
+    with open(path, "w") as fh:
+        json.dump(ref, fh, indent=1)
+    return ref
+
+
+# ------------------------------------------------------------------------------------------
+# CSV
+
+CSV = "points.csv"
+FIXED = ["problem", "setting", "label", "physics_change", "sets", "ranks", "repeats", "wall_s_median", "wall_s_all",
+         "steps", "status", "error"]
+
+
+def read_points(results):
+    p = os.path.join(results, CSV)
+    if not os.path.exists(p):
+        return []
+    return list(csv.DictReader(open(p)))
+
+
+def write_points(results, rows):
+    cols = list(FIXED)
+    for r in rows:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    with open(os.path.join(results, CSV), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+
+
+def cmd_run(a):
+    runner = Runner(a)
+    os.makedirs(a.results, exist_ok=True)
+    rows = read_points(a.results)
+    settings = set(a.settings.split(",")) | {"base"} if a.settings else None
+    for problem in a.problems.split(","):
+        case = base_case(problem, a, runner)
+        ref = bed_reference(a, runner, case) if problem == "bed" else None
+        pts = [p for p in points_for(problem, case, a.quick) if settings is None or p[0] in settings]
+        walls = {p[1]: [] for p in pts}
+        results = {}
+        for rep in range(a.repeats):
+            for setting, label, mods, phys in pts:
+                if rep > 0 and results.get(label) is None:
+                    continue  # failed the first time
+                tag = "%s_%s" % (problem, label.replace(" ", "_").replace("=", ""))
+                out = runner.run(apply(case, mods), tag)
+                if out is None:
+                    results[label] = None
+                    continue
+                j = json.load(open(os.path.join(out, "run.json")))
+                walls[label].append(float(j["wall_seconds"]))
+                if rep == 0:
+                    vals, target = run_metrics(problem, out)
+                    if target is None:
+                        target = ref["values"]
+                    errs = {k: abs(vals[k] / target[k] - 1) for k in vals}
+                    results[label] = (vals, target, errs, int(j["steps"]))
+                print("%s %-28s rep %d: wall %.1f s  %s" % (problem, label, rep, walls[label][-1],
+                                                            " ".join("%s %.3g%%" % (k, 100 * e) for k, e in
+                                                                     results[label][2].items())), flush=True)
+                shutil.rmtree(os.path.dirname(out), ignore_errors=True)
+        for setting, label, mods, phys in pts:
+            rows = [r for r in rows if not (r["problem"] == problem and r["label"] == label)]
+            r = {"problem": problem, "setting": setting, "label": label, "physics_change": int(phys),
+                 "sets": sets_text(mods), "ranks": a.np, "repeats": len(walls[label])}
+            res = results.get(label)
+            if res is None:
+                r.update({"status": "failed", "wall_s_median": "", "error": ""})
+            else:
+                vals, target, errs, steps = res
+                r.update({"status": "ok", "wall_s_median": "%.4g" % statistics.median(walls[label]),
+                          "wall_s_all": " ".join("%.3f" % w for w in walls[label]), "steps": steps,
+                          "error": "%.4g" % max(errs.values())})
+                for k in vals:
+                    r["val_" + k] = "%.6g" % vals[k]
+                    r["ref_" + k] = "%.6g" % target[k]
+                    r["err_" + k] = "%.4g" % errs[k]
+            rows.append(r)
+        write_points(a.results, rows)
+    return 0
+
+
+# ------------------------------------------------------------------------------------------
+# Pareto front and plot
+
+def pareto(rows, key="error"):
+    """Rows not dominated in (wall time, error): sorted by time, each with a smaller error
+    than every cheaper one."""
+    ok = sorted((r for r in rows if r["status"] == "ok" and r.get(key, "") != ""),
+                key=lambda r: float(r["wall_s_median"]))
+    front, best = [], math.inf
+    for r in ok:
+        e = float(r[key])
+        if e < best:
+            front.append(r)
+            best = e
+    return front
+
+
+def cmd_front(a):
+    rows = read_points(a.results)
+    out = []
+    for problem in sorted({r["problem"] for r in rows}):
+        for r in pareto([r for r in rows if r["problem"] == problem]):
+            out.append(r)
+    cols = list(FIXED) + sorted({k for r in out for k in r if k not in FIXED})
+    with open(os.path.join(a.results, "pareto.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in out:
+            w.writerow(r)
+    print("pareto.csv: %d points" % len(out))
+    return 0
+
+
+def cmd_plot(a):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = read_points(a.results)
+    ref = None
+    rp = os.path.join(a.results, "reference_bed.json")
+    if os.path.exists(rp):
+        ref = json.load(open(rp))
+    for problem in sorted({r["problem"] for r in rows}):
+        pr = [r for r in rows if r["problem"] == problem and r["status"] == "ok"]
+        keys = ["error"] + (["err_" + m for m in METRICS[problem]] if len(METRICS[problem]) > 1 else [])
+        fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 4.4), squeeze=False)
+        base = [r for r in pr if r["setting"] == "base"]
+        for ax, key in zip(axes[0], keys):
+            for i, s in enumerate(sorted({r["setting"] for r in pr if r["setting"] != "base"})):
+                rs = sorted([r for r in pr if r["setting"] == s] + base, key=lambda r: float(r["wall_s_median"]))
+                ax.plot([float(r["wall_s_median"]) for r in rs], [max(float(r[key]), 1e-6) for r in rs], "o-",
+                        color="C%d" % i, label=s + (" (physics change)" if s in ("youngs", "combo") else ""),
+                        alpha=0.8, ms=4)
+            for r in base:
+                ax.plot(float(r["wall_s_median"]), max(float(r[key]), 1e-6), "k*", ms=14, label="own settings")
+            fr = pareto(pr, key)
+            ax.step([float(r["wall_s_median"]) for r in fr], [max(float(r[key]), 1e-6) for r in fr], "k--",
+                    where="post", lw=1.2, label="Pareto front")
+            if ref and "chaotic_spread" in ref and problem == "bed" and key.startswith("err_"):
+                sp = ref["chaotic_spread"][key[4:]]
+                ax.axhline(max(sp, 1e-6), color="grey", lw=0.8, ls=":", label="chaotic spread (np1 vs np2)")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("wall time [s] (median, %s rank)" % (pr[0]["ranks"] if pr else "?"))
+            ax.set_ylabel("relative error" + ("" if key == "error" else " of " + key[4:]) +
+                          (" (max over quantities)" if key == "error" and len(keys) > 1 else ""))
+            ax.grid(True, which="both", alpha=0.3)
+            ax.set_title("%s: %s" % (problem, "max error" if key == "error" else key[4:]))
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.results, "workprec_%s.png" % problem), dpi=80)
+        plt.close(fig)
+        print("workprec_%s.png" % problem)
+    return 0
+
+
+def cmd_list(a):
+    for problem in a.problems.split(","):
+        case = yaml.safe_load(open(BED_CASE if problem == "bed" else os.path.join(
+            VER, "terminal_velocity.yaml" if problem == "terminal" else problem + "_bed.yaml")))
+        for s, label, mods, phys in points_for(problem, case, a.quick):
+            print("%-10s %-10s %-28s %s%s" % (problem, s, label, sets_text(mods), "  [physics change]" if phys else ""))
+    return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("cmd", choices=("run", "reference", "front", "plot", "all", "list"))
+    ap.add_argument("--problems", default="bed,packed,fluidized,terminal")
+    ap.add_argument("--settings", default="", help="comma list of: dt,coupling,cells,voidage,rtol,youngs,combo")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--np", type=int, default=1)
+    ap.add_argument("--quick", action="store_true", help="a shorter list of points (QUICK)")
+    ap.add_argument("--spread", action="store_true",
+                    help="bed reference: also run it on 2 ranks to measure the chaotic spread")
+    ap.add_argument("--bed-fluidize", type=float, default=0.35)
+    ap.add_argument("--ccdm", default=os.path.join(ROOT, "build", "bin", "ccdm"))
+    ap.add_argument("--mpiexec", default="mpirun")
+    ap.add_argument("--work", default="/tmp/ccdm_workprec")
+    ap.add_argument("--results", default=RESULTS)
+    a = ap.parse_args()
+    a.ccdm = os.path.abspath(a.ccdm)
+    a.work = os.path.abspath(a.work)
+    if a.cmd == "list":
+        return cmd_list(a)
+    if a.cmd == "reference":
+        runner = Runner(a)
+        os.makedirs(a.results, exist_ok=True)
+        bed_reference(a, runner, base_case("bed", a, runner), force=True)
+        return 0
+    if a.cmd in ("run", "all"):
+        cmd_run(a)
+    if a.cmd in ("front", "all"):
+        cmd_front(a)
+    if a.cmd in ("plot", "all"):
+        cmd_plot(a)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
