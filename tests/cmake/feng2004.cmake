@@ -10,11 +10,14 @@ add_test(NAME verification_feng2004_matrix_smoke
 set_tests_properties(verification_feng2004_matrix_smoke PROPERTIES LABELS verification TIMEOUT 180 PROCESSORS 2
                      ENVIRONMENT "${CCDM_TEST_ENV}")
 
-# jobs/feng2004_array.slurm with stand-ins for sbatch, srun and scontrol (tests/feng2004/test_array_mock.py):
-# settle job, array tasks after it (afterok), requeue at a time limit, resubmission skips completed runs.
-add_test(NAME verification_feng2004_array_mock
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/feng2004/test_array_mock.py --ccdm $<TARGET_FILE:ccdm>
-                 --work ${CMAKE_CURRENT_BINARY_DIR}/feng2004_array_mock
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(verification_feng2004_array_mock PROPERTIES LABELS verification TIMEOUT 180
-                     ENVIRONMENT "${CCDM_TEST_ENV}")
+# jobs/feng2004_array.slurm and .pbs with stand-ins for sbatch/srun/scontrol and qsub/qalter
+# (tests/feng2004/test_array_mock.py): settle job, array tasks after it (afterok), requeue or
+# resubmission at a time limit, a resubmitted matrix skips the completed runs.
+foreach(scheduler slurm pbs)
+  add_test(NAME verification_feng2004_array_mock_${scheduler}
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/feng2004/test_array_mock.py --ccdm $<TARGET_FILE:ccdm>
+                   --scheduler ${scheduler} --work ${CMAKE_CURRENT_BINARY_DIR}/feng2004_array_mock_${scheduler}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(verification_feng2004_array_mock_${scheduler} PROPERTIES LABELS verification TIMEOUT 180
+                       ENVIRONMENT "${CCDM_TEST_ENV}")
+endforeach()
