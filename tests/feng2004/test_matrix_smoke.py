@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The Feng & Yu matrix chain end to end on tiny beds (tools/feng2004_matrix.py --smoke):
 
+0. a matrix case whose bed differs from the settle case is refused (exit 2);
 1. the shared settle run, then --time-limit 0 (starts nothing, exit 3), then two matrix cases
    side by side (--jobs 2, 1 rank each) with SIGTERM to the driver once both have written 15
    timeseries rows: the driver stops both (exit 3), each with a checkpoint;
@@ -101,6 +102,21 @@ def main():
     out = os.path.join(a.work, "runs")
     base = ["/usr/bin/python3", DRIVER, "--smoke", "--ccdm", a.ccdm, "--launcher", a.launcher, "--out", out]
     only = [x for c in CASES for x in ("--only", c)]
+
+    # 0. a matrix case whose bed differs from the settle case's is refused (the packing would not fit)
+    bad = os.path.join(a.work, "bad_cases")
+    os.makedirs(bad)
+    src = os.path.join(ROOT, "cases", "feng2004")
+    shutil.copy(os.path.join(src, "feng2004-settle.yaml"), bad)
+    with open(os.path.join(src, "feng2004-B-1.3.yaml")) as f:
+        text = f.read()
+    with open(os.path.join(bad, "feng2004-B-1.3.yaml"), "w") as f:
+        f.write(text.replace("count: 2777", "count: 2700"))
+    r = run(["/usr/bin/python3", DRIVER, "--cases", bad, "--list"], "a case with another bed")
+    check(r.returncode == 2 and "feng2004-B-1.3.yaml: species differ" in r.stdout,
+          "a matrix case with other species counts than the settle case: exit 2, named")
+    r = run(["/usr/bin/python3", DRIVER, "--out", out, "--task", "99", "--only", CASES[0]], "--task out of range")
+    check(r.returncode == 2, "--task beyond the selected cases: exit 2")
 
     # 1. settle, then the two cases, stopped by a SIGTERM to the driver
     r = run(base + ["--settle-only", "--settle-ranks", "1"], "settle")
