@@ -359,19 +359,17 @@ class Runner:
         restart = None
         if state == "resumable" or (state == "failed" and checkpoints(plan.run)):
             restart = checkpoints(plan.run)[-1]
-        else:
-            if os.path.isdir(plan.run):
-                clean_fresh(plan.run)
-        os.makedirs(plan.run, exist_ok=True)
         cmd = plan.command(restart)
+        if self.a.dry_run:  # touches nothing
+            print(shlex.join(cmd))
+            self.results[name] = "dry-run"
+            return False
+        if restart is None and os.path.isdir(plan.run):
+            clean_fresh(plan.run)
+        os.makedirs(plan.run, exist_ok=True)
         log = open(os.path.join(plan.run, "ccdm.log"), "a")
         log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} {shlex.join(cmd)}\n")
         log.flush()
-        if self.a.dry_run:
-            print(shlex.join(cmd))
-            log.close()
-            self.results[name] = "dry-run"
-            return False
         say(f"{name}: {'continues from ' + os.path.basename(restart) if restart else 'starts'}"
             f" on {plan.ranks} rank(s) -> {plan.run}")
         # its own session: a Ctrl-C in the terminal reaches the driver only, which sends one SIGTERM
@@ -544,7 +542,8 @@ def main(argv=None):
     if not a.dry_run and not os.access(a.ccdm, os.X_OK):
         say(f"error: no ccdm binary at {a.ccdm} (--ccdm or $CCDM)")
         return 2
-    os.makedirs(a.out, exist_ok=True)
+    if not a.dry_run:
+        os.makedirs(a.out, exist_ok=True)
     runner = Runner(a)
     if a.task is None or a.settle_only:
         packing = packing_of(a)
