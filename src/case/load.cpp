@@ -439,6 +439,31 @@ void read_output(const Reader& r, const MapView& root, Case& c) {
   }
 }
 
+void read_parallel(const Reader& r, const MapView& root, Case& c) {
+  if (!root.has("parallel")) return;
+  MapView m(r, root.get("parallel"), "parallel", {"rebalance_threshold", "rebalance_every", "rebalance_measure"});
+  Parallel& p = c.parallel;
+  p.rebalance_threshold = m.number(
+      "rebalance_threshold", detail::non_negative("max/mean load; 0 = never, otherwise > 1"), p.rebalance_threshold);
+  if (p.rebalance_threshold > 0 && p.rebalance_threshold <= 1.0)
+    r.fail(m.get("rebalance_threshold"), "parallel.rebalance_threshold",
+           fmt::format("found {}; expected 0 (never) or a max/mean load ratio > 1, e.g. 1.2",
+                       detail::fmt_number(p.rebalance_threshold)));
+  p.rebalance_every = static_cast<int>(m.integer("rebalance_every", 1, 1000000000, p.rebalance_every));
+  if (m.has("rebalance_measure")) {
+    const std::string s =
+        r.string(m.get("rebalance_measure"), "parallel.rebalance_measure", "valid choices are: time, particles");
+    if (s != "time" && s != "particles")
+      r.fail(m.get("rebalance_measure"), "parallel.rebalance_measure",
+             "found '" + s + "'; valid choices are: time, particles");
+    p.rebalance_measure = s;
+  }
+  if (p.rebalance_threshold > 0 && c.has_gas())
+    r.fail(m.get("rebalance_threshold"), "parallel.rebalance_threshold",
+           "repartitioning during a run is not supported with a gas block yet (the gas solver keeps its "
+           "partition); use 0, or rebalance a gas run by restarting it from a checkpoint");
+}
+
 }  // namespace
 
 Case load_case(const std::string& path, const std::vector<std::string>& sets) {
@@ -470,7 +495,7 @@ Case load_case_text(const std::string& text, const std::string& path, const std:
 
   const MapView top(r, root, "",
                     {"name", "domain", "materials", "wall_material", "species", "contact", "insertion", "time", "gas",
-                     "phases", "output"});
+                     "phases", "output", "parallel"});
   Case c;
   c.source_file = path;
   if (!top.has("name")) top.missing("name", kNameRule);
@@ -486,6 +511,7 @@ Case load_case_text(const std::string& text, const std::string& path, const std:
   read_insertion_rest(r, top, c, count_given);
   read_phases(r, top, c);
   read_output(r, top, c);
+  read_parallel(r, top, c);
   c.resolved_yaml = detail::resolved_yaml(c);
   return c;
 }

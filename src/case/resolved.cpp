@@ -147,6 +147,12 @@ std::string resolved_yaml(const Case& c) {
   out << YAML::EndMap;
   out << YAML::EndMap;
 
+  out << YAML::Key << "parallel" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  kv(out, "rebalance_threshold", c.parallel.rebalance_threshold);
+  out << YAML::Key << "rebalance_every" << YAML::Value << c.parallel.rebalance_every;
+  out << YAML::Key << "rebalance_measure" << YAML::Value << c.parallel.rebalance_measure;
+  out << YAML::EndMap;
+
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -44,6 +44,8 @@ class Driver {
   void setup();
   void insert_particles();
   void rebuild(bool sort);
+  bool rebalance_check(std::vector<ContactHistoryEntry>& history);  // collective; true: repartitioned
+  double particle_imbalance(const std::vector<int>& owner, const std::vector<double>& counts) const;
   void step(const Phase& phase, bool gas_on);
   void couple(const Phase& phase);
   void check_health();
@@ -139,8 +141,24 @@ class Driver {
   long long good_step_ = -1, good_phase_step_ = 0, good_rebuilds_ = 0;
   int good_phase_ = 0;
 
+  // dynamic load balance (case key `parallel`, run.json `load_balance`)
+  struct RebalanceEvent {
+    long long step = 0;
+    double time_imbalance_before = 0, particle_imbalance_before = 0;
+    double particle_imbalance_after = 0;
+    double time_imbalance_after = -1;  // from the next check window (-1: none yet)
+  };
+  double cpu_compute_ = 0;       // thread CPU s in contact + neighbour + integrate (this rank)
+  double cpu_window_start_ = 0;  // cpu_compute_ at the last check
+  long long lb_checks_ = 0;      // imbalance checks done
+  long long repartitions_ = 0;   // repartitions done (restored across restarts)
+  long long lb_skipped_ = 0;     // checks above the threshold that kept the partition
+  double last_time_imbalance_ = 1, last_particle_imbalance_ = 1;  // of the last check
+  std::vector<RebalanceEvent> lb_events_;
+
   // bookkeeping
   Timers timers_;
+  double loop_start_ = -1, loop_seconds_ = -1;  // wall seconds of the step loop
   double wall_start_ = 0;
   long long steps_this_run_ = 0;
 };

@@ -221,6 +221,7 @@ void Driver::restore(const std::string& path, bool continue_phases) {
     time_ = state.total_time;
     phase_step_ = std::llround(state.time_in_phase / dt_);
     if (auto it = state.extra.find("rebuilds"); it != state.extra.end()) n_rebuilds_ = std::llround(it->second);
+    if (auto it = state.extra.find("repartitions"); it != state.extra.end()) repartitions_ = std::llround(it->second);
     pending_history_ = std::move(history);
     have_pending_history_ = true;
     restored_gas_ = std::move(gas_fields);
@@ -265,6 +266,7 @@ void Driver::rebuild(bool sort) {
   std::vector<ContactHistoryEntry> history;
   {
     ScopedTimer t(timers_.neighbor);
+    CpuTimer cpu(cpu_compute_);
     if (have_pending_history_) {
       history = std::move(pending_history_);
       pending_history_.clear();
@@ -273,12 +275,17 @@ void Driver::rebuild(bool sort) {
       history = nlist_.extract_history();
     }
   }
+  const int every = c_.parallel.rebalance_every;
+  const bool check = c_.parallel.rebalance_threshold > 0 && size_ > 1 && n_rebuilds_ > 0 && n_rebuilds_ % every == 0;
+  bool repartitioned = false;
   {
     ScopedTimer t(timers_.comm);
-    exchange_->migrate(store_, history);
+    if (check) repartitioned = rebalance_check(history);  // migrates when it repartitions
+    if (!repartitioned) exchange_->migrate(store_, history);
   }
-  if (sort) {
+  if (sort || repartitioned) {
     ScopedTimer t(timers_.neighbor);
+    CpuTimer cpu(cpu_compute_);
     // Sort owned particles by bin for memory locality.
     nlist_.sort_by_bin(store_);
   }
@@ -288,9 +295,69 @@ void Driver::rebuild(bool sort) {
   }
   {
     ScopedTimer t(timers_.neighbor);
+    CpuTimer cpu(cpu_compute_);
     nlist_.build(store_, history);
   }
   ++n_rebuilds_;
+}
+
+// Particle imbalance max/mean over ranks of the particles in each rank's cells (counts: per
+// global cell, replicated).
+double Driver::particle_imbalance(const std::vector<int>& owner, const std::vector<double>& counts) const {
+  const auto pw = parallel::part_weights(owner, counts, size_);
+  double mx = 0, sum = 0;
+  for (double w : pw) {
+    mx = std::max(mx, w);
+    sum += w;
+  }
+  return sum > 0 ? mx * double(size_) / sum : 1.0;
+}
+
+// Load-balance check at a neighbour rebuild (collective; before the migration). Measures the
+// imbalance of the window since the last check: per-rank compute CPU seconds (contact,
+// neighbour, integrate) and particles per rank under the current partition. Above the
+// threshold (in the case's measure) a new METIS partition weighted by the particles per cell
+// replaces the old one, if it lowers the particle imbalance by more than 0.02, and the
+// particles migrate with their contact history.
+bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
+  const double window = cpu_compute_ - cpu_window_start_;
+  cpu_window_start_ = cpu_compute_;
+  const double time_imb = parallel::imbalance(window, comm_);
+  const auto counts = parallel::particle_cell_weights(grid_, store_, 0.0, comm_);
+  const double part_imb = particle_imbalance(exchange_->partition().owner, counts);
+  ++lb_checks_;
+  last_time_imbalance_ = time_imb;
+  last_particle_imbalance_ = part_imb;
+  if (!lb_events_.empty() && lb_events_.back().time_imbalance_after < 0)
+    lb_events_.back().time_imbalance_after = time_imb;
+  const double measured = c_.parallel.rebalance_measure == "particles" ? part_imb : time_imb;
+  if (!(measured > c_.parallel.rebalance_threshold)) return false;
+  // Without gas an empty cell costs (almost) nothing: the weights are the particles per cell
+  // (a small cell cost keeps METIS's integer weights positive and the parts compact).
+  std::vector<double> w = counts;
+  for (double& x : w) x += 0.01;
+  Partition cand = parallel::make_partition(grid_, w, comm_);
+  const double after = particle_imbalance(cand.owner, counts);
+  // Hysteresis: keep the partition unless the new one balances the particles clearly better
+  // (a time imbalance that particles do not explain cannot be fixed by this weighting).
+  if (!(after < part_imb - 0.02)) {
+    ++lb_skipped_;
+    return false;
+  }
+  exchange_->set_partition(std::move(cand));
+  exchange_->migrate(store_, history);
+  RebalanceEvent ev;
+  ev.step = step_;
+  ev.time_imbalance_before = time_imb;
+  ev.particle_imbalance_before = part_imb;
+  ev.particle_imbalance_after = after;
+  lb_events_.push_back(ev);
+  ++repartitions_;
+  if (rank_ == 0 && !opts_.quiet)
+    std::fprintf(stderr,
+                 "ccdm: step %lld: load imbalance %.3g (time) %.3g (particles) > %g: repartitioned (particles %.3g)\n",
+                 step_, time_imb, part_imb, c_.parallel.rebalance_threshold, after);
+  return true;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -299,6 +366,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
   const Vec3 g = c_.domain.gravity;
   {
     ScopedTimer t(timers_.integrate);
+    CpuTimer cpu(cpu_compute_);
     dem::integrate_first_half(store_, dt_, g);
   }
   bool need = force_rebuild_;
@@ -315,6 +383,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
   }
   {
     ScopedTimer t(timers_.contact);
+    CpuTimer cpu(cpu_compute_);
     last_contact_ = dem::compute_contact_forces(store_, nlist_, model_, walls_, dt_);
   }
   if (gas_on) {
@@ -326,6 +395,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
   }
   {
     ScopedTimer t(timers_.integrate);
+    CpuTimer cpu(cpu_compute_);
     dem::integrate_second_half(store_, dt_, g);
   }
   ++step_;
@@ -347,6 +417,15 @@ void Driver::check_health() {
     if (rank_ == last) store_.v[0].x = std::numeric_limits<double>::quiet_NaN();
     inject_nan_step_ = -1;
   }
+  // Fault injection (CCDM_INJECT_FAIL_RANK=R, CCDM_INJECT_FAIL_STEP=K): rank R alone throws at
+  // the first health check at or after step K, as a local I/O or library failure would; the
+  // other ranks go on into the next collective, and src/app/main.cpp must MPI_Abort the job.
+  static const char* fail_rank_env = std::getenv("CCDM_INJECT_FAIL_RANK");
+  static const char* fail_step_env = std::getenv("CCDM_INJECT_FAIL_STEP");
+  if (fail_rank_env && fail_step_env && rank_ == std::atoi(fail_rank_env) && step_ >= std::atoll(fail_step_env))
+    throw Error(ExitCode::other,
+                fmt::format("injected failure of rank {} at step {} (CCDM_INJECT_FAIL_RANK/STEP, a test-only fault)",
+                            rank_, step_));
   parallel::HealthRecord rec;
   std::string msg;
   std::array<bool, 3> axes{!periodic_[0], !periodic_[1], !periodic_[2]};
@@ -489,12 +568,14 @@ void Driver::write_checkpoint(const std::string& path, bool last_good) {
     st.total_time = double(good_step_) * dt_;
     st.time_in_phase = double(good_phase_step_) * dt_;
     st.extra["rebuilds"] = double(good_rebuilds_);
+    st.extra["repartitions"] = double(repartitions_);
   } else {
     st.phase_index = phase_;
     st.step = step_;
     st.total_time = time_;
     st.time_in_phase = double(phase_step_) * dt_;
     st.extra["rebuilds"] = double(n_rebuilds_);
+    st.extra["repartitions"] = double(repartitions_);
   }
   std::vector<std::int64_t> owned_cells;
   std::vector<io::CellField> fields;
@@ -517,6 +598,8 @@ void Driver::write_run_json(const std::string& status) {
   std::vector<double> tmax = tm;
   MPI_Allreduce(MPI_IN_PLACE, tmax.data(), int(tmax.size()), MPI_DOUBLE, MPI_MAX, comm_);
   const std::int64_t clipped = gas_enabled_ ? parallel::sum(std::int64_t(clipped_cells_), comm_) : 0;
+  const double run_time_imbalance = parallel::imbalance(cpu_compute_, comm_);
+  const double run_particle_imbalance = parallel::imbalance(double(store_.n_owned), comm_);
   if (rank_ != 0) return;
   io::RunInfo info;
   info.version = CCDM_VERSION;
@@ -534,6 +617,34 @@ void Driver::write_run_json(const std::string& status) {
   j["neighbor_rebuilds"] = n_rebuilds_;
   j["command_line"] = opts_.command_line;
   j["restarted_from"] = opts_.restart_file;
+  j["loop_wall_seconds"] = loop_seconds_ >= 0 ? loop_seconds_ : (loop_start_ >= 0 ? wall_now() - loop_start_ : 0.0);
+  {
+    nlohmann::json lb;
+    lb["measure"] = c_.parallel.rebalance_measure;
+    lb["threshold"] = c_.parallel.rebalance_threshold;
+    lb["every_rebuilds"] = c_.parallel.rebalance_every;
+    lb["compute_time_imbalance"] = run_time_imbalance;  // whole run (this process), max/mean CPU s
+    lb["particle_imbalance"] = run_particle_imbalance;  // owned particles now, max/mean
+    lb["checks"] = lb_checks_;
+    lb["repartitions"] = repartitions_;
+    lb["skipped"] = lb_skipped_;  // checks above the threshold where METIS found no clearly better partition
+    lb["last_check"] = {{"time_imbalance", last_time_imbalance_}, {"particle_imbalance", last_particle_imbalance_}};
+    nlohmann::json ev = nlohmann::json::array();
+    for (const auto& e : lb_events_) {
+      nlohmann::json x;
+      x["step"] = e.step;
+      x["time_imbalance_before"] = e.time_imbalance_before;
+      x["particle_imbalance_before"] = e.particle_imbalance_before;
+      x["particle_imbalance_after"] = e.particle_imbalance_after;
+      if (e.time_imbalance_after >= 0)
+        x["time_imbalance_after"] = e.time_imbalance_after;
+      else
+        x["time_imbalance_after"] = nullptr;
+      ev.push_back(x);
+    }
+    lb["events"] = ev;
+    j["load_balance"] = lb;
+  }
   add_gas_run_json(j, clipped);
   io::write_run_json(out_ + "/run.json", j);
 }
@@ -541,7 +652,11 @@ void Driver::write_run_json(const std::string& status) {
 // ---------------------------------------------------------------------------------------
 int Driver::run() {
   wall_start_ = wall_now();
-  // The run folder (validation already passed: an invalid case never gets here).
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  setup();
+  // The run folder, after the set-up: a bad --restart file or packing stops the run before it
+  // exists (validation already passed: an invalid case never gets here).
   int ok = 1;
   std::string why;
   if (rank_ == 0) {
@@ -571,9 +686,6 @@ int Driver::run() {
   }
   if (!ok) throw Error(ExitCode::other, fmt::format("cannot use the run folder '{}': {}", out_, why));
 
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGINT, on_stop_signal);
-  setup();
   const bool restart = !opts_.restart_file.empty();
   std::vector<std::string> names;
   for (const auto& s : c_.species) names.push_back(s.name);
@@ -594,6 +706,7 @@ int Driver::run() {
   }
 
   Progress progress(rank_ == 0 && !opts_.quiet, double(total_steps_) * dt_);
+  loop_start_ = wall_now();
   try {
     for (std::size_t p = std::size_t(phase_); p < c_.phases.size(); ++p) {
       const Phase& ph = c_.phases[p];
@@ -641,6 +754,7 @@ int Driver::run() {
       phase_step_ = 0;
     }
     phase_ = int(c_.phases.size());
+    loop_seconds_ = wall_now() - loop_start_;
   } catch (const NumericalError& e) {
     progress.finish();
     std::string where = "(no healthy state was recorded yet)";

@@ -1,5 +1,7 @@
 // Wall-clock timers per part of a step (SPEC.md run.json `timers`), always on and cheap.
 #pragma once
+#include <time.h>
+
 #include <chrono>
 
 namespace ccdm::sim {
@@ -11,6 +13,28 @@ struct Timers {
 inline double wall_now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+
+// CPU seconds of the calling thread (not inflated by waiting or by other processes sharing
+// the core: the per-rank work measure of the load balance).
+inline double thread_cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// Adds the thread CPU time of its scope to one counter (compute parts only: the MPI parts
+// would count busy waiting).
+class CpuTimer {
+ public:
+  explicit CpuTimer(double& slot) : slot_(slot), t0_(thread_cpu_now()) {}
+  ~CpuTimer() { slot_ += thread_cpu_now() - t0_; }
+  CpuTimer(const CpuTimer&) = delete;
+  CpuTimer& operator=(const CpuTimer&) = delete;
+
+ private:
+  double& slot_;
+  double t0_;
+};
 
 // Adds the time of its scope to one timer.
 class ScopedTimer {

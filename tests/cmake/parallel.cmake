@@ -5,3 +5,18 @@ foreach(t partition exchange collectives)
                       LIBS ccdm_parallel LABELS unit RANKS 1 2 4)
   endif()
 endforeach()
+# Repartitioning during a run (case key `parallel`, run.json `load_balance`): a bed inserted in
+# the upper half of its box falls to the floor; on 2 and 4 ranks the run must repartition, the
+# particle imbalance must fall and the particle set must be preserved (1 rank: no check fires).
+foreach(np 1 2 4)
+  set(extra_args "")
+  if(np EQUAL 2)
+    set(extra_args --time-measure)
+  endif()
+  add_test(NAME parallel_rebalance_np${np}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/parallel/test_parallel_rebalance.py
+                   --ccdm $<TARGET_FILE:ccdm> --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np} ${extra_args}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(parallel_rebalance_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 600
+                       PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
+endforeach()

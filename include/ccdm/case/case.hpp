@@ -99,6 +99,15 @@ struct Output {
   int profile_layers = 20;
 };
 
+// Dynamic load balance (SPEC.md `parallel`): every `rebalance_every` neighbour-list rebuilds the
+// driver measures the imbalance max/mean over ranks; above `rebalance_threshold` it recomputes
+// the METIS partition weighted by the current particles per cell and migrates the particles.
+struct Parallel {
+  double rebalance_threshold = 0;          // 0 = never; otherwise > 1
+  int rebalance_every = 20;                // neighbour-list rebuilds between two checks
+  std::string rebalance_measure = "time";  // time: per-rank compute CPU seconds | particles: owned per rank
+};
+
 struct Case {
   std::string name;
   std::string source_file;  // path of the case file as given
@@ -112,6 +121,7 @@ struct Case {
   std::optional<Gas> gas;  // absent: no gas solver is built or run
   std::vector<Phase> phases;
   Output output;
+  Parallel parallel;
   std::string resolved_yaml;               // the resolved case, all defaults filled in (for check/run.json)
   std::vector<std::string> load_warnings;  // keys the chosen models ignore, etc. (see inspect_case)
 
