@@ -226,7 +226,7 @@ def draw_particles(ax, snap_file, yslice, box):
     return True
 
 
-def flow_figure(fam, model, times, yslice, title, path):
+def flow_figure(fam, model, times, yslice, title, path, dpi=110):
     rows = [(u, fam[(model, u)]) for u in velocities(fam) if (model, u) in fam]
     if not rows:
         return None
@@ -263,7 +263,7 @@ def flow_figure(fam, model, times, yslice, title, path):
     fig.suptitle(f"{title}\nparticles with {yslice[0] * 1e3:g} mm < y < {yslice[1] * 1e3:g} mm; time after "
                  "the gas comes on", fontsize=8)
     fig.tight_layout(rect=(0, 0.03, 1, 0.95))
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
@@ -287,6 +287,7 @@ def grid_time_figure(fam, key_fn, ylabel, title, path, hline_fn=None, smooth=Non
         return None
     fig, axes = plt.subplots(len(us), len(ms), figsize=(3.4 * len(ms) + 0.6, 2.1 * len(us) + 0.8), squeeze=False,
                              sharex=True, sharey=sharey)
+    legend_done = False
     for i, u in enumerate(us):
         for j, m in enumerate(ms):
             ax = axes[i][j]
@@ -318,8 +319,9 @@ def grid_time_figure(fam, key_fn, ylabel, title, path, hline_fn=None, smooth=Non
                 h = hline_fn(run)
                 if h is not None:
                     ax.axhline(h, color="0.4", lw=0.8, ls="--")
-            if len(key_fn(run)) > 1 and i == 0 and j == 0:
+            if len(key_fn(run)) > 1 and ax.get_legend_handles_labels()[0] and not legend_done:
                 ax.legend(fontsize=7)
+                legend_done = True
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -350,7 +352,8 @@ def lacey_figure(fam, title, path):
         ax.set_ylabel("Lacey index M", fontsize=8)
         ax.set_ylim(0, 1.05)
         ax.tick_params(labelsize=7)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.suptitle(title + " (Fig. 4 style)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -394,7 +397,8 @@ def profiles_figure(fam, title, path):
         ax.set_title(f"U = {u:g} m/s", fontsize=9)
         ax.set_xlabel("flotsam mass fraction", fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     axes[0][0].set_ylabel("layer height (mm)", fontsize=8)
     fig.suptitle(title + ": frozen-bed profiles, profile_freeze.csv (Fig. 8 style)", fontsize=9)
     fig.tight_layout()
@@ -436,7 +440,8 @@ def comparison_figure(runs, select, label_of, order, title, path, keys=("lacey_i
             ax.tick_params(labelsize=7)
             if i == len(keys) - 1:
                 ax.set_xlabel("time after gas on (s)", fontsize=8)
-            ax.legend(fontsize=7)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -559,6 +564,7 @@ def main(argv=None):
                     help="thickness slice of the flow patterns (m)")
     ap.add_argument("--only", action="append", default=[], metavar="PATTERN", help="runs whose name matches this shell pattern")
     ap.add_argument("--no-figure9", action="store_true", help="do not run tools/figure9.py")
+    ap.add_argument("--dpi", type=int, default=110, help="resolution of the flow patterns (110)")
     a = ap.parse_args(argv)
     out = a.out or os.path.join(a.root, "figures")
     os.makedirs(out, exist_ok=True)
@@ -576,7 +582,7 @@ def main(argv=None):
         title = FAMILY_TITLE.get(family, family) + ", scheme 3"
         for m in models(fam):
             pngs.append(flow_figure(fam, m, a.times, a.slice, f"model {m}, {title} (Figs. 1, 2, 11 style)",
-                                    P(f"flow_{m}_{family}.png")))
+                                    P(f"flow_{m}_{family}.png"), a.dpi))
         pngs.append(grid_time_figure(fam, lambda r: [("pressure_drop", "pressure drop")], "pressure drop (Pa)",
                                      f"{title}: bed pressure drop (Fig. 3 style); dashed: W/A",
                                      P(f"pressure_drop_{family}.png"), hline_fn=lambda r: r.weight_per_area()))
