@@ -4,8 +4,11 @@ add_library(ccdm_coupling STATIC
   sphere_box.cpp
   voidage.cpp
   coupling.cpp
+  vector_math.cpp
   uniform_bed.cpp)
 target_link_libraries(ccdm_coupling PUBLIC ccdm_core)
+# glibc's vector math library (libmvec) for the batched drag sweep (vector_math.hpp)
+target_link_libraries(ccdm_coupling PRIVATE mvec)
 
 # figure9: Feng & Yu (2004) Fig. 9 reconstruction computed with these kernels
 # (tools/figure9.py runs it and plots figure9.png).

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "ccdm/core/error.hpp"
+#include "vector_math.hpp"
 
 namespace ccdm::coupling {
 namespace {
@@ -26,7 +27,69 @@ struct MomentAcc {
   Vec3 sum_kv, sum_vv;
 };
 
-template <class Law, bool Tri, bool HasDMean>
+// Particles per block of the deposit sweep: gather (interpolation), drag coefficients of the
+// block (batched: the transcendental functions of Di Felice vectorize), scatter.
+constexpr std::size_t kBlock = 256;
+
+// Per-particle inputs of the drag law for one block.
+struct DragBlock {
+  double d[kBlock], eps[kBlock], w[kBlock], d_mean[kBlock], k[kBlock];
+  double t0[kBlock], t1[kBlock], t2[kBlock];  // scratch of the batched Di Felice
+};
+
+// Generic law: one scalar call per particle (the same DragInput as before the batching).
+template <class Law, bool HasDMean>
+void drag_block(const Law& law, bool model_b, DragBlock& b, std::size_t nb) {
+  for (std::size_t i = 0; i < nb; ++i) {
+    DragInput in{b.d[i], b.eps[i], b.w[i], 0.0};
+    if constexpr (HasDMean) in.d_mean = b.d_mean[i];
+    b.k[i] = law_k(law, in, model_b);
+  }
+}
+
+// Di Felice, batched: DiFelice::k_printed term by term (the same expressions), with its two
+// logs and two exps of the block through detail::batch_log / batch_exp (libmvec: round-off).
+template <>
+void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  constexpr double inv_ln10 = 0.43429448190325182765;
+  const double rho_g = law.rho_g, mu = law.mu;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double re_s = rho_g * b.d[i] * b.eps[i] * b.w[i] / mu;
+    b.t0[i] = re_s > 0.0 ? re_s : 1.0;  // chi = 3.7 at re_s = 0 (selected below)
+  }
+  detail::batch_log(b.t0, b.t0, nb);   // ln re_s
+  detail::batch_log(b.eps, b.t1, nb);  // ln eps
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double l = 1.5 - b.t0[i] * inv_ln10;
+    b.t2[i] = -0.5 * l * l;
+  }
+  detail::batch_exp(b.t2, b.t2, nb);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double re_s = rho_g * b.d[i] * b.eps[i] * b.w[i] / mu;
+    const double chi = re_s > 0.0 ? 3.7 - 0.65 * b.t2[i] : 3.7;
+    b.t0[i] = (2.0 - chi) * b.t1[i];
+  }
+  detail::batch_exp(b.t0, b.t0, nb);  // eps^(2 - chi)
+  const bool original = law.form == DiFeliceForm::original;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double d = b.d[i], eps = b.eps[i];
+    const double s = 0.63 * std::sqrt(b.w[i]) + 4.8 * std::sqrt(mu / (rho_g * d * eps));
+    const double k = 0.125 * pi * d * d * rho_g * b.t0[i] * s * s;
+    b.k[i] = model_b ? (original ? k / eps : k) : (original ? k : eps * k);
+  }
+}
+template <>
+void drag_block<DiFelice, true>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  drag_block<DiFelice, false>(law, model_b, b, nb);  // Di Felice has no polydisperse term
+}
+
+// Laws that read DragInput::d_mean (the cell Sauter mean of the previous field).
+template <class Law>
+inline constexpr bool uses_d_mean = std::is_same_v<Law, Beetstra>;
+
+// D23: sum_d2 / sum_d3 wanted (A-surface, schemes 1/2, d_mean laws); VV: sum_vv wanted
+// (schemes 1/2). Moments a scene does not need stay 0.
+template <class Law, bool Tri, bool HasDMean, bool D23, bool VV>
 void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
                   const PreviousField& prev, const double* eps_f, const Vec3* u_f, MomentAcc* acc) {
   const CouplingParams& P = c.params;
@@ -40,43 +103,64 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
   double* ee = c.eps_p.data();
   Vec3* vv = c.v.data();
   const double eps_min = P.eps_min;
-  for (std::size_t p = 0; p < n; ++p) {
-    const double d = diameter(store, p);
-    const double vp = sphere_volume(d);
-    double eps, dm = 0.0;
-    Vec3 u;
-    if constexpr (Tri) {
-      eps = interpolate_trilinear(map, eps_f, store.x[p], W.home[p]);
-      u = interpolate_trilinear(map, u_f, store.x[p], W.home[p]);
-    } else {
-      eps = 0.0;
-      u = Vec3{};
-      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
-        eps += eps_f[wcell[e]] * ww[e];
-        u += u_f[wcell[e]] * ww[e];
+  DragBlock b;  // 16 KB on the stack, uninitialised
+  for (std::size_t p0 = 0; p0 < n; p0 += kBlock) {
+    const std::size_t nb = std::min(kBlock, n - p0);
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::size_t p = p0 + i;
+      const double d = diameter(store, p);
+      double eps, dm = 0.0;
+      Vec3 u;
+      if constexpr (Tri) {
+        eps = interpolate_trilinear(map, eps_f, store.x[p], W.home[p]);
+        u = interpolate_trilinear(map, u_f, store.x[p], W.home[p]);
+      } else {
+        const std::uint32_t e0 = off[p], e1 = off[p + 1];
+        if (e1 == e0 + 1) {  // one cell (weight 1): the cell values themselves
+          eps = eps_f[wcell[e0]] * ww[e0];
+          u = u_f[wcell[e0]] * ww[e0];
+        } else {
+          eps = 0.0;
+          u = Vec3{};
+          for (std::uint32_t e = e0; e < e1; ++e) {
+            eps += eps_f[wcell[e]] * ww[e];
+            u += u_f[wcell[e]] * ww[e];
+          }
+        }
       }
+      if constexpr (HasDMean) {
+        for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) dm += prev.d_mean[wcell[e]] * ww[e];
+      }
+      eps = std::clamp(eps, eps_min, 1.0);
+      const Vec3 vel = store.v[p];
+      b.d[i] = d;
+      b.eps[i] = eps;
+      b.w[i] = norm(u - vel);
+      if constexpr (HasDMean) b.d_mean[i] = dm > 0.0 ? dm : 0.0;
+      ee[p] = eps;
+      vv[p] = vel;
     }
-    if constexpr (HasDMean) {
-      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) dm += prev.d_mean[wcell[e]] * ww[e];
-    }
-    eps = std::clamp(eps, eps_min, 1.0);
-    const Vec3 vel = store.v[p];
-    DragInput in{d, eps, norm(u - vel), 0.0};
-    if constexpr (HasDMean) in.d_mean = dm > 0.0 ? dm : 0.0;
-    const double k = law_k(law, in, model_b);
-    kk[p] = k;
-    ee[p] = eps;
-    vv[p] = vel;
-    for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
-      MomentAcc& a = acc[wcell[e]];
-      const double w = ww[e];
-      a.solid_volume += w * vp;
-      a.count += w;
-      a.sum_d2 += w * d * d;
-      a.sum_d3 += w * d * d * d;
-      a.sum_k += w * k;
-      a.sum_kv += (w * k) * vel;
-      a.sum_vv += (w * vp) * vel;
+    drag_block<Law, HasDMean>(law, model_b, b, nb);
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::size_t p = p0 + i;
+      const double d = b.d[i];
+      const double vp = sphere_volume(d);
+      const double k = b.k[i];
+      const Vec3 vel = vv[p];
+      kk[p] = k;
+      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
+        MomentAcc& a = acc[wcell[e]];
+        const double w = ww[e];
+        a.solid_volume += w * vp;
+        a.count += w;
+        if constexpr (D23) {
+          a.sum_d2 += w * d * d;
+          a.sum_d3 += w * d * d * d;
+        }
+        a.sum_k += w * k;
+        a.sum_kv += (w * k) * vel;
+        if constexpr (VV) a.sum_vv += (w * vp) * vel;
+      }
     }
   }
 }
@@ -167,20 +251,32 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
   c.scratch_moments.assign(nc * 11, 0.0);
   auto* acc = reinterpret_cast<MomentAcc*>(c.scratch_moments.data());
   const bool tri = c.params.interpolation == Interpolation::trilinear;
-  const bool has_dm = prev.d_mean != nullptr;
+  const bool d23 =
+      c.params.formulation == Formulation::A_surface || c.params.scheme != 3 || std::holds_alternative<Beetstra>(c.law);
+  const bool vv = c.params.scheme != 3;
   std::visit(
       [&](const auto& law) {
         using L = std::decay_t<decltype(law)>;
+        // d_mean only for the laws that read it; a missing previous field: none
+        const bool has_dm = uses_d_mean<L> && prev.d_mean != nullptr;
+        auto run = [&]<bool Tri, bool HasDm>() {
+          if (d23 && vv)
+            deposit_impl<L, Tri, HasDm, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
+          else if (d23)
+            deposit_impl<L, Tri, HasDm, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
+          else
+            deposit_impl<L, Tri, HasDm, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
+        };
         if (tri) {
           if (has_dm)
-            deposit_impl<L, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
+            run.template operator()<true, true>();
           else
-            deposit_impl<L, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
+            run.template operator()<true, false>();
         } else {
           if (has_dm)
-            deposit_impl<L, false, true>(law, c, store, map, prev, eps_f, u_f, acc);
+            run.template operator()<false, true>();
           else
-            deposit_impl<L, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
+            run.template operator()<false, false>();
         }
       },
       c.law);

@@ -24,7 +24,7 @@ struct AxisSpan {
 // The grid constants of a sweep, computed once (the same expressions as CellGrid::spacing,
 // so every derived index and edge is bit-identical to the per-call computation).
 struct Axes {
-  double lo[3], h[3];
+  double lo[3], h[3], inv_h[3];
   int n[3];
   bool periodic[3];
   bool any_periodic;
@@ -36,6 +36,7 @@ struct Axes {
     for (int a = 0; a < 3; ++a) {
       lo[a] = g.lo[a];
       h[a] = sp[a];
+      inv_h[a] = 1.0 / sp[a];
       n[a] = g.n[a];
       periodic[a] = map.periodic[a];
     }
@@ -79,25 +80,40 @@ inline void add_weight(ParticleWeights& out, std::size_t row0, int c, double v, 
 
 inline int floor_int(double q) {
   const int i = int(q);
-  return q < double(i) ? i - 1 : i;
+  return i - int(q < double(i));  // branch-free
 }
 
-AxisSpan axis_span(const Axes& g, int a, double xc, double r) {
-  const double h = g.h[a];
-  int i0 = floor_int((xc - r - g.lo[a]) / h);
-  int i1 = floor_int((xc + r - g.lo[a]) / h);
+// The cells a sphere overlaps along axis a: [first, first + m). Along a non-periodic axis with
+// one cell (the quasi-2D bed's thickness) that is the cell, without arithmetic. The index uses
+// the reciprocal spacing (a multiplication instead of a division); at an exact edge it may
+// name one cell more or less than the division would, which only adds or drops a cell of
+// zero (round-off) volume: the volumes themselves come from the edges below.
+inline void axis_range(const Axes& g, int a, double xc, double r, int& first, int& m) {
+  if (g.n[a] == 1 && !g.periodic[a]) {
+    first = 0;
+    m = 1;
+    return;
+  }
+  int i0 = floor_int((xc - r - g.lo[a]) * g.inv_h[a]);
+  int i1 = floor_int((xc + r - g.lo[a]) * g.inv_h[a]);
   if (!g.periodic[a]) {
     i0 = std::clamp(i0, 0, g.n[a] - 1);
     i1 = std::clamp(i1, 0, g.n[a] - 1);
   }
+  first = i0;
+  m = i1 - i0 + 1;
+  CCDM_CHECK(m <= max_span, "voidage: a particle of diameter " + std::to_string(2 * r) +
+                                " m spans more than 4 CFD cells along an axis; use coarser gas.cells");
+}
+
+// Cell edges of the range relative to the centre, edge[0] = -inf, edge[m] = +inf.
+inline AxisSpan axis_edges(const Axes& g, int a, double xc, int first, int m) {
   AxisSpan s;
-  s.first = i0;
-  s.m = i1 - i0 + 1;
-  CCDM_CHECK(s.m <= max_span, "voidage: a particle of diameter " + std::to_string(2 * r) +
-                                  " m spans more than 4 CFD cells along an axis; use coarser gas.cells");
+  s.first = first;
+  s.m = m;
   s.edge[0] = -inf;
-  for (int k = 1; k < s.m; ++k) s.edge[k] = g.lo[a] + (i0 + k) * h - xc;
-  s.edge[s.m] = inf;
+  for (int k = 1; k < m; ++k) s.edge[k] = g.lo[a] + (first + k) * g.h[a] - xc;
+  s.edge[m] = inf;
   return s;
 }
 
@@ -112,24 +128,36 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
     out.w.push_back(1.0);
     return finish();
   }
-  AxisSpan s[3];
-  for (int a = 0; a < 3; ++a) s[a] = axis_span(map, a, x[a], r);
+  int first[3], m[3];
+  for (int a = 0; a < 3; ++a) axis_range(map, a, x[a], r, first[a], m[a]);
   // The home cell (CellGrid::ijk_of): along an axis the sphere does not cut, with its one
   // cell index in range, that index IS the centre's (x - r <= x <= x + r and the rounded
   // (. - lo) / h is monotone), which spares the division.
   int hi3[3];
   for (int a = 0; a < 3; ++a)
-    hi3[a] = (s[a].m == 1 && s[a].first >= 0 && s[a].first < map.n[a]) ? s[a].first : map.home_index(a, x[a]);
+    hi3[a] = (m[a] == 1 && first[a] >= 0 && first[a] < map.n[a]) ? first[a] : map.home_index(a, x[a]);
   const int home = map.local(hi3[0], hi3[1], hi3[2]);
   CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
   out.home.push_back(home);
-  if (s[0].m * s[1].m * s[2].m == 1) {
-    // hi3 == the span's cell unless a periodic index is out of range (then wrap it)
-    const bool same = hi3[0] == s[0].first && hi3[1] == s[1].first && hi3[2] == s[2].first;
-    const int c = same ? home : map.local(s[0].first, s[1].first, s[2].first);
+  if (m[0] * m[1] * m[2] == 1) {
+    // The fast path (a sphere inside one cell: no overlap geometry). hi3 == the span's cell
+    // unless a periodic index is out of range (then wrap it).
+    const bool same = hi3[0] == first[0] && hi3[1] == first[1] && hi3[2] == first[2];
+    const int c = same ? home : map.local(first[0], first[1], first[2]);
     out.cell.push_back(c >= 0 ? c : home);
     out.w.push_back(1.0);
     return finish();
+  }
+  AxisSpan s[3];
+  for (int a = 0; a < 3; ++a) {
+    if (m[a] > 1) {
+      s[a] = axis_edges(map, a, x[a], first[a], m[a]);
+    } else {
+      s[a].first = first[a];
+      s[a].m = 1;
+      s[a].edge[0] = -inf;
+      s[a].edge[1] = inf;
+    }
   }
   // At most two axes cut (always on a grid with one cell through an axis, and for most
   // particles smaller than a cell): closed forms only, on the 2D (or 1D) lattice of the cut

@@ -5,7 +5,7 @@ foreach(law di_felice ergun_wen_yu koch_hill beetstra schiller_naumann)
                 LIBS ccdm_coupling nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
   target_compile_definitions(coupling_drag_${law} PRIVATE ${ccdm_coupling_test_defs})
 endforeach()
-foreach(what sphere_box voidage interpolation forces decomposition)
+foreach(what sphere_box voidage interpolation forces decomposition batch)
   ccdm_add_test(NAME coupling_${what} SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_coupling_${what}.cpp
                 LIBS ccdm_coupling nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
   target_compile_definitions(coupling_${what} PRIVATE ${ccdm_coupling_test_defs})
