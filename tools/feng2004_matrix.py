@@ -291,7 +291,10 @@ def flow(obj):
 
 def settle_plan(a, settle):
     phases = settle.phases(a.smoke, False)
-    sets = (SMOKE_SETS + SMOKE_SETTLE_SETS + [f"phases={flow(phases)}"] if a.smoke else []) + a.set
+    # the user's --set reach the settle run too (the bed must stay the same), except the phases,
+    # whose indices count the matrix cases' phases without settle
+    user = [x for x in a.set if not x.startswith("phases")]
+    sets = (SMOKE_SETS + SMOKE_SETTLE_SETS + [f"phases={flow(phases)}"] if a.smoke else []) + user
     return Plan(a, settle, os.path.join(a.out, "settle"), sets, sum(p["duration"] for p in phases))
 
 
@@ -496,7 +499,7 @@ def parse(argv):
                     help="stop the runs (checkpoint) after this many wall seconds; run again to continue")
     ap.add_argument("--smoke", action="store_true", help="tiny beds and short phases (seconds per case)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra ccdm --set for every run (phase indices count without settle)")
+                    help="extra ccdm --set for every run (phases.*: the cases only, indices without settle)")
     ap.add_argument("--retry-failed", action="store_true", help="also retry runs that failed numerically")
     ap.add_argument("--settle-only", action="store_true", help="only the settle run")
     ap.add_argument("--task", type=int, default=None, metavar="I",
