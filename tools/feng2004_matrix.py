@@ -68,6 +68,8 @@ SMOKE_SETS = [f"domain.hi={SMOKE_HI}", "species.0.count=400", "species.1.count=5
 SMOKE_SETTLE_SETS = ["insertion.region={lo: [0.0, 0.0, 0.0], hi: %s}" % SMOKE_HI]
 SMOKE_DURATIONS = {"settle": 0.08, "fluidize": 0.06, "freeze": 0.02}
 
+RECENT = 120.0  # s: a run folder written to this recently, with status running, is taken as running
+
 # Blocks that must be the same in the settle case and in every matrix case: the packing is
 # shared, so the bed it was made in must be the bed the case describes.
 SHARED_BLOCKS = ["domain", "materials", "wall_material", "species", "contact", "insertion"]
@@ -227,6 +229,15 @@ def state_of(run):
     status = str(rj.get("status", ""))
     if status == "completed":
         return "completed", ""
+    if status == "running":
+        # not started by a driver of this machine (no live ccdm.pid), but still writing: a ccdm
+        # started by hand, or by a driver on another node; after a crash this clears in 2 minutes
+        try:
+            age = time.time() - os.path.getmtime(os.path.join(run, "timeseries.csv"))
+        except OSError:
+            age = 1e9
+        if age < RECENT:
+            return "running", f"timeseries.csv written {age:.0f} s ago"
     stopped = status == "running" or "signal" in status
     if stopped and ck:
         return "resumable", status
