@@ -33,7 +33,8 @@ the schemes 1/2/3 at 1.3 m/s. Written into --out (default ROOT/figures):
                                    drop over the fluidized window, Lacey index at the
                                    --lacey-at times and at the end of fluidization, mean fluid
                                    force / weight per species, final mean heights, frozen-bed
-                                   flotsam fraction of the top and bottom layers
+                                   flotsam fraction of the top and bottom layers, ranks, wall
+                                   seconds (summed over the driver's sittings), git revision
 
 The fluidized window is [--window, end of fluidization reached] seconds after the gas comes
 on (the transient left out); a run that did not get past --window uses the second half of
@@ -47,6 +48,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 
 import matplotlib
 
@@ -147,6 +149,16 @@ class Run:
             return None
         best = min(s, key=lambda x: abs(x[0] - self.t0 - t_gas))
         return best if abs(best[0] - self.t0 - t_gas) <= tol else None
+
+    def wall_total(self):
+        """Wall seconds of the whole run: the sum over sittings.csv (tools/feng2004_matrix.py),
+        else run.json's wall_seconds (the last ccdm process only)."""
+        try:
+            with open(os.path.join(self.path, "sittings.csv"), newline="") as f:
+                return round(sum(float(r["wall_seconds"]) for r in csv.DictReader(f)), 1)
+        except (OSError, ValueError, KeyError):
+            w = self.info.get("wall_seconds")
+            return round(float(w), 1) if w is not None else math.nan
 
     def weight_per_area(self):
         """W/A of the bed: total particle weight less buoyancy over the cross-section (Pa)."""
@@ -487,6 +499,9 @@ def summarize(run, lacey_at, window_start):
             row[f"fz/w_{s}"] = float(np.nanmean(f[fl][win])) if f is not None else math.nan
     else:
         row["window"] = ""
+    row["ranks"] = run.info.get("ranks", "")
+    row["wall_s"] = run.wall_total()
+    row["git_revision"] = str(run.info.get("git_revision", ""))[:12]
     for s in run.species:
         z = run.ts.get(f"mean_z_{s}")
         row[f"z_final_{s}_mm"] = float(z[-1]) * 1e3 if z is not None else math.nan
@@ -507,7 +522,7 @@ def fmt(v):
     return str(v)
 
 
-def write_summary(rows, out, lacey_at, window):
+def write_summary(rows, out, lacey_at, window, command):
     cols = []
     for r in rows:
         for k in r:
@@ -522,11 +537,13 @@ def write_summary(rows, out, lacey_at, window):
     md_path = os.path.join(out, "summary.md")
     with open(md_path, "w") as f:
         f.write("# Feng & Yu 2004 matrix: summary\n\n")
+        f.write(f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `{command}`.\n\n")
         f.write(f"Times after the gas comes on. Pressure drop (Pa) and fluid force over weight: mean over the "
                 f"fluidized window [{window:g} s, end of fluidization reached] (the second half of what was reached "
                 f"when that is shorter than {window:g} s); M: Lacey index; z_final: mean height at the last row; "
-                "frozen flotsam: flotsam mass fraction of the bottom and top layers of profile_freeze.csv. "
-                "Empty: not reached.\n\n")
+                "frozen flotsam: flotsam mass fraction of the bottom and top layers of profile_freeze.csv; "
+                "wall_s: wall seconds of the whole run (sum over the sittings of tools/feng2004_matrix.py, else "
+                "the last ccdm process). Empty: not reached.\n\n")
         f.write("| " + " | ".join(cols) + " |\n")
         f.write("|" + "|".join("---" for _ in cols) + "|\n")
         for r in rows:
@@ -605,7 +622,7 @@ def main(argv=None):
     rows = [summarize(r, a.lacey_at, a.window) for r in
             sorted(runs, key=lambda r: (FAMILY_ORDER.index(r.family) if r.family in FAMILY_ORDER else 9, r.scheme != 3,
                                         r.scheme, MODELS.index(r.model) if r.model in MODELS else 9, r.U))]
-    c, m = write_summary(rows, out, a.lacey_at, a.window)
+    c, m = write_summary(rows, out, a.lacey_at, a.window, " ".join(["tools/feng2004_figures.py"] + sys.argv[1:]))
     note(f"{len(pngs)} figure(s) and {os.path.basename(c)}, {os.path.basename(m)} -> {out}")
     for p in pngs:
         print("  " + os.path.relpath(p, out))

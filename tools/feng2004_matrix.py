@@ -29,7 +29,9 @@ What it does, in order:
 
 --time-limit S sends SIGTERM to the running ccdm processes after S wall seconds (they write
 a checkpoint and stop) and starts nothing new: run again to continue. SIGINT/SIGTERM to the
-driver do the same. The log of each run is ROOT/<name>/ccdm.log (appended per sitting).
+driver do the same. The log of each run is ROOT/<name>/ccdm.log (appended per sitting), and
+ROOT/<name>/sittings.csv has one row per ccdm process (start, wall seconds, ranks, exit code,
+simulated time from and to): the run's wall time is their sum.
 
 --smoke shrinks every case to a tiny bed (450 particles in 6.5 x 8.1 x 39 mm, 2 x 1 x 12
 cells, soft spheres with a 4x longer step, settle 0.08 s, fluidize 0.06 s, freeze 0.02 s):
@@ -246,11 +248,24 @@ def state_of(run):
     return ("resumable", status) if ck else ("started", status)
 
 
+def record_sitting(plan, t0, wall, rc, result, sim0):
+    """One row of RUN/sittings.csv per ccdm process the driver ran: the whole run's wall time is
+    their sum (run.json's wall_seconds is that of the last process only)."""
+    path = os.path.join(plan.run, "sittings.csv")
+    new = not os.path.exists(path)
+    sim1 = last_time(plan.run)
+    with open(path, "a") as f:
+        if new:
+            f.write("started_utc,wall_seconds,ranks,exit_code,result,sim_time_from,sim_time_to\n")
+        f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime(t0))},{wall:.1f},{plan.ranks},{rc},{result},"
+                f"{'' if sim0 is None else f'{sim0:.6g}'},{'' if sim1 is None else f'{sim1:.6g}'}\n")
+
+
 def clean_fresh(run):
     """A run that has to start anew: remove the outputs of the earlier attempt (no checkpoint
     to continue from), so that no stale snapshot is left in the series."""
     pats = ["particles_*.h5", "fields_*.h5", "*.xdmf", "profile_*.csv", "timeseries.csv", "run.json",
-            "checkpoint_*.h5.tmp"]
+            "checkpoint_*.h5.tmp", "sittings.csv"]
     for p in pats:
         for f in glob.glob(os.path.join(run, p)):
             os.remove(f)
@@ -391,12 +406,12 @@ class Runner:
                              start_new_session=True)
         with open(os.path.join(plan.run, "ccdm.pid"), "w") as f:
             f.write(f"{p.pid}\n")
-        self.running[name] = (p, plan, time.time(), log)
+        self.running[name] = (p, plan, time.time(), log, last_time(plan.run) if restart else 0.0)
         return True
 
     def reap(self):
         done = []
-        for name, (p, plan, t0, log) in self.running.items():
+        for name, (p, plan, t0, log, sim0) in self.running.items():
             rc = p.poll()
             if rc is None:
                 continue
@@ -413,6 +428,7 @@ class Runner:
             else:
                 res = "failed"
             self.results[name] = res
+            record_sitting(plan, t0, time.time() - t0, rc, res, sim0)
             tail = "" if res != "failed" else f": exit {rc}, {detail or 'see ' + os.path.join(plan.run, 'ccdm.log')}"
             say(f"{name}: {res} after {time.time() - t0:.0f} s wall{tail}")
             done.append(name)

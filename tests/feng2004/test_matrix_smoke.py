@@ -187,6 +187,12 @@ def main():
         check(ph[0] == "fluidize" and "settle" not in ph and ph[-1] == "freeze",
               f"{c}: phases fluidize then freeze, gas on at t = 0 (first row {ph[0]} at {t[0]} s)")
         check(os.path.exists(os.path.join(p, "profile_freeze.csv")), f"{c}: profile_freeze.csv written")
+        with open(os.path.join(p, "sittings.csv"), newline="") as f:
+            sit = list(csv.DictReader(f))
+        check([r["result"] for r in sit] == ["stopped", "completed"] and float(sit[1]["sim_time_from"]) > 0
+              and abs(float(sit[1]["sim_time_to"]) - TOTAL) < 1e-6,
+              f"{c}: sittings.csv: a stopped sitting, then one continuing from t > 0 to the end "
+              f"({[(r['result'], r['sim_time_from'], r['sim_time_to']) for r in sit]})")
         case = j["case"]
         check("method: checkpoint" in case and os.path.basename(packing) in case,
               f"{c}: the resolved case inserts from the settle checkpoint {os.path.basename(packing)}")
@@ -220,6 +226,8 @@ def main():
         check(dp > 0, f"{c}: summary mean pressure drop {dp} Pa > 0")
         m = float(row.get("M_0.06s") or "nan")
         check(0 <= m <= 1.05, f"{c}: summary Lacey index at 0.06 s {m} in [0, 1]")
+        w = float(row.get("wall_s") or "nan")
+        check(w > 0, f"{c}: summary wall seconds over both sittings {w} > 0")
         fb, ft = float(row.get("frozen_flotsam_bottom") or "nan"), float(row.get("frozen_flotsam_top") or "nan")
         check(0 <= fb <= 1 and 0 <= ft <= 1, f"{c}: frozen-bed flotsam fractions bottom {fb}, top {ft} in [0, 1]")
     finish()
