@@ -11,7 +11,7 @@ cd "${PBS_O_WORKDIR:-.}"
 : "${CASE:?set CASE=path/to/case.yaml}" "${RUN:?set RUN=run folder}"
 ccdm=${CCDM:-build/bin/ccdm}
 restart=()
-latest=$(ls "$RUN"/checkpoint_*.h5 2>/dev/null | sort | tail -n 1 || true)
+latest=$(ls "$RUN"/checkpoint_*.h5 2>/dev/null | sort -V | tail -n 1 || true)
 if [ -n "$latest" ] && [ -f "$RUN/run.json" ] && ! grep -q '"status": "completed"' "$RUN/run.json"; then
   restart=(--restart "$latest")
 fi

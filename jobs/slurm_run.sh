@@ -15,7 +15,7 @@ run_dir=${2:?usage: slurm_run.sh CASE.yaml RUN_DIR [ccdm options]}
 shift 2
 ccdm=${CCDM:-$(dirname "$0")/../build/bin/ccdm}
 restart=()
-latest=$(ls "$run_dir"/checkpoint_*.h5 2>/dev/null | sort | tail -n 1 || true)
+latest=$(ls "$run_dir"/checkpoint_*.h5 2>/dev/null | sort -V | tail -n 1 || true)
 if [ -n "$latest" ] && [ -f "$run_dir/run.json" ] && ! grep -q '"status": "completed"' "$run_dir/run.json"; then
   restart=(--restart "$latest")
 fi
