@@ -336,7 +336,7 @@ void read_gas(const Reader& r, const MapView& root, Case& c) {
   if (!root.has("gas")) return;
   MapView m(r, root.get("gas"), "gas",
             {"density", "viscosity", "cells", "formulation", "drag", "di_felice_form", "coupling_scheme",
-             "coupling_interval", "voidage", "walls", "solver"});
+             "coupling_interval", "voidage", "interpolation", "walls", "solver"});
   Gas g;
   g.density = m.number("density", detail::positive("kg/m^3"), g.density);
   g.viscosity = m.number("viscosity", detail::positive("Pa s"), g.viscosity);
@@ -357,6 +357,7 @@ void read_gas(const Reader& r, const MapView& root, Case& c) {
   }
   g.coupling_interval = static_cast<int>(m.integer("coupling_interval", 1, 1000000000, g.coupling_interval));
   if (m.has("voidage")) g.voidage = r.choice<VoidageMethod>(m.get("voidage"), "gas.voidage");
+  if (m.has("interpolation")) g.interpolation = r.choice<GasInterpolation>(m.get("interpolation"), "gas.interpolation");
   if (m.has("walls")) g.walls = r.choice<GasWalls>(m.get("walls"), "gas.walls");
   if (m.has("solver")) {
     MapView s(r, m.get("solver"), "gas.solver", {"rtol", "petsc_options"});

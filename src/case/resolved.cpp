@@ -116,6 +116,7 @@ std::string resolved_yaml(const Case& c) {
     out << YAML::Key << "coupling_scheme" << YAML::Value << g.coupling_scheme;
     out << YAML::Key << "coupling_interval" << YAML::Value << g.coupling_interval;
     choice(out, "voidage", g.voidage);
+    choice(out, "interpolation", g.interpolation);
     choice(out, "walls", g.walls);
     out << YAML::Key << "solver" << YAML::Value << YAML::Flow << YAML::BeginMap;
     kv(out, "rtol", g.solver.rtol);

@@ -213,6 +213,7 @@ CouplingParams CouplingParams::from_case(const Case& cs) {
   p.formulation = g.formulation;
   p.scheme = g.coupling_scheme;
   p.voidage = g.voidage;
+  p.interpolation = g.interpolation == GasInterpolation::trilinear ? Interpolation::trilinear : Interpolation::cell;
   CCDM_CHECK(p.scheme >= 1 && p.scheme <= 3, "coupling: gas.coupling_scheme must be 1, 2 or 3");
   return p;
 }

@@ -10,3 +10,13 @@ foreach(what sphere_box voidage interpolation forces decomposition batch)
                 LIBS ccdm_coupling nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
   target_compile_definitions(coupling_${what} PRIVATE ${ccdm_coupling_test_defs})
 endforeach()
+# gas.interpolation: cell and trilinear both run (1 rank; trilinear also on 2), differ, and a
+# wrong value is an input error (tests/coupling/test_interpolation_key.sh).
+if(TARGET ccdm)
+  add_test(NAME coupling_interpolation_key
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/coupling/test_interpolation_key.sh $<TARGET_FILE:ccdm>
+                   ${PROJECT_SOURCE_DIR}/cases/verification/fluidized_bed.yaml
+                   ${CMAKE_CURRENT_BINARY_DIR}/coupling_interpolation_key ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(coupling_interpolation_key PROPERTIES LABELS unit TIMEOUT 120 PROCESSORS 2
+                       ENVIRONMENT "${CCDM_TEST_ENV}")
+endif()

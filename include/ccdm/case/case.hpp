@@ -20,6 +20,7 @@ enum class DragLaw { di_felice, ergun_wen_yu, koch_hill, beetstra, schiller_naum
 enum class DiFeliceForm { original, feng2004 };
 enum class VoidageMethod { centroid, divided };
 enum class GasWalls { no_slip, free_slip };
+enum class GasInterpolation { cell, trilinear };  // gas-to-particle values (coupling/interpolation.hpp)
 
 struct Material {
   std::string name;
@@ -75,6 +76,7 @@ struct Gas {
   int coupling_scheme = 3;
   int coupling_interval = 1;
   VoidageMethod voidage = VoidageMethod::divided;
+  GasInterpolation interpolation = GasInterpolation::cell;
   GasWalls walls = GasWalls::no_slip;
   GasSolver solver;
 };

@@ -94,6 +94,16 @@ struct EnumTable<VoidageMethod> {
 };
 
 template <>
+struct EnumTable<GasInterpolation> {
+  static constexpr std::array<EnumEntry<GasInterpolation>, 2> rows{{
+      {"cell", GasInterpolation::cell,
+       "a particle sees the cell values, weighted as its voidage (momentum-conservative)"},
+      {"trilinear", GasInterpolation::trilinear,
+       "a particle sees the trilinear interpolation of the 8 nearest cell centres"},
+  }};
+};
+
+template <>
 struct EnumTable<GasWalls> {
   static constexpr std::array<EnumEntry<GasWalls>, 2> rows{{
       {"no-slip", GasWalls::no_slip, "zero gas velocity at the side walls"},
