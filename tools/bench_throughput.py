@@ -2,9 +2,10 @@
 """bench_throughput.py: particle-steps per second, time per part, cost growth with the
 particle count and memory per particle of ccdm.
 
-    tools/bench_throughput.py [--ccdm EXE] [--mpiexec mpirun] [--parts throughput,growth]
+    tools/bench_throughput.py [--ccdm EXE] [--mpiexec mpirun] [--parts throughput,growth,io]
                               [--steps 300] [--repeats 3] [--sizes 6000,25000,100000,400000]
-                              [--growth-ranks 1] [--work DIR] [--out tools/results/throughput.json]
+                              [--growth-ranks 1] [--growth-steps N] [--io-steps 400] [--io-every 50]
+                              [--work DIR] [--out tools/results/throughput.json]
 
 throughput: the paper's bed (cases/feng2004/feng2004-B-1.3.yaml, 25 000 particles) as
   (a) the pure DEM settling bed (one phase with gas off) and (b) the coupled fluidized bed
@@ -25,6 +26,8 @@ particle as the slope of max RSS over the particle count between the smallest an
 largest size (the fixed part, libraries, MPI and PETSc, drops out; the gas grid grows with
 the width too and is counted in the slope).
 Writes the JSON (--out) and a Markdown table next to it (same name, .md).
+io: issue 6's snapshot cost on the paper's bed at 2 ranks (see io_cost below), written to
+  io_cost.txt next to --out.
 """
 import argparse
 import glob
@@ -101,6 +104,7 @@ def main():
     ap.add_argument("--growth-repeats", type=int, default=1)
     ap.add_argument("--sizes", default="6000,25000,100000,400000")
     ap.add_argument("--growth-ranks", type=int, default=1)
+    ap.add_argument("--growth-steps", type=int, default=0, help="steps of the growth runs (default --steps)")
     ap.add_argument("--io-steps", type=int, default=400)
     ap.add_argument("--io-every", type=int, default=50)
     ap.add_argument("--base", default=scaling.DEFAULT_BASE)
@@ -141,7 +145,8 @@ def main():
         for n in sizes:
             for mode in ("dem", "coupled"):
                 f = n / n0
-                case = scaling.short_run(scaling.widen(base, f, "growth-%d-%s" % (n, mode)), a.steps, mode)
+                case = scaling.short_run(scaling.widen(base, f, "growth-%d-%s" % (n, mode)), a.growth_steps or a.steps,
+                                         mode)
                 rs = [run_once(a, case, "growth_%d_%s_r%d" % (n, mode, k), a.growth_ranks)
                       for k in range(a.growth_repeats)]
                 s = summarize(rs, "%s, width x%.3g" % ("DEM settling" if mode == "dem" else "coupled fluidized", f))

@@ -225,8 +225,10 @@ def run_metrics(problem, out):
         fl = run.phase == "fluidize"
         t = run.ts["time"][fl]
         win = fl & (run.ts["time"] >= t.min() + 0.5 * (t.max() - t.min()) - 1e-12)
-        counts = [s["count"] for s in run.case["species"]]
+        # species counts of the case file (the resolved case of a checkpoint insertion has none)
+        bed = {s["name"]: s["count"] for s in yaml.safe_load(open(BED_CASE))["species"]}
         names = [s["name"] for s in run.case["species"]]
+        counts = [bed[n] for n in names]
         mz = sum(c * run.ts["mean_z_" + n] for c, n in zip(counts, names)) / sum(counts)
         last = np.where(fl)[0][-1]
         return {"pressure_drop": float(np.mean(run.ts["pressure_drop"][win])),
@@ -312,7 +314,11 @@ def bed_reference(a, runner, case, force=False):
     ref = {"mods": mods, "command_sets": sets_text(mods), "fluidize_s": a.bed_fluidize}
     for np_ in ((1, 2) if a.spread else (1,)):
         t0 = time.time()
-        out = runner.run(apply(case, mods), "bed_reference_np%d" % np_, np_=np_)
+        out = os.path.join(a.work, "bed_reference_np%d" % np_, "run")
+        done = os.path.exists(os.path.join(out, "run.json")) and \
+            json.load(open(os.path.join(out, "run.json"))).get("status") == "completed" and not force
+        if not done:
+            out = runner.run(apply(case, mods), "bed_reference_np%d" % np_, np_=np_)
         if out is None:
             raise SystemExit("bed reference run failed")
         m, _ = run_metrics("bed", out)
