@@ -107,6 +107,8 @@ def main():
     ap.add_argument("--growth-steps", type=int, default=0, help="steps of the growth runs (default --steps)")
     ap.add_argument("--io-steps", type=int, default=400)
     ap.add_argument("--io-every", type=int, default=50)
+    ap.add_argument("--io-ranks", type=int, default=2)
+    ap.add_argument("--io-out", default="", help="io: the text file (default io_cost.txt next to --out)")
     ap.add_argument("--base", default=scaling.DEFAULT_BASE)
     ap.add_argument("--work", default="/tmp/ccdm_bench_throughput")
     ap.add_argument("--out", default=os.path.join(ROOT, "tools", "results", "throughput.json"))
@@ -196,12 +198,12 @@ def io_cost(a, base):
         for name, every, env in variants:
             c = scaling.short_run(scaling.widen(base, 1.0, "io-" + name), n, "coupled")
             c["output"]["snapshot_every"] = every * dt
-            runs.setdefault(name, []).append(run_once(a, c, "io_%s_r%d" % (name, rep), 2, env))
+            runs.setdefault(name, []).append(run_once(a, c, "io_%s_r%d" % (name, rep), a.io_ranks, env))
     L = ["# Issue 6 performance: snapshot cost of the paper's bed (tools/bench_throughput.py --parts io)", "",
-         "bed: cases/feng2004/feng2004-B-1.3.yaml (25 000 particles, 20x1x80 cells), 2 ranks, one coupled phase of %d "
+         "bed: cases/feng2004/feng2004-B-1.3.yaml (25 000 particles, 20x1x80 cells), %d rank(s), one coupled phase of %d "
          "DEM steps (dt = %g s, gas every step) right after random insertion; snapshot_every = 0 vs every %d steps "
          "(particles_*.h5 + fields_*.h5 + XDMF; %d snapshots incl. t = 0 and the end); %d repeats alternated, medians."
-         % (n, dt, a.io_every, runs["snap"][0]["snapshots"], a.repeats),
+         % (a.io_ranks, n, dt, a.io_every, runs["snap"][0]["snapshots"], a.repeats),
          "load average at the start: %s (2 cores shared with other jobs: absolute times are noisy)" %
          (os.getloadavg(),), ""]
     med = lambda xs: statistics.median(xs)
@@ -219,12 +221,19 @@ def io_cost(a, base):
                  "(step %.4f s; all: %s); target < 20 steps" % (
                      "default MPI-IO (OMPIO)" if name == "snap" else "ROMIO (OMPI_MCA_io=romio321)", med(per),
                      " ".join("%.4f" % x for x in per), med(ratio), med(own), " ".join("%.1f" % x for x in ratio)))
+    dem = med((r["timers"]["contact"] + r["timers"]["neighbor"] + r["timers"]["integrate"] + r["timers"]["comm"]) /
+              r["steps"] for r in runs["none"] + runs["snap"])
+    L.append("in units of the DEM part of a step alone (contact + neighbor + integrate + comm, median %.4f s): "
+             "%.1f steps (OMPIO), %.1f steps (ROMIO)" % (dem, res["snap"][0] / dem, res["snap_romio"][0] / dem))
+    txt = a.io_out or os.path.join(os.path.dirname(a.out), "io_cost.txt")
+    with open(os.path.splitext(txt)[0] + ".json", "w") as fh:
+        json.dump(runs, fh, indent=1)
     per, ratio = res["snap"]
     interval = int(round(0.05 / dt))
     L += ["", "snapshot_every 0.05 s = %d steps: overhead = snapshot cost / (%d x step cost) = %.3f %% (target < 2 %%)"
           % (interval, interval, 100 * per / (interval * step)),
           "(step cost %.4f s is the median step-loop time per step over all runs, without output)" % step]
-    with open(os.path.join(os.path.dirname(a.out), "io_cost.txt"), "w") as fh:
+    with open(txt, "w") as fh:
         fh.write("\n".join(L) + "\n")
     print("\n".join(L))
 
