@@ -7,5 +7,5 @@ target_compile_definitions(ccdm_app_versions PRIVATE CCDM_VERSION="${PROJECT_VER
                                                      CCDM_GIT_REVISION="${CCDM_GIT_REVISION}")
 
 add_executable(ccdm main.cpp check_report.cpp)
-target_link_libraries(ccdm PRIVATE ccdm_case ccdm_sim ccdm_app_versions CLI11::CLI11 fmt::fmt MPI::MPI_CXX)
+target_link_libraries(ccdm PRIVATE ccdm_case ccdm_sim ccdm_gas ccdm_parallel ccdm_cell_halo ccdm_io ccdm_app_versions CLI11::CLI11 fmt::fmt MPI::MPI_CXX)
 set_target_properties(ccdm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

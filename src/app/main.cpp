@@ -7,8 +7,11 @@
 // 3 numerical failure.
 #include <fmt/format.h>
 #include <mpi.h>
+#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
+#include <array>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -18,6 +21,10 @@
 
 #include "ccdm/case/load.hpp"
 #include "ccdm/core/error.hpp"
+#include "ccdm/gas/gas_solver.hpp"
+#include "ccdm/io/run_files.hpp"
+#include "ccdm/parallel/cell_halo.hpp"
+#include "ccdm/parallel/partitioner.hpp"
 #include "ccdm/sim/simulation.hpp"
 #include "check_report.hpp"
 #include "versions.hpp"
@@ -59,6 +66,38 @@ int cmd_check(const Options& o) {
   return 0;
 }
 
+// PETSc options (after `--` and gas.solver.petsc_options) are checked before the run folder
+// exists: a throwaway gas solver on the case's grid (uniform voidage 1, no particles) takes
+// one step, so that every option the solvers read is read, and an unused (misspelled) one is
+// an input error (exit 2) that leaves nothing behind. Collective; skipped without options.
+void check_petsc_options(const ccdm::Case& c, const std::vector<std::string>& petsc_args) {
+  if (!c.has_gas()) {
+    if (petsc_args.empty()) return;
+    std::string list;
+    for (const auto& a : petsc_args) list += (list.empty() ? "" : " ") + a;
+    throw ccdm::InputError("options after `--` go to the PETSc solvers of the gas, and the case has no gas block: '" +
+                           list + "' would be unused; remove them");
+  }
+  if (petsc_args.empty() && c.gas->solver.petsc_options.empty()) return;
+  ccdm::gas::petsc_initialize(petsc_args);
+  const ccdm::CellGrid grid{c.domain.lo, c.domain.hi, c.gas->cells};
+  const std::vector<double> weight(std::size_t(grid.count()), 1.0);
+  const ccdm::Partition part = ccdm::parallel::make_partition(grid, weight, MPI_COMM_WORLD);
+  std::array<bool, 3> periodic{};
+  for (int a = 0; a < 3; ++a)
+    periodic[std::size_t(a)] = c.domain.boundaries[std::size_t(a)] == ccdm::BoundaryKind::periodic;
+  ccdm::parallel::CellHalo halo(part, 1, MPI_COMM_WORLD, periodic);
+  ccdm::gas::GasSolver probe(ccdm::gas::GasParams::from_case(c), halo, MPI_COMM_WORLD);
+  double u_in = 0;
+  for (const auto& ph : c.phases)
+    if (ph.gas && u_in == 0) u_in = ph.inlet_velocity;
+  try {
+    probe.step(c.dt * c.gas->coupling_interval, u_in);
+  } catch (const ccdm::NumericalError&) {
+    // a solver that fails on this flow fails in the run too, with the cell named there
+  }
+}
+
 int cmd_run(const Options& o) {
   // Validate first: an invalid case exits 2 before anything is created.
   const ccdm::Case c = ccdm::input::load_case(o.case_path, o.sets);
@@ -69,6 +108,7 @@ int cmd_run(const Options& o) {
                              ": no such checkpoint file; expected a checkpoint_NNNNNN.h5 "
                              "written by an earlier run");
   }
+  check_petsc_options(c, o.petsc_args);
   if (g_rank == 0)
     for (const auto& w : ccdm::input::inspect_case(c)) std::fprintf(stderr, "ccdm: warning: %s\n", w.c_str());
   ccdm::RunOptions ro;
@@ -161,6 +201,13 @@ int main(int argc, char** argv) {
     MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
     MPI_Comm_size(MPI_COMM_WORLD, &g_size);
   }
+  if (const char* lim = std::getenv("CCDM_TEST_FILE_SIZE_LIMIT")) {
+    // Test-only (the disk-full tests): past this many bytes every write into a file fails with
+    // EFBIG, as on a full disk. Set after MPI_Init, whose shared-memory files need more.
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit rl{rlim_t(std::atoll(lim)), rlim_t(std::atoll(lim))};
+    setrlimit(RLIMIT_FSIZE, &rl);
+  }
   int code = 0;
   try {
     code = dispatch(argc, argv);
@@ -172,6 +219,13 @@ int main(int argc, char** argv) {
     print_error(e.what());
     code = static_cast<int>(ccdm::ExitCode::other);
   }
+  if (use_mpi && ccdm::io::hdf5_failed()) {
+    // A failed HDF5 file (a write to a full disk) would be closed again, and crash, in the
+    // HDF5 clean-up that MPI_Finalize runs: leave without it.
+    std::fflush(nullptr);
+    std::_Exit(code);
+  }
+  ccdm::gas::petsc_finalize();  // no-op unless PETSc was started (and not yet finalized)
   if (use_mpi) MPI_Finalize();
   return code;
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -267,6 +268,15 @@ void GasSolver::Impl::exchange_inputs() {
   }
 }
 
+namespace {
+// Residuals and times in failure messages (std::to_string prints 1e-9 as 0.000000).
+std::string sci(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+}  // namespace
+
 std::int64_t GasSolver::Impl::first_bad_global(bool local_bad, std::int64_t g) const {
   long long v = local_bad ? (long long)g : std::numeric_limits<long long>::max();
   long long all = 0;
@@ -278,7 +288,7 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
   const auto ijk = prm.grid.ijk(g);
   throw NumericalError("gas solver: " + what + " in cell " + std::to_string(g) + " (i, j, k) = (" +
                        std::to_string(ijk[0]) + ", " + std::to_string(ijk[1]) + ", " + std::to_string(ijk[2]) +
-                       ") at gas time " + std::to_string(time) +
+                       ") at gas time " + sci(time) +
                        " s; likely remedy: a smaller gas step or a check of the voidage/drag input");
 }
 
@@ -483,8 +493,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       if (res.reason < 0 || !std::isfinite(res.residual_norm)) {
         const std::int64_t g = first_bad_global(halo.n_owned() > 0, halo.n_owned() > 0 ? halo.global_of_local(0) : 0);
         fail_cell(g < 0 ? 0 : g, "implicit momentum solve (component " + std::to_string(a) + ") diverged (KSP reason " +
-                                     std::to_string(res.reason) + ", residual norm " +
-                                     std::to_string(res.residual_norm) + ")");
+                                     std::to_string(res.reason) + ", residual norm " + sci(res.residual_norm) + ")");
       }
       for (int c = 0; c < no; ++c) {
         const int N = nbr(2 * a + 1, c);
@@ -745,8 +754,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
     g = m.first_bad_global(g >= 0, g);
     m.fail_cell(g < 0 ? 0 : g, "pressure solve diverged (KSP reason " + std::to_string(res.reason) + " after " +
                                    std::to_string(res.iterations) + " iterations, residual norm " +
-                                   std::to_string(res.residual_norm) + ", largest cell residual " +
-                                   std::to_string(res.worst_residual) + " m^3/s)");
+                                   sci(res.residual_norm) + ", largest cell residual " + sci(res.worst_residual) +
+                                   " m^3/s)");
   }
   std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
   m.correct(dt, uin_new);

@@ -54,7 +54,7 @@ void write_checkpoint(const std::string& path, const ParticleStore& cstore,
   auto& store = const_cast<ParticleStore&>(cstore);
   const int rank = comm_rank(comm), size = comm_size(comm);
   const std::string tmp = path + ".tmp";
-  {
+  guarded_write(tmp, comm, [&] {
     H5 file = create_file(tmp, comm);
     write_attr(file, "format", std::string("ccdm-checkpoint"));
     attr1(file, "version", checkpoint_version);
@@ -123,7 +123,7 @@ void write_checkpoint(const std::string& path, const ParticleStore& cstore,
       for (const auto& [k, v] : state.extra) attr1(e, k.c_str(), v);
     }
     h5_check_err(H5Fflush(file, H5F_SCOPE_GLOBAL), "H5Fflush");
-  }  // closed here
+  });  // closed here
   MPI_Barrier(comm);
   int ok = 1;
   std::string err;

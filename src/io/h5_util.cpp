@@ -1,9 +1,19 @@
 // HDF5 and MPI helpers of the I/O layer (see h5_util.hpp).
 #include "h5_util.hpp"
 
+#include "ccdm/io/run_files.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+
+namespace ccdm::io {
+namespace {
+bool g_hdf5_failed = false;
+}
+bool hdf5_failed() { return g_hdf5_failed; }
+}  // namespace ccdm::io
 
 namespace ccdm::io::detail {
 
@@ -23,7 +33,19 @@ void h5_fail(const std::string& what) {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_error, &detail);
   H5Eclear2(H5E_DEFAULT);
+  g_hdf5_failed = true;
   throw Error(ExitCode::other, "HDF5 error: " + what + (detail.empty() ? "" : " (" + detail + ")"));
+}
+
+void rethrow_write_error(const std::string& path, MPI_Comm comm, const std::string& what) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::error_code ec;
+  if (rank == 0) std::filesystem::remove(path, ec);
+  throw Error(ExitCode::other, "cannot write " + path + ": " + what +
+                                   "; the partial file is removed, the outputs written before are untouched (a full "
+                                   "disk or a quota? free space, then continue with --restart from the last "
+                                   "checkpoint)");
 }
 
 void quiet_hdf5_errors() {

@@ -21,8 +21,21 @@ namespace ccdm::io::detail {
 
 // Throw ccdm::Error (exit 1) with `what` and the HDF5 error stack.
 [[noreturn]] void h5_fail(const std::string& what);
+// Removes the partial file (rank 0) and throws ccdm::Error (exit 1) naming it (guarded_write).
+[[noreturn]] void rethrow_write_error(const std::string& path, MPI_Comm comm, const std::string& what);
 // Switch off HDF5's automatic error printing (called before the first file operation).
 void quiet_hdf5_errors();
+// Runs write(), which creates and fills the file `path`. On an error (a full disk, a quota,
+// EFBIG) rank 0 removes the partial file and the error is rethrown naming it; files written
+// before stay as they are.
+template <class F>
+auto guarded_write(const std::string& path, MPI_Comm comm, F&& write) -> decltype(write()) {
+  try {
+    return write();
+  } catch (const Error& e) {
+    rethrow_write_error(path, comm, e.what());
+  }
+}
 inline hid_t h5_check(hid_t id, const char* what) {
   if (id < 0) h5_fail(what);
   return id;

@@ -3,7 +3,9 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -25,14 +27,21 @@ std::string csv_text(const std::string& s) {
   return q + "\"";
 }
 
+// The message of a failed write: the file, the system's reason (errno of the failed call).
+std::string write_error(const std::string& what, const std::string& path) {
+  return what + " " + path + ": " + std::strerror(errno) +
+         " (a full disk or a quota? the outputs written before are untouched; free space, then continue with "
+         "--restart from the last checkpoint)";
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
-    CCDM_CHECK(out.good(), "cannot write " + tmp);
+    CCDM_CHECK(out.good(), write_error("cannot write", tmp));
     out << text;
     out.flush();
-    CCDM_CHECK(out.good(), "cannot write " + tmp);
+    CCDM_CHECK(out.good(), write_error("cannot write", tmp));
   }
   fs::rename(tmp, path);
 }
@@ -69,7 +78,7 @@ TimeseriesWriter::TimeseriesWriter(const std::string& path, std::vector<std::str
   }
   write_file_atomic(path_, kept);
   out_.open(path_, std::ios::app);
-  CCDM_CHECK(out_.good(), "cannot append to " + path_);
+  CCDM_CHECK(out_.good(), write_error("cannot append to", path_));
 }
 
 std::string TimeseriesWriter::header() const {
@@ -88,7 +97,7 @@ void TimeseriesWriter::write(const TimeseriesRow& r) {
     line.append(",").append(cell(r.mean_z[s])).append(",").append(cell(r.fz_fluid_over_weight[s]));
   out_ << line << '\n';
   out_.flush();
-  CCDM_CHECK(out_.good(), "cannot write " + path_);
+  CCDM_CHECK(out_.good(), write_error("cannot write", path_));
 }
 
 nlohmann::json make_run_json(const RunInfo& i) {

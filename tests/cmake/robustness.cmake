@@ -91,3 +91,19 @@ ccdm_add_stability_test(NAME dt_sweep_np1 SCRIPT test_dt_sweep.py LABELS stabili
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1)
 ccdm_add_stability_test(NAME dt_sweep_np2 SCRIPT test_dt_sweep.py LABELS stability
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)
+
+# 11. Disk full (test-only RLIMIT_FSIZE hook): a checkpoint or timeseries.csv write fails ->
+#     exit 1 naming the file, partial file removed, earlier outputs intact, restart continues.
+ccdm_add_stability_test(NAME disk_full_np2 SCRIPT test_disk_full.py LABELS stability
+                        TIMEOUT 240 PROCESSORS 2 ARGS --ranks 2)
+
+# 12. One rank failing alone (test-only hook) -> MPI_Abort: the job ends, nonzero, no hang.
+ccdm_add_stability_test(NAME rank_failure_np2 SCRIPT test_rank_failure.py LABELS stability
+                        TIMEOUT 240 PROCESSORS 2 ARGS --ranks 2 --timeout 60)
+ccdm_add_stability_test(NAME rank_failure_np4 SCRIPT test_rank_failure.py LABELS stability
+                        TIMEOUT 300 PROCESSORS 4 ARGS --ranks 4 --timeout 90)
+
+# 13. Gas pressure solve that cannot converge (one CG iteration): exit 3 naming the KSP reason,
+#     the residual and the cell (i, j, k); last good state checkpointed.
+ccdm_add_stability_test(NAME gas_failure_np2 SCRIPT test_gas_failure.py LABELS stability
+                        TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)

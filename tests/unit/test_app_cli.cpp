@@ -120,6 +120,37 @@ TEST(AppCli, RunOnAnInvalidCaseWritesNothing) {
   EXPECT_TRUE(fs::is_empty(out));
 }
 
+// Bad PETSc options (after `--` or gas.solver.petsc_options), PETSc options for a case without
+// gas, and a --restart file that is not a checkpoint all stop the run before the run folder
+// exists (the PETSc options by a throwaway gas solver step, src/app/main.cpp).
+TEST(AppCli, BadPetscOptionsAndRestartFileLeaveNoRunFolder) {
+  const std::string gas = kData + "/stability/gas_small.yaml", dem = kData + "/stability/dem_small.yaml";
+  const fs::path out = scratch("petsc_out");
+  auto r = run_program({kExe, "run", gas, "--out", out.string(), "--quiet", "--", "-ksp_rtoll", "1e-3"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "unused PETSc option(s)") && contains(r.err, "-ksp_rtoll")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  r = run_program({kExe, "run", gas, "--out", out.string(), "--quiet", "--set",
+                   "gas.solver.petsc_options='-pc_type gamg -pc_gamg_thresholdd 0.1'"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "-pc_gamg_thresholdd")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  r = run_program({kExe, "run", dem, "--out", out.string(), "--quiet", "--", "-log_view"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "no gas block") && contains(r.err, "-log_view")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // a file that exists but is no checkpoint: an I/O error (exit 1) naming it, no folder either
+  r = run_program({kExe, "run", dem, "--out", out.string(), "--quiet", "--restart", dem});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, dem)) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // valid PETSc options run (two steps of gas)
+  r = run_program({kExe, "run", gas, "--out", out.string(), "--quiet", "--set", "phases.0.duration=2.5e-6", "--set",
+                   "phases.1.duration=5e-6", "--", "-ksp_type", "cg", "-pc_type", "jacobi"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "run.json"));
+}
+
 TEST(AppCli, UnderMpiOnlyRankZeroPrints) {
   const std::string mpiexec = CCDM_MPIEXEC;
   auto r = run_program({mpiexec, "--oversubscribe", "-np", "2", kExe, "check", kData + "/bad_cases/bad_drag.yaml"});

@@ -78,4 +78,8 @@ void write_profile_csv(const std::string& path, std::span<const std::string> spe
                        std::span<const double> z_edges, std::span<const double> count,
                        std::span<const double> mass_fraction);
 
+// True once an HDF5 call of this process failed (src/app/main.cpp then skips MPI_Finalize,
+// whose HDF5 clean-up would close the failed file again and crash).
+bool hdf5_failed();
+
 }  // namespace ccdm::io
