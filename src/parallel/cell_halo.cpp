@@ -1,5 +1,7 @@
-// CellHalo: local numbering (owned, then ghosts) and the neighbour-only MPI ghost pattern.
+// CellHalo: local numbering (owned, then ghosts) and the PetscSF ghost pattern.
 #include "ccdm/parallel/cell_halo.hpp"
+
+#include <petscsf.h>
 
 #include <algorithm>
 #include <string>
@@ -9,8 +11,8 @@
 namespace ccdm::parallel {
 
 namespace {
-void mpi_check(int rc, const char* what) {
-  if (rc != MPI_SUCCESS) throw Error(ExitCode::other, std::string("MPI call failed in CellHalo: ") + what);
+void petsc_check(PetscErrorCode rc, const char* what) {
+  if (rc != 0) throw Error(ExitCode::other, std::string("PETSc call failed in CellHalo: ") + what);
 }
 }  // namespace
 
@@ -73,50 +75,54 @@ CellHalo::CellHalo(const Partition& partition, int width, MPI_Comm comm, std::ar
   local_.assign(std::size_t(n), -1);
   for (std::size_t l = 0; l < global_.size(); ++l) local_[std::size_t(global_[l])] = int(l);
 
-  // Receive side: ghosts grouped by owner rank (ascending global index inside each group).
-  std::vector<int> req_count(std::size_t(size_), 0);
-  for (int l = n_owned_; l < n_local(); ++l) ++req_count[std::size_t(owner_[std::size_t(global_[std::size_t(l)])])];
-  std::vector<std::vector<int>> by_rank(static_cast<std::size_t>(size_));
-  for (int l = n_owned_; l < n_local(); ++l)
-    by_rank[std::size_t(owner_[std::size_t(global_[std::size_t(l)])])].push_back(l);
-  recv_ptr_.push_back(0);
-  for (int r = 0; r < size_; ++r) {
-    if (by_rank[std::size_t(r)].empty()) continue;
-    recv_rank_.push_back(r);
-    recv_idx_.insert(recv_idx_.end(), by_rank[std::size_t(r)].begin(), by_rank[std::size_t(r)].end());
-    recv_ptr_.push_back(int(recv_idx_.size()));
-  }
-
-  // Tell each owner which of its cells we need (owner-local indices, in our order).
-  std::vector<int> give_count(std::size_t(size_), 0);
-  mpi_check(MPI_Alltoall(req_count.data(), 1, MPI_INT, give_count.data(), 1, MPI_INT, comm_), "Alltoall");
-  std::vector<int> sdispl(std::size_t(size_) + 1, 0), rdispl(std::size_t(size_) + 1, 0);
-  for (int r = 0; r < size_; ++r) {
-    sdispl[std::size_t(r) + 1] = sdispl[std::size_t(r)] + req_count[std::size_t(r)];
-    rdispl[std::size_t(r) + 1] = rdispl[std::size_t(r)] + give_count[std::size_t(r)];
-  }
-  std::vector<int> req(std::size_t(sdispl[std::size_t(size_)]));
-  for (int r = 0, p = 0; r < size_; ++r)
-    for (int l : by_rank[std::size_t(r)]) req[std::size_t(p++)] = owner_local_[std::size_t(global_[std::size_t(l)])];
-  std::vector<int> give(std::size_t(rdispl[std::size_t(size_)]));
-  mpi_check(MPI_Alltoallv(req.data(), req_count.data(), sdispl.data(), MPI_INT, give.data(), give_count.data(),
-                          rdispl.data(), MPI_INT, comm_),
-            "Alltoallv");
-  send_ptr_.push_back(0);
-  for (int r = 0; r < size_; ++r) {
-    if (give_count[std::size_t(r)] == 0) continue;
-    send_rank_.push_back(r);
-    for (int p = rdispl[std::size_t(r)]; p < rdispl[std::size_t(r) + 1]; ++p) {
-      const int l = give[std::size_t(p)];  // owned cells are in ascending global order = owner-local order
-      CCDM_CHECK(l >= 0 && l < n_owned_, "CellHalo: inconsistent ghost request");
-      send_idx_.push_back(l);
-    }
-    send_ptr_.push_back(int(send_idx_.size()));
-  }
-  requests_.resize(recv_rank_.size() + send_rank_.size());
+  PetscBool up = PETSC_FALSE;
+  petsc_check(PetscInitialized(&up), "PetscInitialized");
+  CCDM_CHECK(up, "CellHalo: PETSc is not initialised (ccdm::gas::petsc_initialize first)");
+  sf(1);  // the one-double forest now (collective); others on first use
 }
 
-CellHalo::~CellHalo() = default;
+CellHalo::~CellHalo() {
+  PetscBool finalized = PETSC_FALSE;
+  PetscFinalized(&finalized);
+  for (_p_PetscSF* p : sf_)
+    if (p && !finalized) {
+      PetscSF f = p;
+      PetscSFDestroy(&f);
+    }
+}
+
+// The star forest of ncomp doubles per cell: leaf = one double of a ghost cell (local array
+// index l * ncomp + c), root = the same double of its owner (owner rank, owner-local index *
+// ncomp + c). Built from the replicated owner arrays (no communication besides PetscSFSetUp,
+// collective: every rank asks for the same ncomp in the same call), then kept. (Measured: with
+// MPI_DOUBLE units per forest the calls were no slower than a k-double derived unit on one forest.)
+_p_PetscSF* CellHalo::sf(int ncomp) const {
+  CCDM_CHECK(ncomp >= 1, "CellHalo: ncomp must be >= 1");
+  if (sf_.size() <= std::size_t(ncomp)) sf_.resize(std::size_t(ncomp) + 1, nullptr);
+  if (sf_[std::size_t(ncomp)]) return sf_[std::size_t(ncomp)];
+  const PetscInt k = ncomp;
+  const PetscInt n_leaves = PetscInt(n_local() - n_owned_) * k;
+  std::vector<PetscInt> ilocal(static_cast<std::size_t>(n_leaves));
+  std::vector<PetscSFNode> iremote(static_cast<std::size_t>(n_leaves));
+  std::size_t e = 0;
+  for (int l = n_owned_; l < n_local(); ++l) {
+    const std::int64_t g = global_[std::size_t(l)];
+    for (PetscInt c = 0; c < k; ++c, ++e) {
+      ilocal[e] = PetscInt(l) * k + c;
+      iremote[e].rank = owner_[std::size_t(g)];
+      iremote[e].index = PetscInt(owner_local_[std::size_t(g)]) * k + c;
+    }
+  }
+  PetscSF f = nullptr;
+  petsc_check(PetscSFCreate(comm_, &f), "PetscSFCreate");
+  sf_[std::size_t(ncomp)] = f;
+  petsc_check(PetscSFSetGraph(f, PetscInt(n_owned_) * k, n_leaves, ilocal.data(), PETSC_COPY_VALUES, iremote.data(),
+                              PETSC_COPY_VALUES),
+              "PetscSFSetGraph");
+  petsc_check(PetscSFSetFromOptions(f), "PetscSFSetFromOptions");  // -sf_type basic | neighbor | ...
+  petsc_check(PetscSFSetUp(f), "PetscSFSetUp");
+  return f;
+}
 
 double* CellHalo::checked(std::vector<double>& v, int ncomp) const {
   CCDM_CHECK(v.size() == std::size_t(n_local()) * std::size_t(ncomp), "CellHalo: array size is not n_local * ncomp");
@@ -129,55 +135,21 @@ double* CellHalo::checked(std::vector<Vec3>& v) const {
   return &v.data()->x;
 }
 
-// Forward (owners -> ghosts) or reverse (ghosts added into owners) through the same pattern.
-void CellHalo::exchange(double* data, int ncomp, bool reverse) const {
-  if (send_rank_.empty() && recv_rank_.empty()) return;
-  const int tag = reverse ? 7102 : 7101;
-  // Forward: owners pack send_idx_ and ghosts receive recv_idx_. Reverse: ghosts pack recv_idx_
-  // and owners receive into send_idx_ (added).
-  const auto& out_rank = reverse ? recv_rank_ : send_rank_;
-  const auto& out_ptr = reverse ? recv_ptr_ : send_ptr_;
-  const auto& out_idx = reverse ? recv_idx_ : send_idx_;
-  const auto& in_rank = reverse ? send_rank_ : recv_rank_;
-  const auto& in_ptr = reverse ? send_ptr_ : recv_ptr_;
-  const auto& in_idx = reverse ? send_idx_ : recv_idx_;
-  send_buf_.resize(out_idx.size() * std::size_t(ncomp));
-  recv_buf_.resize(in_idx.size() * std::size_t(ncomp));
-  int nreq = 0;
-  for (std::size_t i = 0; i < in_rank.size(); ++i) {
-    const int b = in_ptr[i] * ncomp, cnt = (in_ptr[i + 1] - in_ptr[i]) * ncomp;
-    mpi_check(MPI_Irecv(recv_buf_.data() + b, cnt, MPI_DOUBLE, in_rank[i], tag, comm_, &requests_[std::size_t(nreq++)]),
-              "Irecv");
-  }
-  for (std::size_t p = 0; p < out_idx.size(); ++p)
-    for (int c = 0; c < ncomp; ++c)
-      send_buf_[p * std::size_t(ncomp) + std::size_t(c)] =
-          data[std::size_t(out_idx[p]) * std::size_t(ncomp) + std::size_t(c)];
-  for (std::size_t i = 0; i < out_rank.size(); ++i) {
-    const int b = out_ptr[i] * ncomp, cnt = (out_ptr[i + 1] - out_ptr[i]) * ncomp;
-    mpi_check(
-        MPI_Isend(send_buf_.data() + b, cnt, MPI_DOUBLE, out_rank[i], tag, comm_, &requests_[std::size_t(nreq++)]),
-        "Isend");
-  }
-  mpi_check(MPI_Waitall(nreq, requests_.data(), MPI_STATUSES_IGNORE), "Waitall");
-  if (!reverse) {
-    for (std::size_t p = 0; p < in_idx.size(); ++p)
-      for (int c = 0; c < ncomp; ++c)
-        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] =
-            recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
-  } else {
-    // Sum in a fixed order (by sending rank, then request order): deterministic results.
-    for (std::size_t p = 0; p < in_idx.size(); ++p)
-      for (int c = 0; c < ncomp; ++c)
-        data[std::size_t(in_idx[p]) * std::size_t(ncomp) + std::size_t(c)] +=
-            recv_buf_[p * std::size_t(ncomp) + std::size_t(c)];
-  }
+// Owners -> ghosts: roots (owned, [0, n_owned)) broadcast to leaves (ghosts) of the same array.
+void CellHalo::update_ghosts(double* data, int ncomp) const {
+  if (size_ == 1) return;  // one rank holds every cell: no ghosts
+  PetscSF f = sf(ncomp);
+  petsc_check(PetscSFBcastBegin(f, MPI_DOUBLE, data, data, MPI_REPLACE), "PetscSFBcastBegin");
+  petsc_check(PetscSFBcastEnd(f, MPI_DOUBLE, data, data, MPI_REPLACE), "PetscSFBcastEnd");
 }
 
-void CellHalo::update_ghosts(double* data, int ncomp) const { exchange(data, ncomp, false); }
-
+// Ghosts -> owners: leaves summed into their roots (MPI_SUM; PetscSF adds them in a fixed order,
+// so results are deterministic), then the ghost values are set to 0.
 void CellHalo::reduce_to_owners(double* data, int ncomp) const {
-  exchange(data, ncomp, true);
+  if (size_ == 1) return;
+  PetscSF f = sf(ncomp);
+  petsc_check(PetscSFReduceBegin(f, MPI_DOUBLE, data, data, MPI_SUM), "PetscSFReduceBegin");
+  petsc_check(PetscSFReduceEnd(f, MPI_DOUBLE, data, data, MPI_SUM), "PetscSFReduceEnd");
   for (int l = n_owned_; l < n_local(); ++l)
     for (int c = 0; c < ncomp; ++c) data[std::size_t(l) * std::size_t(ncomp) + std::size_t(c)] = 0.0;
 }

@@ -20,3 +20,9 @@ if(TARGET ccdm)
   set_tests_properties(coupling_interpolation_key PROPERTIES LABELS unit TIMEOUT 120 PROCESSORS 2
                        ENVIRONMENT "${CCDM_TEST_ENV}")
 endif()
+# Deposit across ranks (real MPI): volume conservation with particles straddling rank and cell
+# boundaries, and the same cell fields as one rank (tests/coupling/test_coupling_deposit_mpi.cpp).
+if(TARGET ccdm_gas)
+  ccdm_add_mpi_test(NAME coupling_deposit_mpi SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/coupling/test_coupling_deposit_mpi.cpp
+                    LIBS ccdm_coupling ccdm_gas LABELS unit RANKS 1 2 4 TIMEOUT 120)
+endif()

@@ -1,7 +1,7 @@
 # Gas layer and its cell halo (tests/mpi, tests/verification, tests/stability: test_gas_*).
 if(TARGET ccdm_gas)
   ccdm_add_mpi_test(NAME gas_cell_halo SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_gas_cell_halo.cpp
-                    LIBS ccdm_cell_halo LABELS unit RANKS 1 2 4)
+                    LIBS ccdm_gas LABELS unit RANKS 1 2 4)
 endif()
 if(TARGET ccdm_gas)
   ccdm_add_mpi_test(NAME gas_channel SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/verification/test_gas_channel.cpp

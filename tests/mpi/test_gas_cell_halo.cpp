@@ -7,6 +7,9 @@
 namespace ccdm::gas::test {
 namespace {
 
+// The halo's transport is a PetscSF: PETSc up for the whole binary.
+const auto* const petsc_env = ::testing::AddGlobalTestEnvironment(new PetscEnvironment);
+
 // Brute force: the cells within `w` (with wrap) of cells owned by rank r, owned elsewhere.
 std::set<std::int64_t> ghost_set(const Partition& p, int r, int w, std::array<bool, 3> per) {
   std::set<std::int64_t> s;

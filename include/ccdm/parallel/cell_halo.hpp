@@ -1,6 +1,7 @@
 // CellHalo: the local cell numbering of one rank (owned cells, then ghost cells) and the
-// persistent neighbour-only MPI pattern that copies owner values to ghost copies
-// (update_ghosts) and sums ghost contributions into their owners (reduce_to_owners).
+// ghost pattern, a PetscSF built once, that copies owner values to ghost copies (update_ghosts:
+// PetscSFBcast) and sums ghost contributions into their owners (reduce_to_owners:
+// PetscSFReduce with MPI_SUM).
 //
 // Vocabulary (Cabana's): owned = cells whose owner (Partition::owner) is this rank, in
 // ascending global index; ghost = cells owned by another rank that lie within `width` cells
@@ -9,8 +10,11 @@
 // ghosts n_owned..n_local-1. A ghost is never a cell owned by this rank: on a periodic axis the
 // wrapped neighbour of an owned cell may be owned here too, and then it is simply that owned cell.
 //
-// The pattern is built once (collective, one all-to-all of request lists); each call then posts
-// only point-to-point messages to the neighbour ranks, through buffers kept between calls.
+// The star forest: roots = this rank's owned cells (local 0..n_owned-1), leaves = its ghost
+// cells (local n_owned..n_local-1), each leaf pointing at (owner rank, index among the owner's
+// cells), expanded to ncomp doubles per cell. It is built from the replicated owner arrays (no
+// communication besides PetscSFSetUp), once per ncomp, and kept. PETSc must be initialised before a CellHalo is built
+// (the driver does it whenever the case has gas; the tests' PETSc environment otherwise); the constructor checks it.
 // The "packed" numbering (rank 0's owned cells, then rank 1's, ...) is the contiguous row
 // numbering a distributed matrix needs (PETSc MPIAIJ): packed_of_global(g).
 #pragma once
@@ -23,11 +27,14 @@
 #include "ccdm/core/vec3.hpp"
 #include "ccdm/parallel/partition.hpp"
 
+struct _p_PetscSF;  // PETSc's PetscSF is a pointer to this
+
 namespace ccdm::parallel {
 
 class CellHalo {
  public:
-  // Collective over comm. periodic[a]: axis a wraps (domain.boundaries periodic).
+  // Collective over comm. periodic[a]: axis a wraps (domain.boundaries periodic). PETSc must be
+  // initialised (throws otherwise).
   CellHalo(const Partition& partition, int width, MPI_Comm comm, std::array<bool, 3> periodic = {false, false, false});
   CellHalo(const CellHalo&) = delete;
   CellHalo& operator=(const CellHalo&) = delete;
@@ -74,7 +81,6 @@ class CellHalo {
  private:
   double* checked(std::vector<double>& v, int ncomp) const;
   double* checked(std::vector<Vec3>& v) const;
-  void exchange(double* data, int ncomp, bool reverse) const;
 
   CellGrid grid_;
   std::array<bool, 3> periodic_{};
@@ -88,13 +94,10 @@ class CellHalo {
   std::vector<int> owner_local_;      // global -> index among its owner's cells (replicated)
   std::vector<std::int64_t> offset_;  // size + 1 packed offsets
 
-  // Neighbour pattern. recv: ghosts owned by recv_rank_[i] are
-  // recv_idx_[recv_ptr_[i] .. recv_ptr_[i+1]) (local indices); send: owned cells
-  // send_idx_[send_ptr_[i] .. send_ptr_[i+1]) go to send_rank_[i], in the same order.
-  std::vector<int> recv_rank_, recv_ptr_, recv_idx_;
-  std::vector<int> send_rank_, send_ptr_, send_idx_;
-  mutable std::vector<double> send_buf_, recv_buf_;
-  mutable std::vector<MPI_Request> requests_;
+  // The ghost pattern: one PETSc star forest (PetscSF, an opaque pointer here) per number of
+  // doubles per cell, built on first use and kept (cell_halo.cpp).
+  mutable std::vector<_p_PetscSF*> sf_;
+  _p_PetscSF* sf(int ncomp) const;
 };
 
 }  // namespace ccdm::parallel
