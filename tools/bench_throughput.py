@@ -26,8 +26,9 @@ particle as the slope of max RSS over the particle count between the smallest an
 largest size (the fixed part, libraries, MPI and PETSc, drops out; the gas grid grows with
 the width too and is counted in the slope).
 Writes the JSON (--out) and a Markdown table next to it (same name, .md).
-io: issue 6's snapshot cost on the paper's bed at 2 ranks (see io_cost below), written to
-  io_cost.txt next to --out.
+io: issue 6's snapshot cost on the paper's bed at --io-ranks ranks (see io_cost below),
+  written to io_cost.txt next to --out (or --io-out); io-run: the overhead of
+  snapshot_every 0.05 s measured directly on a run (see io_run below), appended to it.
 """
 import argparse
 import glob
@@ -108,6 +109,8 @@ def main():
     ap.add_argument("--io-steps", type=int, default=400)
     ap.add_argument("--io-every", type=int, default=50)
     ap.add_argument("--io-ranks", type=int, default=2)
+    ap.add_argument("--io-run-case", default=os.path.join(ROOT, "cases", "feng2004", "reduced.yaml"))
+    ap.add_argument("--io-run-duration", type=float, default=0.1)
     ap.add_argument("--io-out", default="", help="io: the text file (default io_cost.txt next to --out)")
     ap.add_argument("--base", default=scaling.DEFAULT_BASE)
     ap.add_argument("--work", default="/tmp/ccdm_bench_throughput")
@@ -172,7 +175,9 @@ def main():
         res["memory_per_particle"] = mem
     if "io" in parts:
         io_cost(a, base)
-    if parts == ["io"]:
+    if "io-run" in parts:
+        io_run(a)
+    if all(p in ("io", "io-run") for p in parts):
         return
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as fh:
@@ -234,6 +239,43 @@ def io_cost(a, base):
           % (interval, interval, 100 * per / (interval * step)),
           "(step cost %.4f s is the median step-loop time per step over all runs, without output)" % step]
     with open(txt, "w") as fh:
+        fh.write("\n".join(L) + "\n")
+    print("\n".join(L))
+
+
+def io_run(a):
+    """The overhead of snapshot_every 0.05 s measured directly: the same run (--io-run-case,
+    its fluidization phase only, --io-run-duration s, from random insertion) with
+    snapshot_every 0 and 0.05, alternated --repeats times; overhead from the output timers
+    ((output with - output without) / step-loop time) and from the wall times (ratio of the
+    medians)."""
+    case = scaling.load_case(a.io_run_case)
+    fl = [p for p in case["phases"] if "inlet_velocity" in p][0]
+    case["phases"] = [dict(fl, duration=a.io_run_duration)]
+    case["output"].update({"checkpoint_every": 0})
+    runs = {"none": [], "snap": []}
+    for rep in range(a.repeats):
+        for name, every in (("none", 0), ("snap", 0.05)):
+            c = dict(case)
+            c["output"] = dict(case["output"], snapshot_every=every)
+            runs[name].append(run_once(a, c, "iorun_%s_r%d" % (name, rep), a.io_ranks))
+    med = statistics.median
+    d_out = [runs["snap"][i]["timers"]["output"] - runs["none"][i]["timers"]["output"] for i in range(a.repeats)]
+    loop = [runs["snap"][i]["loop_s"] for i in range(a.repeats)]
+    wall_ratio = med(r["wall_s"] for r in runs["snap"]) / med(r["wall_s"] for r in runs["none"]) - 1
+    L = ["", "## direct: snapshot_every 0.05 s against 0 on one run (tools/bench_throughput.py --parts io-run)", "",
+         "case %s, fluidization phase only for %g s from random insertion (%d particles, %d steps), %d rank(s), "
+         "%d repeats alternated; %d snapshots written per run (t = 0, every 0.05 s, end)" % (
+             os.path.relpath(a.io_run_case, ROOT), a.io_run_duration, runs["none"][0]["particles"],
+             runs["none"][0]["steps"], a.io_ranks, a.repeats, runs["snap"][0]["snapshots"]),
+         "output timer with - without: %s s; step loop %s s: overhead %.3f %% (median; target < 2 %%)" % (
+             " ".join("%.3f" % x for x in d_out), " ".join("%.1f" % x for x in loop),
+             100 * med(d_out[i] / loop[i] for i in range(a.repeats))),
+         "wall time with / without - 1 (medians): %.2f %% (wall without: %s s, with: %s s; load noise)" % (
+             100 * wall_ratio, " ".join("%.1f" % r["wall_s"] for r in runs["none"]),
+             " ".join("%.1f" % r["wall_s"] for r in runs["snap"]))]
+    txt = a.io_out or os.path.join(os.path.dirname(a.out), "io_cost.txt")
+    with open(txt, "a") as fh:
         fh.write("\n".join(L) + "\n")
     print("\n".join(L))
 

@@ -210,7 +210,8 @@ def collect_rows(study_dir):
                      "steps": steps, "wall_s": float(j["wall_seconds"]), "loop_s": loop,
                      "ms_per_step": 1e3 * loop / steps,
                      "particle_steps_per_s": int(j["n_particles"]) * steps / loop,
-                     "comm_fraction": float(j["timers"]["comm"]) / loop})
+                     "comm_fraction": float(j["timers"]["comm"]) / loop,
+                     "gas_fraction": float(j["timers"]["gas"]) / loop})
     out = []
     for s in sorted({r["series"] for r in rows}):
         rs = sorted((r for r in rows if r["series"] == s), key=lambda r: r["ranks"])
@@ -228,7 +229,7 @@ def collect_rows(study_dir):
 
 
 COLS = ["series", "ranks", "particles", "steps", "wall_s", "loop_s", "ms_per_step", "particle_steps_per_s",
-        "comm_fraction", "speedup", "efficiency"]
+        "comm_fraction", "gas_fraction", "speedup", "efficiency"]
 
 
 def fmt(v):

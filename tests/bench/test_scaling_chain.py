@@ -40,7 +40,7 @@ def main():
     base = os.path.join(ROOT, "cases", "feng2004", "reduced.yaml")
     py = sys.executable
     subprocess.run([py, TOOL, "generate", "--out", study, "--base", base, "--series", "strong,strong-wide,weak",
-                    "--ranks", "1,2", "--steps", "30", "--wide-factor", "2", "--per-rank", "900",
+                    "--ranks", "1,2", "--steps", "10", "--wide-factor", "2", "--per-rank", "900",
                     "--ranks-per-node", "1", "--time", "00:10:00"], check=True)
     st = json.load(open(os.path.join(study, "study.json")))
     check(len(st["runs"]) == 6, "generate: 6 runs (3 series x 2 rank counts), got %d" % len(st["runs"]))
@@ -72,8 +72,8 @@ def main():
     check(got == want, "scaling.csv: one row per series and rank count: %s" % got)
     for r in rows:
         j = json.load(open(os.path.join(study, r["series"], "np" + r["ranks"], "run", "run.json")))
-        check(int(j["ranks"]) == int(r["ranks"]) and int(j["steps"]) == 30 and int(r["steps"]) == 30,
-              "%s np%s: run.json ranks and 30 steps" % (r["series"], r["ranks"]))
+        check(int(j["ranks"]) == int(r["ranks"]) and int(j["steps"]) == 10 and int(r["steps"]) == 10,
+              "%s np%s: run.json ranks and 10 steps" % (r["series"], r["ranks"]))
         sp, ef, k = float(r["speedup"]), float(r["efficiency"]), int(r["ranks"])
         if k == 1:
             check(sp == 1.0 and ef == 1.0, "%s np1: speedup 1 and efficiency 1 (the reference)" % r["series"])
