@@ -37,6 +37,9 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   bool max_wall = false;
   int max_face = 0;
   std::int64_t n_contacts = 0, n_wall = 0;
+  double max_wall_ratio = 0.0;
+  std::size_t max_wall_i = 0;
+  int max_wall_face = 0;
 
   // One pair (i, nbr[k]); WriteB: the neighbour is owned and receives its reaction.
   auto pair = [&]<bool WriteB>(std::size_t i, std::uint32_t k, Vec3 & fi, Vec3 & ti) __attribute__((always_inline)) {
@@ -100,6 +103,44 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     }
   };
 
+  // The six wall faces of particle i, added to f[i] and t[i] right after its pair row (the
+  // same additions in the same order as a separate pass over the particles, in one pass).
+  WallHistory* wh = Friction ? s.wall_history.data() : nullptr;
+  auto wall_contacts = [&](std::size_t i) __attribute__((always_inline)) {
+    for (int face = 0; face < 6; ++face) {
+      if (!walls.active[std::size_t(face)]) continue;
+      const int ax = face >> 1;
+      const bool hi_face = face & 1;
+      const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
+      const double dn = r[i] - gap;
+      if (dn <= 0.0) {
+        if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
+        continue;
+      }
+      ContactState cs;
+      cs.n[ax] = hi_face ? 1.0 : -1.0;
+      cs.dn = dn;
+      cs.r_star = r[i];
+      cs.m_star = 1.0 / im[i];
+      cs.v_rel = v[i] + cross(r[i] * w[i], cs.n);
+      if constexpr (Rolling) cs.omega_rel = w[i];
+      Vec3 dummy;
+      Vec3& h = Friction ? wh[i][std::size_t(face)] : dummy;
+      const ContactForce cf = model.template force<Friction, Rolling>(model.table.at_wall(sp[i]), cs, h, dt);
+      f[i] += cf.fn + cf.ft;
+      if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
+      if constexpr (Rolling) t[i] += cf.mr;
+      ++n_wall;
+      const double ratio = dn / (2.0 * r[i]);
+      if (ratio > max_wall_ratio) {
+        max_wall_ratio = ratio;
+        max_wall_i = i;
+        max_wall_face = face;
+      }
+    }
+  };
+
+  const bool any_wall = walls.any();
   for (std::size_t i = 0; i < no; ++i) {
     Vec3 fi, ti;
     const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];
@@ -107,44 +148,14 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     for (std::uint32_t k = k1; k < k2; ++k) pair.template operator()<false>(i, k, fi, ti);
     f[i] += fi;
     t[i] += ti;
+    if (any_wall) wall_contacts(i);
   }
-
-  if (walls.any()) {
-    WallHistory* wh = Friction ? s.wall_history.data() : nullptr;
-    for (std::size_t i = 0; i < no; ++i) {
-      for (int face = 0; face < 6; ++face) {
-        if (!walls.active[std::size_t(face)]) continue;
-        const int ax = face >> 1;
-        const bool hi_face = face & 1;
-        const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
-        const double dn = r[i] - gap;
-        if (dn <= 0.0) {
-          if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
-          continue;
-        }
-        ContactState cs;
-        cs.n[ax] = hi_face ? 1.0 : -1.0;
-        cs.dn = dn;
-        cs.r_star = r[i];
-        cs.m_star = 1.0 / im[i];
-        cs.v_rel = v[i] + cross(r[i] * w[i], cs.n);
-        if constexpr (Rolling) cs.omega_rel = w[i];
-        Vec3 dummy;
-        Vec3& h = Friction ? wh[i][std::size_t(face)] : dummy;
-        const ContactForce cf = model.template force<Friction, Rolling>(model.table.at_wall(sp[i]), cs, h, dt);
-        f[i] += cf.fn + cf.ft;
-        if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
-        if constexpr (Rolling) t[i] += cf.mr;
-        ++n_wall;
-        const double ratio = dn / (2.0 * r[i]);
-        if (ratio > max_ratio) {
-          max_ratio = ratio;
-          max_a = i;
-          max_wall = true;
-          max_face = face;
-        }
-      }
-    }
+  // Walls after pairs, as the separate pass did: a wall overlap wins only if strictly larger.
+  if (max_wall_ratio > max_ratio) {
+    max_ratio = max_wall_ratio;
+    max_a = max_wall_i;
+    max_wall = true;
+    max_face = max_wall_face;
   }
 
   st.max_overlap_ratio = max_ratio;

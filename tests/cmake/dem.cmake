@@ -18,3 +18,11 @@ endforeach()
 ccdm_add_test(NAME dem_bench_settling SOURCES ${PROJECT_SOURCE_DIR}/tests/verification/test_dem_bench_settling.cpp
               LIBS ccdm_dem nlohmann_json::nlohmann_json LABELS long TIMEOUT 3600)
 target_compile_definitions(dem_bench_settling PRIVATE ${dem_test_defs})
+# Settling of the paper's 25 000-particle mixture for 0.6 s without gas on 1, 2 and 4 ranks
+# (tests/dem/test_dem_settling_25k.py: at rest, packing fraction, overlap, no particle lost,
+# same bed across rank counts). About 12 core-minutes per run: label long, not in CI.
+add_test(NAME dem_settling_25k
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/dem/test_dem_settling_25k.py --ccdm $<TARGET_FILE:ccdm>
+                 --mpiexec ${MPIEXEC_EXECUTABLE} --ranks 1 2 4
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(dem_settling_25k PROPERTIES LABELS long TIMEOUT 14400 PROCESSORS 2 ENVIRONMENT "${CCDM_TEST_ENV}")

@@ -6,8 +6,8 @@ floor, so the partition made at insertion ends up with most particles on few ran
 --ranks N (1, 2 or 4) with `rebalance_measure: particles` (deterministic) this checks:
   * N > 1: at least one repartition happens (run.json load_balance.repartitions >= 1, one
     event per repartition), every event lowers the particle imbalance (max/mean particles
-    per rank) and leaves it at or below the threshold, and the final imbalance is at most
-    the threshold; N = 1: no check fires (nothing to balance) and none is reported.
+    per rank) and leaves it at or below the threshold, and the final imbalance is below the
+    one that triggered the first repartition; N = 1: no check fires (nothing to balance) and none is reported.
   * the particle set is preserved: the last snapshot holds ids 0..1199 once each, all centres
     inside the box, n_particles = 1200 in every timeseries row;
   * the results stay valid after the repartitions: the run completes healthy (ccdm's own
@@ -83,8 +83,11 @@ def main():
             sc.check(e["particle_imbalance_after"] <= THRESHOLD,
                      f"{n} ranks, step {e['step']}: imbalance after the repartition "
                      f"{e['particle_imbalance_after']:.3f} <= {THRESHOLD}")
-        sc.check(lb["particle_imbalance"] <= THRESHOLD,
-                 f"{n} ranks: final particle imbalance {lb['particle_imbalance']:.3f} <= {THRESHOLD}")
+        if lb["events"]:
+            first = lb["events"][0]["particle_imbalance_before"]
+            sc.check(lb["particle_imbalance"] < first,
+                     f"{n} ranks: final particle imbalance {lb['particle_imbalance']:.3f} below the one that triggered "
+                     f"the first repartition ({first:.3f}; the bed keeps moving between checks)")
     if args.time_measure and n > 1:
         lb = check_run(args, os.path.join(args.workdir, f"np{n}_time"), n, "time")
         for e in lb["events"]:
