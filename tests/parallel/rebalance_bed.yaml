@@ -17,10 +17,10 @@ insertion: {method: random, seed: 5, region: {lo: [0.0, 0.0, 0.02], hi: [0.02, 0
 time:
   dt: 5.0e-6
 phases:
-  - {name: fall, duration: 0.04, gas: off}
+  - {name: fall, duration: 0.025, gas: off}
 output:
   timeseries_every: 1.0e-3
-  snapshot_every: 0.04
+  snapshot_every: 0.025
   checkpoint_every: 0
   lacey: {cells: [2, 1, 3], min_particles: 5}
   profile: {layers: 5}

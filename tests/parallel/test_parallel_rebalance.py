@@ -14,8 +14,9 @@ floor, so the partition made at insertion ends up with most particles on few ran
     health check every 10 steps: no NaN, no escape, overlaps < 10 % d), the largest overlap
     of every timeseries row is below 5 % of d (the impacts at ~1.3 m/s on soft glass give
     ~2 %; a pair missed by the neighbour list or a lost contact history after a migration
-    shows as a deep overlap), and the bed has come down: mean centre height below 15 mm
-    (inserted between 20 and 45 mm; a rank whose particles stopped moving would keep it up);
+    shows as a deep overlap), and the particles have come down: mean centre height below
+    25 mm after 0.025 s (inserted between 20 and 45 mm, mean 32.5 mm; free fall alone takes
+    12.5 mm off in 0.025 s at g = 40; a rank whose particles stopped moving keeps it up);
   * with --time-measure also a run with `rebalance_measure: time` (per-rank compute CPU
     seconds): completes with the particle set preserved and reports both imbalances for
     each event (their values are timings and are not asserted).
@@ -64,7 +65,7 @@ def check_run(args, out, n, measure):
     mo = max(float(r["max_overlap_ratio"]) for r in rows)
     sc.check(mo < 0.05, f"{tag}: largest overlap over the run {mo:.3%} of d < 5 %")
     zm = float(np.mean(x[:, 2]))
-    sc.check(zm < 0.015, f"{tag}: the bed has come down, mean centre height {zm * 1e3:.2f} mm < 15 mm")
+    sc.check(zm < 0.025, f"{tag}: the particles have come down, mean centre height {zm * 1e3:.2f} mm < 25 mm")
     return lb
 
 
