@@ -35,6 +35,8 @@ ccdm_add_stability_test(NAME determinism_dem_np1 SCRIPT test_determinism.py LABE
                         TIMEOUT 120 PROCESSORS 1 ARGS --ranks 1 --set phases.0.duration=0.015)
 ccdm_add_stability_test(NAME determinism_dem_np2 SCRIPT test_determinism.py LABELS verification
                         TIMEOUT 120 PROCESSORS 2 ARGS --ranks 2 --set phases.0.duration=0.015)
+ccdm_add_stability_test(NAME determinism_gas_np1 SCRIPT test_determinism.py LABELS verification
+                        TIMEOUT 180 PROCESSORS 1 ARGS --ranks 1 --case gas_small.yaml)
 ccdm_add_stability_test(NAME determinism_gas_np2 SCRIPT test_determinism.py LABELS verification
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2 --case gas_small.yaml)
 
@@ -107,3 +109,8 @@ ccdm_add_stability_test(NAME rank_failure_np4 SCRIPT test_rank_failure.py LABELS
 #     the residual and the cell (i, j, k); last good state checkpointed.
 ccdm_add_stability_test(NAME gas_failure_np2 SCRIPT test_gas_failure.py LABELS stability
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)
+
+# 14. Extreme voidage with gas: packed corner (eps 0.41), beads exactly on cell faces / rank
+#     boundaries, a lone bead, empty cells; 1, 2 and 4 ranks give the same initial voidage.
+ccdm_add_stability_test(NAME extreme_voidage SCRIPT test_extreme_voidage.py LABELS stability
+                        TIMEOUT 600 PROCESSORS 4 ARGS --ranks 1 2 4)
