@@ -153,6 +153,7 @@ class Driver {
   long long lb_checks_ = 0;      // imbalance checks done
   long long repartitions_ = 0;   // repartitions done (restored across restarts)
   long long lb_skipped_ = 0;     // checks above the threshold that kept the partition
+  bool lb_check_off_ = false;    // the restart's set-up rebuild makes no check
   double last_time_imbalance_ = 1, last_particle_imbalance_ = 1;  // of the last check
   std::vector<RebalanceEvent> lb_events_;
 

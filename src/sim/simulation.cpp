@@ -249,7 +249,11 @@ void Driver::setup() {
     // The state is that at the end of a step that rebuilt the neighbour list (the run forces a
     // rebuild in every step that ends with a checkpoint), so every particle lies in its owner's
     // cells and rebuilding here reproduces that step's ghosts, list and reference positions.
+    // (no load-balance check here: the run that wrote the checkpoint made its check at the
+    // next step's rebuild, which the restarted run repeats)
+    lb_check_off_ = true;
     rebuild(false);
+    lb_check_off_ = false;
     --n_rebuilds_;
     fluid_force_on_ = true;
   } else {
@@ -276,7 +280,8 @@ void Driver::rebuild(bool sort) {
     }
   }
   const int every = c_.parallel.rebalance_every;
-  const bool check = c_.parallel.rebalance_threshold > 0 && size_ > 1 && n_rebuilds_ > 0 && n_rebuilds_ % every == 0;
+  const bool check =
+      !lb_check_off_ && c_.parallel.rebalance_threshold > 0 && size_ > 1 && n_rebuilds_ > 0 && n_rebuilds_ % every == 0;
   bool repartitioned = false;
   {
     ScopedTimer t(timers_.comm);

@@ -20,3 +20,12 @@ foreach(np 1 2 4)
   set_tests_properties(parallel_rebalance_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 600
                        PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
 endforeach()
+# Exact restart with repartitioning on: checkpoint at step 4000 of the bed above (after two
+# repartitions, before the third), restart on 2 ranks, particles bit-identical at the end.
+add_test(NAME parallel_rebalance_restart_np2
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/stability/test_restart.py --ccdm $<TARGET_FILE:ccdm>
+                 --mpiexec ${MPIEXEC_EXECUTABLE} --ranks 2 --case ${CMAKE_CURRENT_SOURCE_DIR}/parallel/rebalance_bed.yaml
+                 --ckpt-time 0.01
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(parallel_rebalance_restart_np2 PROPERTIES LABELS "verification;mpi" TIMEOUT 300 PROCESSORS 2
+                     ENVIRONMENT "${CCDM_TEST_ENV}")
