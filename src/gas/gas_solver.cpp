@@ -62,7 +62,8 @@ struct GasSolver::Impl {
   bool first_step = true;
   // work
   std::vector<Vec3> ustar, dcoef, adiag, rfix;
-  std::vector<double> knb;  // per owned face (c, a): 6 neighbour coefficients
+  std::vector<double> knb;   // per owned face (c, a): 6 neighbour coefficients
+  std::vector<double> divu;  // div u of the local cells at time level n (predict)
   detail::PressureRows mrows;
   std::vector<double> mrhs;
   std::array<std::unique_ptr<detail::PressureSolver>, 3> msolver;
@@ -313,6 +314,11 @@ void GasSolver::Impl::check_inputs() const {
 void GasSolver::Impl::predict(double dt, double uin_new) {
   const double rho = prm.density, mu = prm.viscosity;
   const Vec3 G = prm.driving_pressure_gradient;
+  // div u of every local cell once (each face needs it at both of its cells)
+  if (mu > 0) {
+    divu.resize(std::size_t(nl));
+    for (int c = 0; c < nl; ++c) divu[std::size_t(c)] = div_u(c);
+  }
   for (int c = 0; c < no; ++c) {
     for (int a = 0; a < 3; ++a) {
       double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
@@ -390,13 +396,13 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         else
           r += ec * mu * ulo_bc / (ha * ha);
         const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) / ha;
-        double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * div_u(c));
+        double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * divu[std::size_t(c)]);
         double tau_N = 0;
         if (!outlet) {
           const double uNN = uf[std::size_t(N)][a];  // 0 on a wall
           diag += eN * mu / (ha * ha);
           kn[2 * a + 1] += eN * mu / (ha * ha);
-          tau_N = eN * mu * ((uNN - uo) / ha - (2.0 / 3.0) * div_u(N));
+          tau_N = eN * mu * ((uNN - uo) / ha - (2.0 / 3.0) * divu[std::size_t(N)]);
         } else {
           tau_c = 0;  // traction-free outlet for the explicit parts
         }
