@@ -30,8 +30,10 @@ collect: reads STUDY/*/np*/run/run.json (completed runs only) and writes STUDY/s
   particles, steps, wall time, time per step of the step loop (the sum of the run.json step
   timers contact+neighbor+integrate+gas+coupling+comm, each the maximum over ranks, so
   start-up, insertion and output are left out), speedup and parallel efficiency relative
-  to the smallest rank count of the series (strong: S = p0 T(p0) / (p T(p)) * p / p0,
-  E = S p0 / p; weak: E = T(p0) / T(p)).
+  to the smallest rank count of the series (strong: S = T(p0) / T(p), E = S p0 / p; weak:
+  E = T(p0) / T(p), scaled speedup E p / p0), and the load balance of run.json
+  (`load_balance`: compute-time and particle imbalance max/mean, repartitions) when the
+  binary writes it.
 """
 import argparse
 import copy
@@ -211,7 +213,11 @@ def collect_rows(study_dir):
                      "ms_per_step": 1e3 * loop / steps,
                      "particle_steps_per_s": int(j["n_particles"]) * steps / loop,
                      "comm_fraction": float(j["timers"]["comm"]) / loop,
-                     "gas_fraction": float(j["timers"]["gas"]) / loop})
+                     "gas_fraction": float(j["timers"]["gas"]) / loop,
+                     # load balance (run.json `load_balance`, written by newer binaries; blank otherwise)
+                     "time_imbalance": j.get("load_balance", {}).get("compute_time_imbalance", ""),
+                     "particle_imbalance": j.get("load_balance", {}).get("particle_imbalance", ""),
+                     "repartitions": j.get("load_balance", {}).get("repartitions", "")})
     out = []
     for s in sorted({r["series"] for r in rows}):
         rs = sorted((r for r in rows if r["series"] == s), key=lambda r: r["ranks"])
@@ -229,7 +235,8 @@ def collect_rows(study_dir):
 
 
 COLS = ["series", "ranks", "particles", "steps", "wall_s", "loop_s", "ms_per_step", "particle_steps_per_s",
-        "comm_fraction", "gas_fraction", "speedup", "efficiency"]
+        "comm_fraction", "gas_fraction", "time_imbalance", "particle_imbalance", "repartitions", "speedup",
+        "efficiency"]
 
 
 def fmt(v):
