@@ -3,8 +3,9 @@
 trade accuracy for time.
 
     tools/workprec.py run    [--problems bed,packed,fluidized,terminal] [--settings dt,coupling,...]
-                             [--repeats 3] [--np 1] [--ccdm EXE] [--work DIR] [--results DIR]
-    tools/workprec.py reference [--problems bed]      (re)run the fine reference of the bed
+                             [--repeats 3] [--np 1] [--quick] [--bed-fluidize 0.35] [--spread]
+                             [--ccdm EXE] [--work DIR] [--results DIR]
+    tools/workprec.py reference [--spread]            (re)run the fine reference of the bed
     tools/workprec.py front  [--results DIR]          Pareto fronts -> pareto.csv
     tools/workprec.py plot   [--results DIR]          workprec_<problem>.png
     tools/workprec.py all    [run options]            run + front + plot
@@ -19,8 +20,9 @@ Problems (errors are relative, |value / reference - 1|):
              reference run (time.dt halved, KSP rtol 1e-10, otherwise the case's settings) of
              three quantities: the mean pressure drop over the second half of the
              fluidization, the Lacey index at its end (a fixed time) and the mean bed height
-             (count-weighted mean particle height, mean over the same window). A second run
-             of the reference on 2 ranks measures the chaotic spread (round-off only).
+             (count-weighted mean particle height, mean over the same window). With
+             --spread a second run of the reference on 2 ranks measures the chaotic spread
+             (round-off only). --bed-fluidize 0.85 puts the Lacey index at t = 1 s.
   packed     cases/verification/packed_bed.yaml: time-averaged pressure_drop against the
              drag law at the measured layer voidage (as tests/verification/test_e2e_coupled.py).
   fluidized  cases/verification/fluidized_bed.yaml: time-averaged pressure_drop against the
@@ -308,17 +310,20 @@ def apply(case, mods):
 def bed_reference(a, runner, case, force=False):
     path = os.path.join(a.results, "reference_bed.json")
     if os.path.exists(path) and not force:
-        return json.load(open(path))
+        ref = json.load(open(path))
+        if abs(ref.get("fluidize_s", -1) - a.bed_fluidize) < 1e-12 and (not a.spread or "chaotic_spread" in ref):
+            return ref
     dt = float(case["time"]["dt"])
     mods = {"time.dt": dt / 2, "gas.solver.rtol": 1e-10}
     ref = {"mods": mods, "command_sets": sets_text(mods), "fluidize_s": a.bed_fluidize}
     for np_ in ((1, 2) if a.spread else (1,)):
         t0 = time.time()
-        out = os.path.join(a.work, "bed_reference_np%d" % np_, "run")
+        tag = "bed_reference_np%d_f%g" % (np_, a.bed_fluidize)
+        out = os.path.join(a.work, tag, "run")
         done = os.path.exists(os.path.join(out, "run.json")) and \
             json.load(open(os.path.join(out, "run.json"))).get("status") == "completed" and not force
         if not done:
-            out = runner.run(apply(case, mods), "bed_reference_np%d" % np_, np_=np_)
+            out = runner.run(apply(case, mods), tag, np_=np_)
         if out is None:
             raise SystemExit("bed reference run failed")
         m, _ = run_metrics("bed", out)
