@@ -36,7 +36,7 @@ gas:
   walls: free-slip
 phases:
   - {name: settle, duration: 0.15, gas: off}
-  - {name: fluidize, duration: 0.8, inlet_velocity: 1.5}
+  - {name: fluidize, duration: 2.0, inlet_velocity: 1.5}
 output:
   timeseries_every: 2.0e-3
   snapshot_every: 0.05

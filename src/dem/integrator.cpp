@@ -4,27 +4,11 @@
 namespace ccdm::dem {
 namespace {
 
-void kick(ParticleStore& s, double half_dt, const Vec3& g) {
-  const std::size_t n = s.n_owned;
-  Vec3* __restrict v = s.v.data();
-  Vec3* __restrict w = s.omega.data();
-  const Vec3* __restrict f = s.f.data();
-  const Vec3* __restrict ff = s.fluid_force.data();
-  const Vec3* __restrict t = s.torque.data();
-  const double* __restrict im = s.inv_mass.data();
-  const double* __restrict ii = s.inv_inertia.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
-    v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
-    w[i] += t[i] * (ii[i] * half_dt);
-  }
-}
-
-}  // namespace
-
-// Half kick and drift in one pass over the particles (the same operations per particle as a
-// kick loop followed by a drift loop, so bit-identical results, with half the memory traffic).
-void integrate_first_half(ParticleStore& s, double dt, const Vec3& g) {
+// Half kick (v, omega) and, with Drift, the drift of the positions in the same pass over the
+// particles (the same operations per particle as a kick loop followed by a drift loop, so
+// bit-identical results, with half the memory traffic).
+template <bool Drift>
+void kick(ParticleStore& s, double dt, const Vec3& g) {
   const double half_dt = 0.5 * dt;
   const std::size_t n = s.n_owned;
   Vec3* __restrict x = s.x.data();
@@ -39,11 +23,15 @@ void integrate_first_half(ParticleStore& s, double dt, const Vec3& g) {
     const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
     v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
     w[i] += t[i] * (ii[i] * half_dt);
-    x[i] += v[i] * dt;
+    if constexpr (Drift) x[i] += v[i] * dt;
   }
 }
 
-void integrate_second_half(ParticleStore& s, double dt, const Vec3& gravity) { kick(s, 0.5 * dt, gravity); }
+}  // namespace
+
+void integrate_first_half(ParticleStore& s, double dt, const Vec3& g) { kick<true>(s, dt, g); }
+
+void integrate_second_half(ParticleStore& s, double dt, const Vec3& gravity) { kick<false>(s, dt, gravity); }
 
 double kinetic_energy(const ParticleStore& s) {
   double e = 0;
