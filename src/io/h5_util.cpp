@@ -13,6 +13,7 @@ namespace {
 bool g_hdf5_failed = false;
 }
 bool hdf5_failed() { return g_hdf5_failed; }
+void forget_hdf5_failure() { g_hdf5_failed = false; }
 }  // namespace ccdm::io
 
 namespace ccdm::io::detail {

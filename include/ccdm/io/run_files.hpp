@@ -81,5 +81,8 @@ void write_profile_csv(const std::string& path, std::span<const std::string> spe
 // True once an HDF5 call of this process failed (src/app/main.cpp then skips MPI_Finalize,
 // whose HDF5 clean-up would close the failed file again and crash).
 bool hdf5_failed();
+// A failed HDF5 read that was handled (a snapshot cut short by a crash, left out of the XDMF
+// series on restart) leaves no open file behind: forget it, so the run finalizes normally.
+void forget_hdf5_failure();
 
 }  // namespace ccdm::io
