@@ -22,31 +22,23 @@ inline double thread_cpu_now() {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-// Adds the thread CPU time of its scope to one counter (compute parts only: the MPI parts
-// would count busy waiting).
-class CpuTimer {
+// Adds the time of its scope, read from the clock Now, to one counter.
+template <double (*Now)()>
+class ScopeClock {
  public:
-  explicit CpuTimer(double& slot) : slot_(slot), t0_(thread_cpu_now()) {}
-  ~CpuTimer() { slot_ += thread_cpu_now() - t0_; }
-  CpuTimer(const CpuTimer&) = delete;
-  CpuTimer& operator=(const CpuTimer&) = delete;
+  explicit ScopeClock(double& slot) : slot_(slot), t0_(Now()) {}
+  ~ScopeClock() { slot_ += Now() - t0_; }
+  ScopeClock(const ScopeClock&) = delete;
+  ScopeClock& operator=(const ScopeClock&) = delete;
 
  private:
   double& slot_;
   double t0_;
 };
 
-// Adds the time of its scope to one timer.
-class ScopedTimer {
- public:
-  explicit ScopedTimer(double& slot) : slot_(slot), t0_(wall_now()) {}
-  ~ScopedTimer() { slot_ += wall_now() - t0_; }
-  ScopedTimer(const ScopedTimer&) = delete;
-  ScopedTimer& operator=(const ScopedTimer&) = delete;
-
- private:
-  double& slot_;
-  double t0_;
-};
+// Wall time of a scope into one timer.
+using ScopedTimer = ScopeClock<wall_now>;
+// Thread CPU time of a scope (compute parts only: the MPI parts would count busy waiting).
+using CpuTimer = ScopeClock<thread_cpu_now>;
 
 }  // namespace ccdm::sim
