@@ -117,7 +117,7 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
   cutoff_ = d_max + skin_;
   nlist_ = dem::NeighborList(skin_, dem::has_friction(model_));
   for (int a = 0; a < 3; ++a) periodic_[a] = c_.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;
-  gas_enabled_ = c_.has_gas();
+  gas_enabled_ = c_.gas_used();
   if (gas_enabled_) {
     grid_ = CellGrid{c_.domain.lo, c_.domain.hi, c_.gas->cells};
   } else {

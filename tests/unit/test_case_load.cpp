@@ -175,6 +175,17 @@ TEST(CaseLoad, GasBlockDefaultsAndPhasesDefaultToGasOn) {
   EXPECT_EQ(c.phases[0].inlet_velocity, 0.0);
 }
 
+TEST(CaseLoad, RebalancingIsRejectedOnlyWhileAPhaseRunsTheGas) {
+  const std::string rb = "parallel={rebalance_threshold: 1.2}";
+  // a gas block whose every phase is gas off: a DEM-only run (the Feng settle case)
+  const Case off = load_case(kMinimal, {"gas={}", "phases.0={name: settle, duration: 0.1, gas: off}", rb});
+  EXPECT_TRUE(off.has_gas());
+  EXPECT_FALSE(off.gas_used());
+  EXPECT_EQ(off.parallel.rebalance_threshold, 1.2);
+  EXPECT_THROW(load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}", rb}), ccdm::InputError);
+  EXPECT_TRUE(load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}"}).gas_used());
+}
+
 TEST(CaseLoad, FullCaseReadsEveryKey) {
   const Case c = load_case(kFull);
   EXPECT_EQ(c.name, "full-case_1.0");

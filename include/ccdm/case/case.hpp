@@ -128,6 +128,14 @@ struct Case {
   std::vector<std::string> load_warnings;  // keys the chosen models ignore, etc. (see inspect_case)
 
   bool has_gas() const { return gas.has_value(); }
+  // A gas block and at least one phase that runs it: a case whose every phase has `gas: off`
+  // is a DEM-only run (DEM neighbour grid, no gas solver, no fields output, rebalancing allowed).
+  bool gas_used() const {
+    if (!gas) return false;
+    for (const auto& ph : phases)
+      if (ph.gas) return true;
+    return false;
+  }
   std::int64_t total_particles() const {
     std::int64_t n = 0;
     for (const auto& s : species) n += s.count;
