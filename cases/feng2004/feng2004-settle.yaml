@@ -7,7 +7,7 @@
 # the settle phase are those of every feng2004-*.yaml matrix case; the gas block is that of
 # feng2004-B-1.3 (unused: no phase has gas, so this is a DEM-only run). As the bed settles
 # from the whole height to the bottom fifth, the spatial partition is remade whenever the
-# ranks' measured step times differ by more than 20 % (checked every 2000 steps).
+# ranks' measured step times differ by more than 20 % (checked every 20 neighbour-list rebuilds).
 name: feng2004-settle
 domain:
   lo: [0.0, 0.0, 0.0]
@@ -51,4 +51,4 @@ output:
   checkpoint_every: 0
   lacey: {cells: [10, 1, 20], min_particles: 5}
   profile: {layers: 20}
-parallel: {rebalance_threshold: 1.2, rebalance_every: 2000, rebalance_measure: time}
+parallel: {rebalance_threshold: 1.2, rebalance_every: 20, rebalance_measure: time}
