@@ -4,15 +4,20 @@
 # buoyant weight over the cross-section, W_b/A, corrected by the whole-bed momentum balance
 # (change of the particles' momentum over the averaging window, from the snapshots) and by
 # the half of the bottom cell layer that lies below the bottom cell centre where pressure_drop
-# is taken (SPEC.md), within 3 % (tests/verification/test_e2e_coupled.py, tests `fluidized`,
-# `formulations`). Periodic side boundaries (no wall friction), free-slip gas walls. Young's
-# modulus reduced from 1e8 to 1e6 Pa (the pressure drop of a fluidized bed is its weight,
-# whatever the stiffness) so that time.dt = 2e-5 s resolves the Rayleigh time (1.4e-4 s) and
-# the collision time; the gas is solved every 5 steps.
+# is taken (SPEC.md), within 3 %; and the gas and the particles agree (Newton's third law: the
+# pressure_drop equals the mean fluid force on the particles, bottom-layer corrected, within
+# 1.5 %) (tests/verification/test_e2e_coupled.py, tests `fluidized`, `fluidized_A`).
+# Periodic side boundaries (no wall friction), free-slip gas walls. The column is 0.3 m tall
+# for a 25 mm bed: in this narrow column the bed slugs, and under model A the slugs throw
+# particles up to 0.12 m; with the lid at 0.1 m some stayed pinned under it (30 of 600, held by
+# the gas against the lid: 5 % of the weight off the pressure drop), which the check cannot
+# tell from a momentum error. Young's modulus reduced from 1e8 to 1e6 Pa (the pressure drop of
+# a fluidized bed is its weight, whatever the stiffness) so that time.dt = 2e-5 s resolves the
+# Rayleigh time (1.4e-4 s) and the collision time; the gas is solved every 5 steps.
 name: verification-fluidized-bed
 domain:
   lo: [0.0, 0.0, 0.0]
-  hi: [0.008, 0.004, 0.1]
+  hi: [0.008, 0.004, 0.3]
   boundaries: {x: periodic, y: periodic, z: wall}
 materials:
   glass: {density: 2500, youngs_modulus: 1.0e6, poisson_ratio: 0.3,
@@ -28,7 +33,7 @@ time:
 gas:
   density: 1.205
   viscosity: 1.8e-5
-  cells: [2, 1, 100]
+  cells: [2, 1, 300]
   formulation: B
   drag: di-felice
   di_felice_form: original

@@ -29,11 +29,8 @@ endforeach()
 ccdm_add_e2e_test(fluidized TIMEOUT 200)
 # 4. formulations A, A-surface, B: packed bed (3 runs)
 ccdm_add_e2e_test(formulations TIMEOUT 300)
-# 4b. the fluidized bed under model A: a known defect (issue 5; test_e2e_coupled.py
-#     test_fluidized_A): passes only while the model-A balance check fails with everything else
-#     holding (it prints KNOWN DEFECT), fails once model A meets the balance (UNEXPECTED PASS).
+# 4b. the fluidized bed under model A: the checks of 3
 ccdm_add_e2e_test(fluidized_A TIMEOUT 300)
-set_tests_properties(verification_fluidized_A PROPERTIES PASS_REGULAR_EXPRESSION "KNOWN DEFECT \\(issue 5\\)")
 # 5. parallel consistency: the packed bed on 1, 2 and 4 ranks
 ccdm_add_e2e_test(parallel TIMEOUT 300 PROCESSORS 4)
 # 6. reduced Feng & Yu bed, shortened: Lacey index, pressure drop and species heights vs the

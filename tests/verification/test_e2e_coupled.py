@@ -345,6 +345,19 @@ def fluidized_check(run, label, skip=0.3, tol=0.03):
     fw = float(np.mean(run.ts["fz_fluid_over_weight_" + s["name"]][m]))
     check(fw > 0.9, "fluidized bed %s: mean fluid force / weight %.4f (> 0.9: the bed is fluidized, not packed)"
           % (label, fw))
+    # Newton's third law between the two phases: the gas loses, as pressure drop, the fluid
+    # force it puts on the particles (same rows), less the bottom half layer as above. Unlike
+    # the weight balance this holds whatever part of the weight the floor carries.
+    # (fz_fluid_over_weight is over the particles' weight n m_p g, buoyancy in the fluid force)
+    ff = fw * n * mp * g * (1 - 0.5 * phi0) / A
+    check(abs(dp / ff - 1) < 0.015,
+          "fluidized bed %s: time-averaged pressure_drop %.3f Pa vs mean fluid force on the particles / area "
+          "(bottom-layer-corrected) %.3f Pa (err %.2f %%, tol 1.5 %%)" % (label, dp, ff, 100 * (dp / ff - 1)))
+    # the premise: no particle reached the lid (one pinned under it is held by the lid, not the gas)
+    top = run.case["domain"]["hi"][2]
+    zmax = max(float(h["position"][:, 2].max()) for h in snaps.values())
+    check(zmax < top - 2 * d, "fluidized bed %s: highest particle in any snapshot %.4f m, lid at %.3f m"
+          % (label, zmax, top))
     mz = run.ts["mean_z_" + s["name"]]
     return dp, expect, float(np.mean(mz[m]))
 
@@ -382,24 +395,12 @@ def test_formulations(R):
 
 
 def test_fluidized_A(R):
-    """Model A in the fluidized bed: the momentum- and bottom-layer-corrected pressure drop
-    misses the bed's buoyant weight by about 4.6 % over the 1.7 s window (2026-12-16; model B:
-    1.3 %), while the mean fluid force on the particles is 1.01 of their weight: the model-A
-    gas side (eps grad p at the faces) and particle side (V_p grad P from the cell value) are
-    not discretely consistent in this bed of 1 mm cells. A known defect of issue 5: this test
-    passes while the balance check fails and everything else holds, and fails (UNEXPECTED
-    PASS) once model A meets the 3 % balance, so that the defect's fix is seen."""
+    """Model A in the fluidized bed: the same checks as model B. Until 2026-12-16 this was a
+    'known defect' (-4.6 %): the column was 0.1 m tall and model A's slugs pinned 5 % of the
+    particles under the lid, where the lid, not the gas, held them; in the 0.3 m column nothing
+    reaches the lid and the gas and the particles balance (cases/verification/README.md)."""
     run = R.run("fluidized_bed.yaml", "fluidized_A", ["gas.formulation=A"])
-    before = len(FAILURES)
     fluidized_check(run, "A, di-felice")
-    new = FAILURES[before:]
-    balance = [f for f in new if "time-averaged pressure_drop" in f]
-    if balance and len(new) == len(balance):
-        del FAILURES[before:]
-        print("KNOWN DEFECT (issue 5): model A misses the fluidized-bed momentum balance: " + balance[0])
-    elif not new:
-        FAILURES.append("UNEXPECTED PASS: model A now meets the 3 % fluidized-bed balance; "
-                        "make fluidized_A an ordinary check (test_e2e_coupled.py, verification_e2e.cmake)")
 
 
 def test_parallel(R):
