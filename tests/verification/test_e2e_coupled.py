@@ -391,7 +391,7 @@ def test_formulations(R):
         r = res[form][1] / res["B"][1] - 1
         check(abs(r) < 0.01, "monosized packed bed: pressure drop %s %.3f Pa vs B %.3f Pa (diff %.3f %%, tol 1 %%)"
               % (form, res[form][1], res["B"][1], 100 * r))
-    # The fluidized bed under model A is its own test, fluidized_A (a known defect, below).
+    # The fluidized bed under model A is its own test, fluidized_A (below).
 
 
 def test_fluidized_A(R):
