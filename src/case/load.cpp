@@ -459,10 +459,6 @@ void read_parallel(const Reader& r, const MapView& root, Case& c) {
              "found '" + s + "'; valid choices are: time, particles");
     p.rebalance_measure = s;
   }
-  if (p.rebalance_threshold > 0 && c.gas_used())
-    r.fail(m.get("rebalance_threshold"), "parallel.rebalance_threshold",
-           "repartitioning during a run is not supported while a phase runs the gas yet (the gas solver "
-           "keeps its partition); use 0, or rebalance a gas run by restarting it from a checkpoint");
 }
 
 }  // namespace

@@ -198,6 +198,56 @@ std::vector<double> particle_cell_weights(const CellGrid& grid, const ParticleSt
   return w;
 }
 
+std::vector<double> redistribute_cells(const std::vector<int>& old_owner, const std::vector<int>& new_owner,
+                                       const std::vector<double>& values, int width, MPI_Comm comm) {
+  CCDM_CHECK(old_owner.size() == new_owner.size() && width > 0, "redistribute_cells: bad partitions or width");
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const std::size_t w = std::size_t(width);
+  // Every rank knows both owner maps, so each sends its old cells to their new owners in
+  // ascending cell order and each receiver reads them back in the same order: no ids travel.
+  std::vector<int> send_n(std::size_t(size), 0), recv_n(std::size_t(size), 0);
+  std::size_t n_old = 0;
+  for (std::size_t g = 0; g < old_owner.size(); ++g) {
+    if (old_owner[g] == rank) {
+      ++n_old;
+      send_n[std::size_t(new_owner[g])] += width;
+    }
+    if (new_owner[g] == rank) recv_n[std::size_t(old_owner[g])] += width;
+  }
+  CCDM_CHECK(values.size() == n_old * w, "redistribute_cells: values do not match the old owned cells");
+  std::vector<int> send_off(std::size_t(size) + 1, 0), recv_off(std::size_t(size) + 1, 0);
+  for (int r = 0; r < size; ++r) {
+    send_off[std::size_t(r) + 1] = send_off[std::size_t(r)] + send_n[std::size_t(r)];
+    recv_off[std::size_t(r) + 1] = recv_off[std::size_t(r)] + recv_n[std::size_t(r)];
+  }
+  std::vector<double> send(values.size()), recv(std::size_t(recv_off.back()));
+  {
+    std::vector<int> pos(send_off.begin(), send_off.end() - 1);
+    std::size_t k = 0;
+    for (std::size_t g = 0; g < old_owner.size(); ++g) {
+      if (old_owner[g] != rank) continue;
+      int& at = pos[std::size_t(new_owner[g])];
+      std::copy_n(values.begin() + std::ptrdiff_t(k * w), w, send.begin() + at);
+      at += width;
+      ++k;
+    }
+  }
+  MPI_Alltoallv(send.data(), send_n.data(), send_off.data(), MPI_DOUBLE, recv.data(), recv_n.data(),
+                recv_off.data(), MPI_DOUBLE, comm);
+  std::vector<double> out;
+  out.reserve(recv.size());
+  std::vector<int> pos(recv_off.begin(), recv_off.end() - 1);
+  for (std::size_t g = 0; g < new_owner.size(); ++g) {
+    if (new_owner[g] != rank) continue;
+    int& at = pos[std::size_t(old_owner[g])];
+    out.insert(out.end(), recv.begin() + at, recv.begin() + at + width);
+    at += width;
+  }
+  return out;
+}
+
 double imbalance(double local_work, MPI_Comm comm) {
   int size = 1;
   MPI_Comm_size(comm, &size);

@@ -45,6 +45,11 @@ class Driver {
   void insert_particles();
   void rebuild(bool sort);
   bool rebalance_check(std::vector<ContactHistoryEntry>& history);  // collective; true: repartitioned
+  // Collective: the gas half of a repartition (after the particles moved): the cell halo, gas
+  // solver and coupling maps rebuilt on the new partition and the gas state moved to the new
+  // owners of its cells, as a checkpoint and restart would (gas_part.cpp).
+  void repartition_gas(const std::vector<int>& old_owner);
+  void build_gas_on_partition();  // collective: halo_, gas_, local_of_global_, map_ on the current partition
   double particle_imbalance(const std::vector<int>& owner, const std::vector<double>& counts) const;
   void step(const Phase& phase, bool gas_on);
   void couple(const Phase& phase);
@@ -147,9 +152,12 @@ class Driver {
     double time_imbalance_before = 0, particle_imbalance_before = 0;
     double particle_imbalance_after = 0;
     double time_imbalance_after = -1;  // from the next check window (-1: none yet)
+    double cell_cost = 0;              // METIS weight of a cell besides its particles (gas runs: measured)
+    double weighted_imbalance_before = 0, weighted_imbalance_after = 0;  // of the METIS weights
   };
-  double cpu_compute_ = 0;       // thread CPU s in contact + neighbour + integrate (this rank)
+  double cpu_compute_ = 0;       // thread CPU s in contact + neighbour + integrate + coupling sweeps (this rank)
   double cpu_window_start_ = 0;  // cpu_compute_ at the last check
+  double gas_window_start_ = 0;  // timers_.gas at the last check
   long long lb_checks_ = 0;      // imbalance checks done
   long long repartitions_ = 0;   // repartitions done (restored across restarts)
   long long lb_skipped_ = 0;     // checks above the threshold that kept the partition

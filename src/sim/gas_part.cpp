@@ -11,6 +11,7 @@
 #include "ccdm/io/snapshot.hpp"
 #include "ccdm/parallel/collectives.hpp"
 #include "ccdm/parallel/particle_exchange.hpp"
+#include "ccdm/parallel/partitioner.hpp"
 #include "driver.hpp"
 
 namespace ccdm::sim {
@@ -21,15 +22,12 @@ Driver::~Driver() {
   if (petsc_started_) gas::petsc_finalize();
 }
 
-void Driver::setup_gas() {
-  if (!gas_enabled_) return;
-  gas::petsc_initialize(opts_.petsc_args);
-  petsc_started_ = true;
+void Driver::build_gas_on_partition() {
   // Halo width 2: a particle may drift up to skin/2 out of its owner's cells between
   // migrations, and its trilinear / divided-volume stencil reaches one cell further.
+  gas_.reset();  // the solver refers to the halo
   halo_ = std::make_unique<parallel::CellHalo>(exchange_->partition(), 2, comm_, periodic_);
   gas_ = std::make_unique<gas::GasSolver>(gas::GasParams::from_case(c_), *halo_, comm_);
-  coupling_ = std::make_unique<coupling::Coupling>(c_);
   local_of_global_.resize(std::size_t(grid_.count()));
   for (std::int64_t g = 0; g < grid_.count(); ++g) local_of_global_[std::size_t(g)] = halo_->local_of_global(g);
   map_.grid = grid_;
@@ -37,6 +35,14 @@ void Driver::setup_gas() {
   map_.n_local = std::size_t(halo_->n_local());
   map_.n_owned = std::size_t(halo_->n_owned());
   map_.periodic = periodic_;
+}
+
+void Driver::setup_gas() {
+  if (!gas_enabled_) return;
+  gas::petsc_initialize(opts_.petsc_args);
+  petsc_started_ = true;
+  build_gas_on_partition();
+  coupling_ = std::make_unique<coupling::Coupling>(c_);
   if (!restored_gas_.empty()) {
     gas::GasState st;
     const std::size_t no = map_.n_owned;
@@ -59,6 +65,62 @@ void Driver::setup_gas() {
   }
 }
 
+// The owned cells of a halo are in ascending global order (CellHalo), which is the order
+// parallel::redistribute_cells reads and writes.
+void Driver::repartition_gas(const std::vector<int>& old_owner) {
+  const std::vector<int>& new_owner = exchange_->partition().owner;
+  const std::size_t no_old = map_.n_owned;
+  // Everything per cell that outlives this step, packed cell-major under the old partition:
+  // the gas state, the previous coupling field, the last good copies of both (for a failure
+  // checkpoint) and the fluid force per cell of the last coupling (for snapshots).
+  std::vector<std::vector<double>*> cols;
+  gas::GasState st = gas_->state();
+  for (auto& f : st.cell_fields) cols.push_back(&f.values);
+  const bool good = !good_gas_.cell_fields.empty();
+  if (good)
+    for (auto& f : good_gas_.cell_fields) cols.push_back(&f.values);
+  std::vector<Vec3> force(map_.n_local);
+  if (forces_.total.size() == map_.n_local) force = forces_.total;
+  halo_->reduce_to_owners(force);
+  std::vector<double> extra[7];
+  const std::vector<double>* prev_src[4] = {&eps_prev_, &dmean_prev_, &good_eps_prev_, &good_dmean_prev_};
+  for (int k = 0; k < 4; ++k) {
+    extra[k].assign(no_old, 0.0);
+    if (prev_src[k]->size() >= no_old) std::copy_n(prev_src[k]->begin(), no_old, extra[k].begin());
+  }
+  for (int a = 0; a < 3; ++a) {
+    extra[4 + a].resize(no_old);
+    for (std::size_t c = 0; c < no_old; ++c) extra[4 + a][c] = force[c][a];
+  }
+  for (auto& e : extra) cols.push_back(&e);
+  const int width = int(cols.size());
+  std::vector<double> packed(no_old * std::size_t(width));
+  for (std::size_t c = 0; c < no_old; ++c)
+    for (int k = 0; k < width; ++k) packed[c * std::size_t(width) + std::size_t(k)] = (*cols[std::size_t(k)])[c];
+  const std::vector<double> moved = parallel::redistribute_cells(old_owner, new_owner, packed, width, comm_);
+
+  build_gas_on_partition();
+  const std::size_t no = map_.n_owned, nl = map_.n_local;
+  CCDM_CHECK(moved.size() == no * std::size_t(width), "repartition_gas: moved cells do not match the new partition");
+  for (int k = 0; k < width; ++k) {
+    std::vector<double>& col = *cols[std::size_t(k)];
+    col.resize(no);
+    for (std::size_t c = 0; c < no; ++c) col[c] = moved[c * std::size_t(width) + std::size_t(k)];
+  }
+  gas_->set_state(st);
+  std::vector<double>* prev_dst[4] = {&eps_prev_, &dmean_prev_, &good_eps_prev_, &good_dmean_prev_};
+  for (int k = 0; k < 4; ++k) {
+    if (prev_dst[k]->empty()) continue;  // never set (no coupling step yet, or no good copy)
+    prev_dst[k]->assign(nl, 0.0);
+    std::copy_n(extra[k].begin(), no, prev_dst[k]->begin());
+    halo_->update_ghosts(*prev_dst[k]);
+  }
+  forces_.total.assign(nl, Vec3{});  // owners hold the sums, ghosts nothing (write_gas_fields sums again)
+  forces_.drag.assign(nl, Vec3{});
+  for (std::size_t c = 0; c < no; ++c) forces_.total[c] = {extra[4][c], extra[5][c], extra[6][c]};
+  fields_.eps.clear();  // the per-cell coupling fields are recomputed from the particles when next needed
+}
+
 // deposit -> halo sums -> cell fields, with (or without) the previous gas field.
 void Driver::update_cell_fields(bool with_prev) {
   coupling::PreviousField prev;
@@ -67,7 +129,10 @@ void Driver::update_cell_fields(bool with_prev) {
     prev.u = gas_->cell_velocity().data();
     prev.d_mean = dmean_prev_.data();
   }
-  coupling::deposit(*coupling_, store_, map_, prev, moments_);
+  {
+    CpuTimer cpu(cpu_compute_);  // per-particle work: part of the load-balance measure
+    coupling::deposit(*coupling_, store_, map_, prev, moments_);
+  }
   // Halo sums of all moments in one message each way (they are part of the coupling time):
   // pack the fields cell-major into one buffer, sum ghosts into owners, copy back to ghosts.
   const std::size_t nl = map_.n_local;
@@ -126,6 +191,7 @@ void Driver::couple(const Phase& phase) {
   }
   {
     ScopedTimer t(timers_.coupling);
+    CpuTimer cpu(cpu_compute_);
     last_report_ = coupling::particle_forces(*coupling_, store_, map_, fields_, gas_->cell_velocity().data(),
                                              gas_->pressure_gradient().data(), forces_);
     eps_prev_ = fields_.eps;

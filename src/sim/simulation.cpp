@@ -327,6 +327,8 @@ double Driver::particle_imbalance(const std::vector<int>& owner, const std::vect
 bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
   const double window = cpu_compute_ - cpu_window_start_;
   cpu_window_start_ = cpu_compute_;
+  const double gas_window = timers_.gas - gas_window_start_;
+  gas_window_start_ = timers_.gas;
   const double time_imb = parallel::imbalance(window, comm_);
   const auto counts = parallel::particle_cell_weights(grid_, store_, 0.0, comm_);
   const double part_imb = particle_imbalance(exchange_->partition().owner, counts);
@@ -337,31 +339,55 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
     lb_events_.back().time_imbalance_after = time_imb;
   const double measured = c_.parallel.rebalance_measure == "particles" ? part_imb : time_imb;
   if (!(measured > c_.parallel.rebalance_threshold)) return false;
-  // Without gas an empty cell costs (almost) nothing: the weights are the particles per cell
-  // (a small cell cost keeps METIS's integer weights positive and the parts compact).
+  // METIS weight of a cell = its particles + cell_cost. Without gas an empty cell costs
+  // (almost) nothing (a small cost keeps METIS's integer weights positive and the parts
+  // compact). With gas every cell costs its share of the gas solve, measured over the window
+  // in particle units: (gas seconds per cell) / (particle-work seconds per particle), summed
+  // over the ranks (the gas seconds include waits in the solver's reductions, so this leans
+  // to more even cell counts). With the particles measure the run must stay deterministic, so
+  // there a cell costs one particle (as in the partition made at a restart).
+  double cell_cost = 0.01;
+  if (gas_enabled_ && c_.parallel.rebalance_measure == "particles") {
+    cell_cost = 1.0;
+  } else if (gas_enabled_) {
+    double loc[2] = {gas_window, window}, tot[2] = {0, 0};
+    MPI_Allreduce(loc, tot, 2, MPI_DOUBLE, MPI_SUM, comm_);
+    const double per_cell = tot[0] / double(grid_.count());
+    const double per_particle = n_global_ > 0 ? tot[1] / double(n_global_) : 0.0;
+    cell_cost = per_cell > 0 && per_particle > 0 ? std::clamp(per_cell / per_particle, 0.01, 1000.0) : 1.0;
+  }
   std::vector<double> w = counts;
-  for (double& x : w) x += 0.01;
+  for (double& x : w) x += cell_cost;
   Partition cand = parallel::make_partition(grid_, w, comm_);
   const double after = particle_imbalance(cand.owner, counts);
-  // Hysteresis: keep the partition unless the new one balances the particles clearly better
-  // (a time imbalance that particles do not explain cannot be fixed by this weighting).
-  if (!(after < part_imb - 0.02)) {
+  // Hysteresis: keep the partition unless the new one balances the weights clearly better
+  // (a time imbalance that they do not explain cannot be fixed by this weighting). Without gas
+  // the weights are the particles.
+  const double w_before = gas_enabled_ ? particle_imbalance(exchange_->partition().owner, w) : part_imb;
+  const double w_after = gas_enabled_ ? particle_imbalance(cand.owner, w) : after;
+  if (!(w_after < w_before - 0.02)) {
     ++lb_skipped_;
     return false;
   }
+  const std::vector<int> old_owner = exchange_->partition().owner;
   exchange_->set_partition(std::move(cand));
   exchange_->migrate(store_, history);
+  if (gas_enabled_) repartition_gas(old_owner);
   RebalanceEvent ev;
   ev.step = step_;
   ev.time_imbalance_before = time_imb;
   ev.particle_imbalance_before = part_imb;
   ev.particle_imbalance_after = after;
+  ev.cell_cost = cell_cost;
+  ev.weighted_imbalance_before = w_before;
+  ev.weighted_imbalance_after = w_after;
   lb_events_.push_back(ev);
   ++repartitions_;
   if (rank_ == 0 && !opts_.quiet)
     std::fprintf(stderr,
-                 "ccdm: step %lld: load imbalance %.3g (time) %.3g (particles) > %g: repartitioned (particles %.3g)\n",
-                 step_, time_imb, part_imb, c_.parallel.rebalance_threshold, after);
+                 "ccdm: step %lld: load imbalance %.3g (time) %.3g (particles) > %g: repartitioned (particles %.3g, "
+                 "weights %.3g -> %.3g, cell cost %.3g)\n",
+                 step_, time_imb, part_imb, c_.parallel.rebalance_threshold, after, w_before, w_after, cell_cost);
   return true;
 }
 
@@ -641,6 +667,9 @@ void Driver::write_run_json(const std::string& status) {
       x["time_imbalance_before"] = e.time_imbalance_before;
       x["particle_imbalance_before"] = e.particle_imbalance_before;
       x["particle_imbalance_after"] = e.particle_imbalance_after;
+      x["cell_cost"] = e.cell_cost;
+      x["weighted_imbalance_before"] = e.weighted_imbalance_before;
+      x["weighted_imbalance_after"] = e.weighted_imbalance_after;
       if (e.time_imbalance_after >= 0)
         x["time_imbalance_after"] = e.time_imbalance_after;
       else

@@ -29,3 +29,20 @@ add_test(NAME parallel_rebalance_restart_np2
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(parallel_rebalance_restart_np2 PROPERTIES LABELS "verification;mpi" TIMEOUT 300 PROCESSORS 2
                      ENVIRONMENT "${CCDM_TEST_ENV}")
+# The same with the gas on (rebalance_gas_bed.yaml): the gas state moves with its cells (the run
+# equals the one without repartitioning to round-off), and an exact restart across a repartition.
+foreach(np 1 2 4)
+  add_test(NAME parallel_rebalance_gas_np${np}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/parallel/test_parallel_rebalance.py
+                   --ccdm $<TARGET_FILE:ccdm> --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np} --gas
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(parallel_rebalance_gas_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 600
+                       PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
+endforeach()
+add_test(NAME parallel_rebalance_gas_restart_np2
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/stability/test_restart.py --ccdm $<TARGET_FILE:ccdm>
+                 --mpiexec ${MPIEXEC_EXECUTABLE} --ranks 2
+                 --case ${CMAKE_CURRENT_SOURCE_DIR}/parallel/rebalance_gas_bed.yaml --ckpt-time 0.02
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(parallel_rebalance_gas_restart_np2 PROPERTIES LABELS "verification;mpi" TIMEOUT 300 PROCESSORS 2
+                     ENVIRONMENT "${CCDM_TEST_ENV}")

@@ -20,6 +20,14 @@ floor, so the partition made at insertion ends up with most particles on few ran
   * with --time-measure also a run with `rebalance_measure: time` (per-rank compute CPU
     seconds): completes with the particle set preserved and reports both imbalances for
     each event (their values are timings and are not asserted).
+With --gas the bed is rebalance_gas_bed.yaml (the same bed falling through gas blown in at
+0.2 m/s, 10 x 1 x 15 gas cells): the METIS weights are the particles plus a measured gas
+cost per cell, so each event must lower the imbalance of those weights (to <= the
+threshold) rather than of the particles alone; and the gas state must move with its cells:
+the same run without repartitioning (threshold 0, same ranks) must give the same
+pressure_drop, mean height and kinetic energy in every timeseries row, to round-off grown
+over the run (measured 2026-12-16 on 2 ranks: 4e-6, 3e-9, 4e-8 relative; asserted 1e-4,
+1e-6, 1e-5; a gas field left on the wrong cells changes the pressure drop at once by O(1)).
 """
 import csv
 import glob
@@ -35,6 +43,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "stability"))
 import stability_common as sc  # noqa: E402
 
 CASE = os.path.join(HERE, "rebalance_bed.yaml")
+GAS_CASE = os.path.join(HERE, "rebalance_gas_bed.yaml")
 N, D, BOX = 1200, 0.001, np.array([0.02, 0.005, 0.045])
 THRESHOLD = 1.2
 
@@ -42,12 +51,13 @@ THRESHOLD = 1.2
 def extra(p):
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--time-measure", action="store_true")
+    p.add_argument("--gas", action="store_true")
 
 
-def check_run(args, out, n, measure):
-    tag = f"{n} ranks, measure {measure}"
-    sets = [f"parallel.rebalance_measure={measure}"]
-    rc, text, _ = sc.run(args, CASE, out, ranks=n, sets=sets, timeout=600)
+def check_run(args, out, n, measure, extra_sets=()):
+    tag = f"{n} ranks, measure {measure}" + (", gas" if args.gas else "")
+    sets = [f"parallel.rebalance_measure={measure}"] + list(extra_sets)
+    rc, text, _ = sc.run(args, GAS_CASE if args.gas else CASE, out, ranks=n, sets=sets, timeout=600)
     sc.require(rc == 0, f"{tag}: ccdm run exits 0", text)
     rj = json.load(open(os.path.join(out, "run.json")))
     lb = rj["load_balance"]
@@ -69,11 +79,41 @@ def check_run(args, out, n, measure):
     return lb
 
 
+def series(out):
+    with open(os.path.join(out, "timeseries.csv")) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) if r[k] not in ("", "nan") else np.nan for r in rows])
+            for k in ("pressure_drop", "mean_z_beads", "kinetic_energy")}
+
+
+def check_gas(args, n, lb):
+    if n == 1:
+        sc.check(lb["checks"] == 0 and lb["repartitions"] == 0, "gas, 1 rank: no imbalance check and no repartition")
+        return
+    sc.check(lb["repartitions"] >= 1, f"gas, {n} ranks: the fallen bed is repartitioned ({lb['repartitions']} times)")
+    for e in lb["events"]:
+        sc.check(e["cell_cost"] > 0 and e["weighted_imbalance_after"] < e["weighted_imbalance_before"]
+                 and e["weighted_imbalance_after"] <= THRESHOLD,
+                 f"gas, {n} ranks, step {e['step']}: imbalance of the METIS weights (particles + {e['cell_cost']:.3g} "
+                 f"per cell) {e['weighted_imbalance_before']:.3f} -> {e['weighted_imbalance_after']:.3f} <= {THRESHOLD}")
+    off = os.path.join(args.workdir, f"np{n}_off")
+    rc, text, _ = sc.run(args, GAS_CASE, off, ranks=n, sets=["parallel.rebalance_threshold=0"], timeout=600)
+    sc.require(rc == 0, f"gas, {n} ranks, no repartitioning: ccdm run exits 0", text)
+    a, b = series(os.path.join(args.workdir, f"np{n}_particles")), series(off)
+    for k, tol in (("pressure_drop", 1e-4), ("mean_z_beads", 1e-6), ("kinetic_energy", 1e-5)):
+        ok = len(a[k]) == len(b[k]) and np.array_equal(np.isnan(a[k]), np.isnan(b[k]))
+        dev = float(np.nanmax(np.abs(a[k] - b[k])) / np.nanmax(np.abs(b[k]))) if ok else float("inf")
+        sc.check(ok and dev < tol, f"gas, {n} ranks: {k} with repartitioning equals the run without, every row "
+                 f"(max deviation {dev:.2g} of its largest value, tol {tol:g})")
+
+
 def main():
     args = sc.parse_args(extra)
     n = args.ranks
     lb = check_run(args, os.path.join(args.workdir, f"np{n}_particles"), n, "particles")
-    if n == 1:
+    if args.gas:
+        check_gas(args, n, lb)
+    elif n == 1:
         sc.check(lb["checks"] == 0 and lb["repartitions"] == 0, "1 rank: no imbalance check and no repartition")
     else:
         sc.check(lb["repartitions"] >= 1, f"{n} ranks: the fallen bed is repartitioned ({lb['repartitions']} times)")

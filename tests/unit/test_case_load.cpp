@@ -175,15 +175,17 @@ TEST(CaseLoad, GasBlockDefaultsAndPhasesDefaultToGasOn) {
   EXPECT_EQ(c.phases[0].inlet_velocity, 0.0);
 }
 
-TEST(CaseLoad, RebalancingIsRejectedOnlyWhileAPhaseRunsTheGas) {
+TEST(CaseLoad, GasUsedOnlyWhenAPhaseRunsTheGas) {
   const std::string rb = "parallel={rebalance_threshold: 1.2}";
   // a gas block whose every phase is gas off: a DEM-only run (the Feng settle case)
   const Case off = load_case(kMinimal, {"gas={}", "phases.0={name: settle, duration: 0.1, gas: off}", rb});
   EXPECT_TRUE(off.has_gas());
   EXPECT_FALSE(off.gas_used());
   EXPECT_EQ(off.parallel.rebalance_threshold, 1.2);
-  EXPECT_THROW(load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}", rb}), ccdm::InputError);
-  EXPECT_TRUE(load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}"}).gas_used());
+  // repartitioning during a run is available with the gas too
+  const Case on = load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}", rb});
+  EXPECT_TRUE(on.gas_used());
+  EXPECT_EQ(on.parallel.rebalance_threshold, 1.2);
 }
 
 TEST(CaseLoad, FullCaseReadsEveryKey) {

@@ -41,6 +41,13 @@ std::vector<double> particle_cell_weights(const CellGrid& grid, const ParticleSt
 // Sum of the weights of the cells of each part (size nparts).
 std::vector<double> part_weights(const std::vector<int>& owner, const std::vector<double>& cell_weight, int nparts);
 
+// Collective. Moves per-cell values from the cells' old owners to their new owners (the gas
+// state when a run repartitions). `values` holds, on each rank, `width` doubles per cell it
+// owns under old_owner, cells in ascending global index; the result holds the same for the
+// cells it owns under new_owner. old_owner and new_owner are replicated (Partition::owner).
+std::vector<double> redistribute_cells(const std::vector<int>& old_owner, const std::vector<int>& new_owner,
+                                       const std::vector<double>& values, int width, MPI_Comm comm);
+
 // Collective. Load imbalance = max over ranks / mean over ranks of local_work (1 if all zero).
 double imbalance(double local_work, MPI_Comm comm);
 
