@@ -326,13 +326,17 @@ def settle_plan(a, settle):
 
 def case_plan(a, case, packing):
     phases = case.phases(a.smoke, True)
-    sets = (SMOKE_SETS if a.smoke else []) + [f"insertion={flow({'method': 'checkpoint', 'file': packing})}",
+    # a checkpoint (.h5) carries the contact history too; a packing CSV (--packing) does not
+    method = "file" if packing.endswith(".csv") else "checkpoint"
+    sets = (SMOKE_SETS if a.smoke else []) + [f"insertion={flow({'method': method, 'file': packing})}",
                                                f"phases={flow(phases)}"] + a.set
     return Plan(a, case, os.path.join(a.out, case.name), sets, sum(p["duration"] for p in phases))
 
 
 def packing_of(a):
-    """The shared packing: the newest checkpoint of the completed settle run, or None."""
+    """The shared packing: --packing, else the newest checkpoint of the completed settle run, or None."""
+    if a.packing:
+        return os.path.abspath(a.packing)
     run = os.path.join(a.out, "settle")
     if state_of(run)[0] != "completed":
         return None
@@ -529,6 +533,10 @@ def parse(argv):
                     help="extra ccdm --set for every run (phases.*: the cases only, indices without settle)")
     ap.add_argument("--retry-failed", action="store_true", help="also retry runs that failed numerically")
     ap.add_argument("--settle-only", action="store_true", help="only the settle run")
+    ap.add_argument("--packing", default=None, metavar="FILE",
+                    help="start the cases from this packing instead of the settle run: a checkpoint (.h5) or a "
+                         "packing CSV (species,x,y,z,vx,vy,vz,wx,wy,wz; cases/feng2004/feng2004-settled.csv is the "
+                         "stored settle result; it has no contact history)")
     ap.add_argument("--task", type=int, default=None, metavar="I",
                     help="only case I of the (selected) list, 0-based; the settle run must be complete")
     ap.add_argument("--dry-run", action="store_true", help="print the ccdm commands instead of running them")
@@ -569,6 +577,9 @@ def main(argv=None):
     if a.status:
         print_table(status_rows(a, settle, chosen))
         return 0
+    if a.packing and not os.path.isfile(a.packing):
+        say(f"error: --packing {a.packing}: no such file")
+        return 2
     if not a.dry_run and not os.access(a.ccdm, os.X_OK):
         say(f"error: no ccdm binary at {a.ccdm} (--ccdm or $CCDM)")
         return 2

@@ -56,3 +56,5 @@ output:
   checkpoint_every: 0.1
   lacey: {cells: [10, 1, 20], min_particles: 5}
   profile: {layers: 20}
+# the bed expands and segregates: repartition when the ranks' step times differ by > 20 %
+parallel: {rebalance_threshold: 1.2, rebalance_every: 20, rebalance_measure: time}

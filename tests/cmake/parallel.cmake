@@ -32,9 +32,13 @@ set_tests_properties(parallel_rebalance_restart_np2 PROPERTIES LABELS "verificat
 # The same with the gas on (rebalance_gas_bed.yaml): the gas state moves with its cells (the run
 # equals the one without repartitioning to round-off), and an exact restart across a repartition.
 foreach(np 1 2 4)
+  set(extra_args "")
+  if(np EQUAL 2)
+    set(extra_args --time-measure)
+  endif()
   add_test(NAME parallel_rebalance_gas_np${np}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/parallel/test_parallel_rebalance.py
-                   --ccdm $<TARGET_FILE:ccdm> --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np} --gas
+                   --ccdm $<TARGET_FILE:ccdm> --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np} --gas ${extra_args}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(parallel_rebalance_gas_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 600
                        PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
