@@ -681,6 +681,22 @@ void Driver::write_run_json(const std::string& status) {
   }
   add_gas_run_json(j, clipped);
   io::write_run_json(out_ + "/run.json", j);
+  last_run_json_ = std::move(j);
+}
+
+// Not collective: a failure that is not numerical (a write to a full disk, an error on some
+// ranks only) may leave the ranks apart, so rank 0 alone rewrites the last run.json it wrote
+// with the failure as its status, if it can (a full disk may refuse even that: then it says so).
+void Driver::record_failure(const std::string& msg) noexcept {
+  if (rank_ != 0 || last_run_json_.is_null()) return;
+  try {
+    nlohmann::json j = last_run_json_;
+    j["status"] = "failed: " + msg;
+    io::write_run_json(out_ + "/run.json", j);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ccdm: the failure could not be recorded in %s/run.json either: %s\n", out_.c_str(),
+                 e.what());
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -770,6 +786,7 @@ int Driver::run() {
                 "`ccdm run CASE --out {} --restart {}`",
                 stop_signal_, step_, time_, path, out_, path);
             write_run_json("failed: " + msg);
+            failure_recorded_ = true;
             throw Error(ExitCode::other, msg);
           }
           write_run_json("running");
@@ -799,11 +816,21 @@ int Driver::run() {
     }
     write_run_json(std::string("failed: ") + e.what());
     throw NumericalError(std::string(e.what()) + "\n" + where);
+  }  catch (const Error& e) {
+    // Anything else (the signal stop above recorded its own status, and passes through as is)
+    progress.finish();
+    if (!failure_recorded_) record_failure(e.what());
+    throw;
   }
   progress.finish();
-  if (step_ % ts_every_ != 0) write_timeseries_row();
-  if (snap_every_ > 0 && step_ % snap_every_ != 0) write_snapshot();
-  write_checkpoint(io::checkpoint_file_name(out_, step_), false);
+  try {
+    if (step_ % ts_every_ != 0) write_timeseries_row();
+    if (snap_every_ > 0 && step_ % snap_every_ != 0) write_snapshot();
+    write_checkpoint(io::checkpoint_file_name(out_, step_), false);
+  } catch (const Error& e) {
+    record_failure(e.what());
+    throw;
+  }
   const double wall_seconds = wall_now() - wall_start_;
   write_run_json("completed");
   if (rank_ == 0 && !opts_.quiet) {

@@ -5,10 +5,12 @@ on a full disk. On 1 and --ranks ranks:
 
 (a) limit 100000 B, between a snapshot (~40 kB) and a checkpoint (~112 kB) of dem_small.yaml:
     exit 1, no crash, the message names the checkpoint file and says the partial file is
-    removed; no .tmp or partial checkpoint is left; every snapshot written before opens and
-    holds 300 finite positions.
+    removed; run.json records the failure (status `failed: ...` naming the file); no .tmp or
+    partial checkpoint is left; every snapshot written before opens and holds 300 finite
+    positions.
 (b) limit 150000 B with a timeseries row every step: the checkpoints (every 400 steps) are
-    written, then timeseries.csv outgrows the limit: exit 1 naming timeseries.csv; every
+    written, then timeseries.csv outgrows the limit: exit 1 naming timeseries.csv, and so
+    does run.json's status; every
     checkpoint left is readable; a --restart from the newest one without the limit completes.
 """
 import os
@@ -36,6 +38,9 @@ for ranks in sorted({1, args.ranks}):
     sc.check(sc.no_crash_text(text) and "Segmentation" not in text, f"(a) {ranks} rank(s): no crash")
     sc.check(any("checkpoint_001200.h5" in l and "partial file is removed" in l for l in lines),
              f"(a) {ranks} rank(s): the message names the checkpoint file and the removal")
+    j = sc.run_json(out)
+    sc.check(j["status"].startswith("failed: ") and "checkpoint_001200.h5" in j["status"],
+             f"(a) {ranks} rank(s): run.json records the failure ({j['status'][:100]})")
     files = sorted(os.listdir(out))
     sc.check(not any(f.endswith(".tmp") or f.startswith("checkpoint_") for f in files),
              f"(a) {ranks} rank(s): no partial checkpoint left ({files})")
@@ -60,6 +65,9 @@ for ranks in sorted({1, args.ranks}):
     sc.check(rc == 1, f"(b) {ranks} rank(s): exit 1 (got {rc})")
     sc.check(sc.no_crash_text(text) and "Segmentation" not in text, f"(b) {ranks} rank(s): no crash")
     sc.check(any("timeseries.csv" in l for l in lines), f"(b) {ranks} rank(s): the message names timeseries.csv")
+    j = sc.run_json(out)
+    sc.check(j["status"].startswith("failed: ") and "timeseries.csv" in j["status"],
+             f"(b) {ranks} rank(s): run.json records the failure ({j['status'][:100]})")
     cks = sc.step_files(out, "checkpoint")
     sc.require(len(cks) >= 1, f"(b) {ranks} rank(s): checkpoints written before the failure ({sorted(cks)})")
     for s, f in sorted(cks.items()):
