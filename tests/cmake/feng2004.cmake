@@ -21,3 +21,13 @@ foreach(scheduler slurm pbs)
   set_tests_properties(verification_feng2004_array_mock_${scheduler} PROPERTIES LABELS verification TIMEOUT 180
                        ENVIRONMENT "${CCDM_TEST_ENV}")
 endforeach()
+
+# The stored settled packing (cases/feng2004/feng2004-settled.csv) starts a full-bed case through
+# tools/feng2004_matrix.py --packing (40 steps of the 25 000-particle bed, 1 rank).
+add_test(NAME verification_feng2004_stored_packing
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/feng2004/test_stored_packing.py --ccdm $<TARGET_FILE:ccdm>
+                 --launcher "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} {ranks} --oversubscribe --bind-to none"
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/feng2004_stored_packing
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(verification_feng2004_stored_packing PROPERTIES LABELS verification TIMEOUT 300
+                     ENVIRONMENT "${CCDM_TEST_ENV}")
