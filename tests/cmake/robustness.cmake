@@ -111,6 +111,7 @@ ccdm_add_stability_test(NAME gas_failure_np2 SCRIPT test_gas_failure.py LABELS s
                         TIMEOUT 180 PROCESSORS 2 ARGS --ranks 2)
 
 # 14. Extreme voidage with gas: packed corner (eps 0.41), beads exactly on cell faces / rank
-#     boundaries, a lone bead, empty cells; 1, 2 and 4 ranks give the same initial voidage.
+#     boundaries, a lone bead, empty cells; and a dense corner at eps 0.313 (2471 half-size
+#     rock-salt particles); 1, 2 and 4 ranks give the same initial voidage.
 ccdm_add_stability_test(NAME extreme_voidage SCRIPT test_extreme_voidage.py LABELS stability
                         TIMEOUT 600 PROCESSORS 4 ARGS --ranks 1 2 4)
