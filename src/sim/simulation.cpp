@@ -360,12 +360,14 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
   for (double& x : w) x += cell_cost;
   Partition cand = parallel::make_partition(grid_, w, comm_);
   const double after = particle_imbalance(cand.owner, counts);
-  // Hysteresis: keep the partition unless the new one balances the weights clearly better
-  // (a time imbalance that they do not explain cannot be fixed by this weighting). Without gas
-  // the weights are the particles.
+  // Hysteresis: keep the partition unless the weights themselves are out of balance beyond
+  // the threshold and the new partition balances them clearly better: a time imbalance that
+  // the weights do not explain cannot be fixed by this weighting (repartitioning for it made
+  // a fluidized bed repartition 23 times in 0.1 s without gaining time). Without gas the
+  // weights are the particles.
   const double w_before = gas_enabled_ ? particle_imbalance(exchange_->partition().owner, w) : part_imb;
   const double w_after = gas_enabled_ ? particle_imbalance(cand.owner, w) : after;
-  if (!(w_after < w_before - 0.02)) {
+  if (!(w_before > c_.parallel.rebalance_threshold) || !(w_after < w_before - 0.02)) {
     ++lb_skipped_;
     return false;
   }
