@@ -234,8 +234,8 @@ std::vector<double> redistribute_cells(const std::vector<int>& old_owner, const 
       ++k;
     }
   }
-  MPI_Alltoallv(send.data(), send_n.data(), send_off.data(), MPI_DOUBLE, recv.data(), recv_n.data(),
-                recv_off.data(), MPI_DOUBLE, comm);
+  MPI_Alltoallv(send.data(), send_n.data(), send_off.data(), MPI_DOUBLE, recv.data(), recv_n.data(), recv_off.data(),
+                MPI_DOUBLE, comm);
   std::vector<double> out;
   out.reserve(recv.size());
   std::vector<int> pos(recv_off.begin(), recv_off.end() - 1);

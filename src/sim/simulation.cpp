@@ -696,8 +696,7 @@ void Driver::record_failure(const std::string& msg) noexcept {
     j["status"] = "failed: " + msg;
     io::write_run_json(out_ + "/run.json", j);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "ccdm: the failure could not be recorded in %s/run.json either: %s\n", out_.c_str(),
-                 e.what());
+    std::fprintf(stderr, "ccdm: the failure could not be recorded in %s/run.json either: %s\n", out_.c_str(), e.what());
   }
 }
 
@@ -818,7 +817,7 @@ int Driver::run() {
     }
     write_run_json(std::string("failed: ") + e.what());
     throw NumericalError(std::string(e.what()) + "\n" + where);
-  }  catch (const Error& e) {
+  } catch (const Error& e) {
     // Anything else (the signal stop above recorded its own status, and passes through as is)
     progress.finish();
     if (!failure_recorded_) record_failure(e.what());
