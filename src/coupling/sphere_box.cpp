@@ -68,11 +68,6 @@ double disk_lower_area(double r, double b, double c) {
   return disk_quadrant_area(r, -b, -c);  // reflection y -> -y, z -> -z
 }
 
-double cap_volume_below(double R, double a) {  // vol{ball, x < a}
-  if (a >= R) return 4.0 / 3.0 * pi * R * R * R;
-  if (a <= -R) return 0.0;
-  return pi * (R + a) * (R + a) * (2 * R - a) / 3.0;
-}
 
 // vol{unit ball, x > p, y > q} for p, q >= 0 (closed form, see the header).
 double wedge_unit_pos(double p, double q) {
@@ -123,18 +118,9 @@ double sphere_corner_volume(double R, double a, double b, double c, int n_gauss)
   return R * R * R * wedge_unit(-t[0] / R, -t[1] / R);
 }
 
-double sphere_corner_volume_2(double R, double a, double b) {
-  // The same steps as sphere_corner_volume(R, a, +inf, b) (bit-identical results).
-  if (a <= -R || b <= -R) return 0.0;
-  if (a >= R) a = inf;
-  if (b >= R) b = inf;
-  const bool fa = !std::isinf(a), fb = !std::isinf(b);
-  if (fa && fb) {
-    const double lo = std::min(a, b), hi = std::max(a, b);
-    return R * R * R * wedge_unit(-lo / R, -hi / R);
-  }
-  if (!fa && !fb) return 4.0 / 3.0 * pi * R * R * R;
-  return cap_volume_below(R, fa ? a : b);
+double sphere_wedge_volume(double R, double a, double b) {
+  const double lo = std::min(a, b), hi = std::max(a, b);
+  return R * R * R * wedge_unit(-lo / R, -hi / R);
 }
 
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss) {
@@ -148,7 +134,7 @@ double sphere_corner_volume_quadrature(double R, double a, double b, double c, i
   if (finite == 0) return 4.0 / 3.0 * pi * R * R * R;
   // Put a finite cut first: it is the integration axis.
   std::sort(t.begin(), t.end());  // finite values first, +inf last
-  if (finite == 1) return cap_volume_below(R, t[0]);
+  if (finite == 1) return sphere_cap_volume_below(R, t[0]);
   const double xa = t[0], yb = t[1], zc = t[2];
   // Breakpoints in x where r(x)^2 = R^2 - x^2 equals b^2, c^2 or b^2 + c^2.
   std::array<double, 8> bp{};

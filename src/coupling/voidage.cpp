@@ -117,7 +117,10 @@ inline AxisSpan axis_edges(const Axes& g, int a, double xc, int first, int m) {
   return s;
 }
 
-void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out) {
+// lattice_only: every divided sphere through the general 3D lattice (the reference the
+// closed-form paths are tested against).
+void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out,
+                         bool lattice_only = false) {
   const std::size_t row0 = out.cell.size();
   auto finish = [&] { out.offset.push_back(std::uint32_t(out.cell.size())); };
   if (method == VoidageMethod::centroid) {
@@ -139,7 +142,7 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
   const int home = map.local(hi3[0], hi3[1], hi3[2]);
   CCDM_CHECK(home >= 0, "coupling: a particle's own cell is not a local cell of this rank");
   out.home.push_back(home);
-  if (m[0] * m[1] * m[2] == 1) {
+  if (m[0] * m[1] * m[2] == 1 && !lattice_only) {
     // The fast path (a sphere inside one cell: no overlap geometry). hi3 == the span's cell
     // unless a periodic index is out of range (then wrap it).
     const bool same = hi3[0] == first[0] && hi3[1] == first[1] && hi3[2] == first[2];
@@ -163,36 +166,63 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
   // particles smaller than a cell): closed forms only, on the 2D (or 1D) lattice of the cut
   // axes' edges. The same G values, inclusion-exclusion terms and summation order as the
   // general 3D lattice below (its terms on an uncut axis are exact zeros), so the weights
-  // are bit-identical.
+  // are bit-identical (the unit test CouplingVoidage.FastPathsEqualTheLattice checks it).
   int cut[3], ncut = 0;
   for (int a = 0; a < 3; ++a)
     if (s[a].m > 1) cut[ncut++] = a;
-  if (ncut <= 2) {
-    const int a0 = cut[0], a1 = ncut == 2 ? cut[1] : -1;
-    const int m0 = s[a0].m, m1 = a1 >= 0 ? s[a1].m : 1;
+  const bool may_repeat = map.any_periodic;
+  int idx[3] = {s[0].first, s[1].first, s[2].first};
+  if (!lattice_only && ncut == 1) {
+    // One cut axis: G is the cap below each edge, a cell the difference of two caps.
+    const int a0 = cut[0], m0 = s[a0].m;
+    const double* edge = s[a0].edge.data();
+    const double vball = sphere_cap_volume_below(r, inf);
+    double g_lo = 0.0, total = 0.0;
+    bool folded = false;
+    for (int i = 0; i < m0; ++i) {
+      const double g_hi = i + 1 < m0 ? sphere_cap_volume_below(r, edge[i + 1]) : vball;
+      const double v = g_hi - g_lo;
+      g_lo = g_hi;
+      if (!(v > 0.0)) continue;
+      idx[a0] = s[a0].first + i;
+      int c = map.local(idx[0], idx[1], idx[2]);
+      if (c < 0) {
+        c = home;
+        ++out.n_folded;
+        folded = true;
+      }
+      add_weight(out, row0, c, v, may_repeat || folded);
+      total += v;
+    }
+    for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
+    return finish();
+  }
+  if (!lattice_only && ncut == 2) {
+    const int a0 = cut[0], a1 = cut[1];
+    const int m0 = s[a0].m, m1 = s[a1].m;
     double G[max_span + 1][max_span + 1];  // G[i][k]: edges i of a0, k of a1 (0: -inf)
     for (int i = 0; i <= m0; ++i) G[i][0] = 0.0;
-    for (int k = 0; k <= m1; ++k) G[0][k] = 0.0;
+    for (int k = 1; k <= m1; ++k) G[0][k] = 0.0;
     for (int i = 1; i <= m0; ++i)
-      for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], a1 >= 0 ? s[a1].edge[k] : inf);
+      for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], s[a1].edge[k]);
     double total = 0.0;
     bool folded = false;
-    int idx[3] = {s[0].first, s[1].first, s[2].first};
-    for (int i = 0; i < m0; ++i)
+    for (int i = 0; i < m0; ++i) {
+      idx[a0] = s[a0].first + i;
       for (int k = 0; k < m1; ++k) {
-        const double v = a1 >= 0 ? G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k] : G[i + 1][1] - G[i][1];
+        const double v = G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k];
         if (!(v > 0.0)) continue;
-        idx[a0] = s[a0].first + i;
-        if (a1 >= 0) idx[a1] = s[a1].first + k;
+        idx[a1] = s[a1].first + k;
         int c = map.local(idx[0], idx[1], idx[2]);
         if (c < 0) {
           c = home;
           ++out.n_folded;
           folded = true;
         }
-        add_weight(out, row0, c, v, map.any_periodic || folded);
+        add_weight(out, row0, c, v, may_repeat || folded);
         total += v;
       }
+    }
     for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
     return finish();
   }
@@ -228,6 +258,10 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
 
 void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out) {
   sphere_weights_impl(Axes(map), method, x, r, out);
+}
+
+void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, ParticleWeights& out) {
+  sphere_weights_impl(Axes(map), VoidageMethod::divided, x, r, out, true);
 }
 
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out) {

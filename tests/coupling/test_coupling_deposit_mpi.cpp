@@ -171,7 +171,9 @@ void check(const CellGrid& g, const Partition& part, std::array<bool, 3> periodi
   unsigned long long counts[2] = {folded, straddle};
   MPI_Allreduce(MPI_IN_PLACE, counts, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
   EXPECT_EQ(counts[0], 0u) << "weights folded: the halo misses cells a particle overlaps";
-  if (size > 1) EXPECT_GT(counts[1], 20u) << "too few particles straddle a rank boundary";
+  if (size > 1) {
+    EXPECT_GT(counts[1], 20u) << "too few particles straddle a rank boundary";
+  }
 
   // total volume, to round-off
   double vsum = 0, dep = 0;

@@ -139,3 +139,57 @@ TEST(CouplingVoidage, PeriodicWrapAndMissingCellsFold) {
   for (auto e = w2.offset[0]; e < w2.offset[1]; ++e) sum += w2.w[e];
   EXPECT_NEAR(sum, 1.0, 1e-15);
 }
+
+TEST(CouplingVoidage, FastPathsEqualTheLattice) {
+  // The closed-form paths of sphere_weights (no cut, one cut, two cuts) must give, bit for
+  // bit, the weights of the general 3D lattice of G values: same cells, same order, same
+  // doubles, same fold count. Grids: the quasi-2D bed (one cell through y), a 3D grid
+  // periodic in x and y (spheres across the periodic faces wrap), and a rank holding
+  // half the cells (the rest fold into the home cell). Particles of 0.2-3 mm, random
+  // positions plus ones on edges and beyond the walls.
+  struct Grid {
+    CellGrid g;
+    std::array<bool, 3> periodic;
+    bool half;
+  };
+  const std::vector<Grid> grids{
+      {{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}}, {false, false, false}, false},
+      {{{0, 0, 0}, {0.0195, 0.0065, 0.013}, {6, 2, 4}}, {true, true, false}, false},
+      {{{0, 0, 0}, {0.026, 0.013, 0.026}, {8, 4, 8}}, {false, false, false}, true},
+  };
+  std::mt19937_64 rng(11);
+  std::size_t n_cut[4] = {0, 0, 0, 0};
+  for (const Grid& gr : grids) {
+    CellMap map = CellMap::serial(gr.g, gr.periodic);
+    std::vector<int> lg;
+    if (gr.half) {  // cells with i < 5 local (indices 0..), the others not on this rank
+      int next = 0;
+      for (std::int64_t c = 0; c < gr.g.count(); ++c) lg.push_back(gr.g.ijk(c)[0] < 5 ? next++ : -1);
+      map.local_of_global = lg.data();
+      map.n_local = map.n_owned = std::size_t(next);
+    }
+    const Vec3 sp = gr.g.spacing();
+    std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
+    for (int p = 0; p < 4000; ++p) {
+      Vec3 x{u(rng) * gr.g.hi[0], u(rng) * gr.g.hi[1], u(rng) * gr.g.hi[2]};
+      if (gr.half) x.x = u(rng) * 5 * sp.x;  // centres in the local cells
+      if (p % 7 == 0) x.z = std::round(x.z / sp.z) * sp.z;  // on an edge
+      if (p % 11 == 0 && !gr.periodic[0]) x.x = gr.half ? 1e-4 : gr.g.hi[0] - 1e-4;  // at a wall
+      const double r = ur(rng);
+      ParticleWeights fast, ref;
+      sphere_weights(map, VoidageMethod::divided, x, r, fast);
+      sphere_weights_lattice(map, x, r, ref);
+      ASSERT_EQ(fast.home, ref.home);
+      ASSERT_EQ(fast.offset, ref.offset);
+      ASSERT_EQ(fast.cell, ref.cell);
+      ASSERT_EQ(fast.n_folded, ref.n_folded);
+      for (std::size_t e = 0; e < ref.w.size(); ++e) ASSERT_EQ(fast.w[e], ref.w[e]) << "particle " << p;
+      int cuts = 0;
+      for (int a = 0; a < 3; ++a)
+        if (gr.g.n[a] > 1 && std::floor((x[a] - r) / sp[a]) != std::floor((x[a] + r) / sp[a])) ++cuts;
+      ++n_cut[cuts];
+    }
+  }
+  // every path was exercised
+  for (int c = 0; c < 3; ++c) EXPECT_GT(n_cut[c], 100u) << c << " cuts";
+}

@@ -37,9 +37,28 @@ inline constexpr double inf = std::numeric_limits<double>::infinity();
 // vol{ball(0, R), x < a, y < b, z < c}; n_gauss points per smooth piece (16 by default).
 double sphere_corner_volume(double R, double a, double b, double c, int n_gauss = 32);
 
+// vol{ball(0, R), x < a}: the cap pi (R + a)^2 (2R - a) / 3 (0 below -R, the ball above R).
+inline double sphere_cap_volume_below(double R, double a) {
+  constexpr double pi = 3.141592653589793238462643383279502884;
+  if (a >= R) return 4.0 / 3.0 * pi * R * R * R;
+  if (a <= -R) return 0.0;
+  return pi * (R + a) * (R + a) * (2 * R - a) / 3.0;
+}
+
+// vol{ball(0, R), x < a, y < b} for finite |a|, |b| < R (the closed form W above).
+double sphere_wedge_volume(double R, double a, double b);
+
 // sphere_corner_volume(R, a, +inf, b) (or any placement of the infinite bound), without the
-// three-cut branch: closed forms only, bit-identical to sphere_corner_volume.
-double sphere_corner_volume_2(double R, double a, double b);
+// three-cut branch: closed forms only, bit-identical to sphere_corner_volume. Inline: the
+// divided weights call it for every cut particle, and only the wedge is costly.
+inline double sphere_corner_volume_2(double R, double a, double b) {
+  constexpr double pi = 3.141592653589793238462643383279502884;
+  if (a <= -R || b <= -R) return 0.0;
+  const bool fa = a < R, fb = b < R;  // finite cuts (a >= R, +inf included, is no cut)
+  if (fa && fb) return sphere_wedge_volume(R, a, b);
+  if (!fa && !fb) return 4.0 / 3.0 * pi * R * R * R;
+  return sphere_cap_volume_below(R, fa ? a : b);
+}
 
 // The same by quadrature for any number of cuts (tests compare it with the closed form).
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss = 32);

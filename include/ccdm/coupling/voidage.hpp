@@ -42,6 +42,10 @@ struct ParticleWeights {
 // Weights of one sphere (centre x, radius r): appends (local cell, weight) pairs to `out`.
 void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, double r, ParticleWeights& out);
 
+// The divided weights of one sphere through the general 3D lattice of G values only (no
+// closed-form shortcuts): the reference the fast paths of sphere_weights must equal bit for bit.
+void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, ParticleWeights& out);
+
 // Weights of the owned particles of `store`.
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
 
