@@ -38,10 +38,12 @@ Settings (one at a time around the problem's own settings; `combo` points combin
   cells     gas.cells (grid)
   voidage   gas.voidage centroid | divided
   rtol      gas.solver.rtol (KSP)
+  skin      contact.neighbor_skin (Verlet skin; 0.05, 0.1, 0.4, 0.8 x the smallest diameter
+            around the default 0.2): changes only the cost (more or fewer neighbour rebuilds
+            against longer lists), the results only by round-off
   youngs    materials.*.youngs_modulus reduced, with time.dt scaled by sqrt(E0/E) (the
             Rayleigh-time limit): a PHYSICS CHANGE (contact stiffness), flagged in the CSV
   combo     Young's modulus reduction together with a longer coupling interval
-  The neighbour skin has no case key (fixed at 0.2 d_min in src/sim/simulation.cpp): not swept.
 
 Each point: wall time (run.json wall_seconds, median of --repeats runs; the repeats cycle
 through all points so that the load of the machine hits every point alike) and the errors;
@@ -109,7 +111,7 @@ def youngs_mods(case, e):
     return mods
 
 
-QUICK = {"dt": ("x1.5", "x2"), "coupling": (2, 5, 10), "cells": (0.5,), "rtol": (1e-3,),
+QUICK = {"dt": ("x1.5", "x2"), "coupling": (2, 5, 10), "cells": (0.5,), "rtol": (1e-3,), "skin": ("0.1d", "0.4d"),
          "youngs": (0.1, 0.01), "combo": ((0.05, 4), (0.01, 2), (0.01, 5))}
 
 
@@ -132,6 +134,8 @@ def points_for(problem, case, quick=False):
             ok = "0.5" in [str(f) for f in QUICK["cells"]] and p == [q for q in P if q[0] == "cells"][0]
         elif s == "rtol":
             ok = mods["gas.solver.rtol"] in QUICK["rtol"]
+        elif s == "skin":
+            ok = label.split("=")[1] in QUICK["skin"]
         elif s == "youngs":
             ok = label.split()[0] in ["E=%.2g" % (e0_of(case) * f) for f in QUICK["youngs"]]
         elif s == "combo":
@@ -173,6 +177,10 @@ def full_points(problem, case):
         P.append(("voidage", "voidage=" + other, {"gas.voidage": other}, False))
     for r in (1e-6, 1e-4, 1e-3):
         P.append(("rtol", "rtol=%g" % r, {"gas.solver.rtol": r}, False))
+    if problem != "terminal":  # one particle: no neighbour list to speak of
+        d_min = min(float(s["diameter"]) for s in case["species"])
+        for f in (0.05, 0.1, 0.4, 0.8):  # x the smallest diameter (default 0.2)
+            P.append(("skin", "skin=%.2gd" % f, {"contact.neighbor_skin": float("%.3g" % (f * d_min))}, False))
     if problem != "terminal":
         bed = problem == "bed"
         for f in ((0.1, 0.05, 0.01) if bed else (0.1, 0.01)):
@@ -509,7 +517,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("cmd", choices=("run", "reference", "front", "plot", "all", "list"))
     ap.add_argument("--problems", default="bed,packed,fluidized,terminal")
-    ap.add_argument("--settings", default="", help="comma list of: dt,coupling,cells,voidage,rtol,youngs,combo")
+    ap.add_argument("--settings", default="", help="comma list of: dt,coupling,cells,voidage,rtol,skin,youngs,combo")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--np", type=int, default=1)
     ap.add_argument("--quick", action="store_true", help="a shorter list of points (QUICK)")

@@ -122,7 +122,8 @@ void read_materials(const Reader& r, const MapView& root, Case& c) {
 void read_contact(const Reader& r, const MapView& root, Case& c) {
   if (!root.has("contact")) return;
   MapView m(r, root.get("contact"), "contact",
-            {"model", "damping_prefactor", "tensile_force", "restitution", "normal_stiffness", "tangential_stiffness"});
+            {"model", "damping_prefactor", "tensile_force", "restitution", "normal_stiffness", "tangential_stiffness",
+             "neighbor_skin"});
   Contact& k = c.contact;
   if (m.has("model")) k.model = r.choice<ContactModel>(m.get("model"), "contact.model");
   const std::string model(name_of(k.model));
@@ -138,6 +139,7 @@ void read_contact(const Reader& r, const MapView& root, Case& c) {
              "found " + m.get("damping_prefactor").Scalar() + "; expected 6 or 8 (PHYSICS.md 1.2)");
     k.damping_prefactor = p;
   }
+  if (m.has("neighbor_skin")) k.neighbor_skin = m.number("neighbor_skin", detail::positive("m"), std::nullopt);
   if (m.has("tensile_force")) k.tensile_force = r.choice<TensileForce>(m.get("tensile_force"), "contact.tensile_force");
   MapView::Range e;
   e.lo = 0;
@@ -461,6 +463,35 @@ void read_parallel(const Reader& r, const MapView& root, Case& c) {
   }
 }
 
+// contact.neighbor_skin: the default from the smallest diameter; an explicit skin must keep a
+// drifting particle's coupling stencil inside the two-cell gas halo (the centre may leave its
+// owner's cells by skin/2 between migrations; trilinear interpolation reaches one cell
+// beyond the centre, the divided volume d_max/2).
+void resolve_skin(const Reader& r, const MapView& top, Case& c) {
+  double d_min = std::numeric_limits<double>::infinity(), d_max = 0;
+  for (const auto& s : c.species) {
+    d_min = std::min(d_min, s.diameter);
+    d_max = std::max(d_max, s.diameter);
+  }
+  const bool given = c.contact.neighbor_skin > 0;
+  if (!given) c.contact.neighbor_skin = default_skin_fraction * d_min;
+  if (!given || !c.gas_used()) return;
+  double h = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a)
+    if (c.gas->cells[std::size_t(a)] > 1)
+      h = std::min(h, (c.domain.hi[a] - c.domain.lo[a]) / c.gas->cells[std::size_t(a)]);
+  const double limit = std::min(2 * h, 4 * h - d_max);
+  if (c.contact.neighbor_skin > limit) {
+    const YAML::Node contact = top.get("contact");
+    r.fail(contact["neighbor_skin"], "contact.neighbor_skin",
+           fmt::format("found {} m; with gas cells of {} m and particles up to {} m the skin may be at most {} m "
+                       "(min(2 h, 4 h - d_max): a particle drifting skin/2 keeps its coupling stencil in the "
+                       "two-cell gas halo); use a smaller skin or coarser gas.cells",
+                       detail::fmt_number(c.contact.neighbor_skin), detail::fmt_number(h), detail::fmt_number(d_max),
+                       detail::fmt_number(limit)));
+  }
+}
+
 }  // namespace
 
 Case load_case(const std::string& path, const std::vector<std::string>& sets) {
@@ -507,6 +538,7 @@ Case load_case_text(const std::string& text, const std::string& path, const std:
   read_gas(r, top, c);
   read_insertion_rest(r, top, c, count_given);
   read_phases(r, top, c);
+  resolve_skin(r, top, c);
   read_output(r, top, c);
   read_parallel(r, top, c);
   c.resolved_yaml = detail::resolved_yaml(c);

@@ -85,6 +85,7 @@ std::string resolved_yaml(const Case& c) {
       break;
   }
   choice(out, "tensile_force", c.contact.tensile_force);
+  kv(out, "neighbor_skin", c.contact.neighbor_skin);
   out << YAML::EndMap;
 
   out << YAML::Key << "insertion" << YAML::Value << YAML::BeginMap;

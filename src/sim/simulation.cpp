@@ -113,7 +113,7 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
     d_max = std::max(d_max, s.diameter);
     d_min = std::min(d_min, s.diameter);
   }
-  skin_ = 0.2 * d_min;
+  skin_ = c_.contact.neighbor_skin > 0 ? c_.contact.neighbor_skin : default_skin_fraction * d_min;
   cutoff_ = d_max + skin_;
   nlist_ = dem::NeighborList(skin_, dem::has_friction(model_));
   for (int a = 0; a < 3; ++a) periodic_[a] = c_.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;

@@ -139,6 +139,7 @@ TEST(CaseLoad, MinimalGetsEverySpecDefault) {
   EXPECT_EQ(c.contact.model, ccdm::ContactModel::hertz_mindlin);
   EXPECT_EQ(c.contact.damping_prefactor, 6);
   EXPECT_EQ(c.contact.tensile_force, ccdm::TensileForce::allow);
+  EXPECT_DOUBLE_EQ(c.contact.neighbor_skin, 0.2 * 0.001);  // default: 0.2 x the smallest diameter
   EXPECT_EQ(c.insertion.method, ccdm::InsertionMethod::random);
   EXPECT_EQ(c.insertion.region_lo, c.domain.lo);  // random: the whole domain
   EXPECT_EQ(c.insertion.region_hi, c.domain.hi);
@@ -186,6 +187,17 @@ TEST(CaseLoad, GasUsedOnlyWhenAPhaseRunsTheGas) {
   const Case on = load_case(kMinimal, {"gas={}", "phases.0={name: blow, duration: 0.1}", rb});
   EXPECT_TRUE(on.gas_used());
   EXPECT_EQ(on.parallel.rebalance_threshold, 1.2);
+}
+
+TEST(CaseLoad, NeighborSkinKey) {
+  EXPECT_EQ(load_case(kMinimal, {"contact.neighbor_skin=5e-4"}).contact.neighbor_skin, 5e-4);
+  // with the gas on, up to min(2 h, 4 h - d_max) (5 mm in 2.5 mm cells) is allowed
+  EXPECT_EQ(load_case(kMinimal, {"gas={cells: [4, 1, 8]}", "phases.0.gas=on", "contact.neighbor_skin=0.005"})
+                .contact.neighbor_skin,
+            0.005);
+  // a gas block no phase uses does not limit it
+  EXPECT_EQ(load_case(kMinimal, {"gas={cells: [4, 1, 8]}", "contact.neighbor_skin=0.006"}).contact.neighbor_skin,
+            0.006);
 }
 
 TEST(CaseLoad, FullCaseReadsEveryKey) {

@@ -52,7 +52,13 @@ struct Contact {
   double restitution = 0.9;         // hertz-restitution, linear-spring-dashpot
   double normal_stiffness = 0;      // linear-spring-dashpot, N/m
   double tangential_stiffness = 0;  // linear-spring-dashpot, N/m (default 2/7 normal)
+  // Verlet skin (m): pairs closer than R_i + R_j + skin are listed, and the lists are rebuilt
+  // when a particle has moved skin/2. 0 in a Case built in code = the default, which the
+  // loader resolves: default_skin_fraction x the smallest diameter.
+  double neighbor_skin = 0;
 };
+
+inline constexpr double default_skin_fraction = 0.2;
 
 struct Insertion {
   InsertionMethod method = InsertionMethod::random;
