@@ -13,7 +13,6 @@ namespace {
 bool g_hdf5_failed = false;
 }
 bool hdf5_failed() { return g_hdf5_failed; }
-void forget_hdf5_failure() { g_hdf5_failed = false; }
 }  // namespace ccdm::io
 
 namespace ccdm::io::detail {
@@ -34,11 +33,13 @@ void h5_fail(const std::string& what) {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_error, &detail);
   H5Eclear2(H5E_DEFAULT);
-  g_hdf5_failed = true;
   throw Error(ExitCode::other, "HDF5 error: " + what + (detail.empty() ? "" : " (" + detail + ")"));
 }
 
 void rethrow_write_error(const std::string& path, MPI_Comm comm, const std::string& what) {
+  // Only a failed WRITE leaves an HDF5 file that MPI_Finalize's clean-up would close again
+  // (a failed read closes what it opened through the RAII handles).
+  g_hdf5_failed = true;
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   std::error_code ec;

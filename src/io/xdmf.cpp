@@ -74,7 +74,6 @@ void XdmfSeries::rebuild_from_files(const std::string& dir, double up_to_time) {
       } catch (const std::exception& ex) {
         std::fprintf(stderr, "ccdm: warning: %s is unreadable and left out of %s (%s)\n", n.c_str(), path_.c_str(),
                      ex.what());
-        forget_hdf5_failure();  // a read that failed to open: nothing is left open
         continue;
       }
       if (s.time <= up_to_time) snaps_.push_back(std::move(s));

@@ -78,11 +78,9 @@ void write_profile_csv(const std::string& path, std::span<const std::string> spe
                        std::span<const double> z_edges, std::span<const double> count,
                        std::span<const double> mass_fraction);
 
-// True once an HDF5 call of this process failed (src/app/main.cpp then skips MPI_Finalize,
-// whose HDF5 clean-up would close the failed file again and crash).
+// True once an HDF5 file write of this process failed (a full disk: src/app/main.cpp then
+// skips MPI_Finalize, whose HDF5 clean-up would close the failed file again and crash).
+// Failed reads do not count: their handles are closed as the error unwinds.
 bool hdf5_failed();
-// A failed HDF5 read that was handled (a snapshot cut short by a crash, left out of the XDMF
-// series on restart) leaves no open file behind: forget it, so the run finalizes normally.
-void forget_hdf5_failure();
 
 }  // namespace ccdm::io
