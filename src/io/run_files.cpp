@@ -34,8 +34,8 @@ std::string write_error(const std::string& what, const std::string& path) {
          "--restart from the last checkpoint)";
 }
 
-void write_file_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
+void write_file_atomic(const std::string& path, const std::string& text, const std::string& tmp_tag = "") {
+  const std::string tmp = path + ".tmp" + tmp_tag;
   {
     std::ofstream out(tmp, std::ios::trunc);
     CCDM_CHECK(out.good(), write_error("cannot write", tmp));
@@ -117,7 +117,9 @@ nlohmann::json make_run_json(const RunInfo& i) {
   return j;
 }
 
-void write_run_json(const std::string& path, const nlohmann::json& j) { write_file_atomic(path, j.dump(2) + "\n"); }
+void write_run_json(const std::string& path, const nlohmann::json& j, const std::string& tmp_tag) {
+  write_file_atomic(path, j.dump(2) + "\n", tmp_tag);
+}
 
 void write_profile_csv(const std::string& path, std::span<const std::string> species, std::span<const double> z_edges,
                        std::span<const double> count, std::span<const double> mass_fraction) {

@@ -15,6 +15,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -687,14 +688,24 @@ void Driver::write_run_json(const std::string& status) {
 }
 
 // Not collective: a failure that is not numerical (a write to a full disk, an error on some
-// ranks only) may leave the ranks apart, so rank 0 alone rewrites the last run.json it wrote
-// with the failure as its status, if it can (a full disk may refuse even that: then it says so).
+// ranks only) may leave the ranks apart. Rank 0 rewrites the last run.json it wrote with the
+// failure as its status; another rank (which fails alone, and then aborts the job, rank 0
+// included) reads run.json back from the run folder and does the same, naming itself. If it
+// can: a full disk may refuse even that (then it says so on stderr).
 void Driver::record_failure(const std::string& msg) noexcept {
-  if (rank_ != 0 || last_run_json_.is_null()) return;
   try {
-    nlohmann::json j = last_run_json_;
-    j["status"] = "failed: " + msg;
-    io::write_run_json(out_ + "/run.json", j);
+    nlohmann::json j;
+    if (rank_ == 0) {
+      if (last_run_json_.is_null()) return;
+      j = last_run_json_;
+      j["status"] = "failed: " + msg;
+    } else {
+      std::ifstream in(out_ + "/run.json");
+      if (!in) return;  // not written yet (the run stopped in its set-up)
+      j = nlohmann::json::parse(in);
+      j["status"] = fmt::format("failed (rank {}): {}", rank_, msg);
+    }
+    io::write_run_json(out_ + "/run.json", j, rank_ == 0 ? "" : std::to_string(rank_));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ccdm: the failure could not be recorded in %s/run.json either: %s\n", out_.c_str(), e.what());
   }

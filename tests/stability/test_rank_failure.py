@@ -4,7 +4,9 @@ of the driver's health check) makes rank R alone throw at step K while the other
 into the next collective, as a local I/O or library failure would. Expected on --ranks ranks,
 for R = 0, 1 and the last rank: the whole job ends within --timeout seconds (no hang: the
 failing rank calls MPI_Abort), with a nonzero exit code, the message of the failing rank naming
-it and the step, no crash; a --restart from the last checkpoint written before completes."""
+it and the step, no crash, run.json's status "failed" with the message (rank 0 rewrites its
+last run.json; another rank reads it back from the run folder and names itself); a --restart
+from the last checkpoint written before completes."""
 import os
 import subprocess
 
@@ -35,6 +37,10 @@ for r in sorted({0, 1, args.ranks - 1}):
     sc.check(f"ccdm: error (rank {r}): injected failure of rank {r} at step {step}" in text,
              f"rank {r} failing: the message names the rank and the step")
     sc.check(sc.no_crash_text(text), f"rank {r} failing: no crash")
+    status = sc.run_json(out).get("status", "")
+    want = "failed: " if r == 0 else f"failed (rank {r}): "
+    sc.check(status.startswith(want + f"injected failure of rank {r} at step {step}"),
+             f"rank {r} failing: run.json status records it ({status[:60]!r})")
     ck = os.path.join(out, "checkpoint_000200.h5")
     ok, info = sc.checkpoint_readable(ck)
     sc.check(ok and info[0] == 200, f"rank {r} failing: the checkpoint of step 200 is intact ({info})")

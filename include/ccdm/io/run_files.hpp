@@ -69,7 +69,9 @@ struct RunInfo {
 // returned object as needed.
 nlohmann::json make_run_json(const RunInfo& info);
 // Write `j` (indented) to path via `<path>.tmp` + rename.
-void write_run_json(const std::string& path, const nlohmann::json& j);
+// Written via PATH.tmp<tmp_tag> + rename (a rank other than 0 recording its own failure passes
+// its rank, so its temporary file never collides with rank 0's).
+void write_run_json(const std::string& path, const nlohmann::json& j, const std::string& tmp_tag = "");
 
 // profile_<phase>.csv: one row per layer: z_lo,z_hi, then for each species
 // count_<s>,mass_fraction_<s>. z_edges has layers + 1 entries; count and mass_fraction are
