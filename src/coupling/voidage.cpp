@@ -170,32 +170,40 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
   int cut[3], ncut = 0;
   for (int a = 0; a < 3; ++a)
     if (s[a].m > 1) cut[ncut++] = a;
-  const bool may_repeat = map.any_periodic;
   int idx[3] = {s[0].first, s[1].first, s[2].first};
+  double total = 0.0;
+  bool folded = false;
+  // Appends volume v of cell idx (folded into the home cell when not local); `repeat`: the
+  // cell may already be in the row (the 3D lattice always checks).
+  auto emit = [&](double v, bool repeat) {
+    int c = map.local(idx[0], idx[1], idx[2]);
+    if (c < 0) {
+      c = home;
+      ++out.n_folded;
+      folded = true;
+    }
+    add_weight(out, row0, c, v, repeat || map.any_periodic || folded);
+    total += v;
+  };
+  auto normalise = [&] {
+    for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
+    finish();
+  };
   if (!lattice_only && ncut == 1) {
     // One cut axis: G is the cap below each edge, a cell the difference of two caps.
     const int a0 = cut[0], m0 = s[a0].m;
     const double* edge = s[a0].edge.data();
     const double vball = sphere_cap_volume_below(r, inf);
-    double g_lo = 0.0, total = 0.0;
-    bool folded = false;
+    double g_lo = 0.0;
     for (int i = 0; i < m0; ++i) {
       const double g_hi = i + 1 < m0 ? sphere_cap_volume_below(r, edge[i + 1]) : vball;
       const double v = g_hi - g_lo;
       g_lo = g_hi;
       if (!(v > 0.0)) continue;
       idx[a0] = s[a0].first + i;
-      int c = map.local(idx[0], idx[1], idx[2]);
-      if (c < 0) {
-        c = home;
-        ++out.n_folded;
-        folded = true;
-      }
-      add_weight(out, row0, c, v, may_repeat || folded);
-      total += v;
+      emit(v, false);
     }
-    for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
-    return finish();
+    return normalise();
   }
   if (!lattice_only && ncut == 2) {
     const int a0 = cut[0], a1 = cut[1];
@@ -205,26 +213,16 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
     for (int k = 1; k <= m1; ++k) G[0][k] = 0.0;
     for (int i = 1; i <= m0; ++i)
       for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, s[a0].edge[i], s[a1].edge[k]);
-    double total = 0.0;
-    bool folded = false;
     for (int i = 0; i < m0; ++i) {
       idx[a0] = s[a0].first + i;
       for (int k = 0; k < m1; ++k) {
         const double v = G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k];
         if (!(v > 0.0)) continue;
         idx[a1] = s[a1].first + k;
-        int c = map.local(idx[0], idx[1], idx[2]);
-        if (c < 0) {
-          c = home;
-          ++out.n_folded;
-          folded = true;
-        }
-        add_weight(out, row0, c, v, may_repeat || folded);
-        total += v;
+        emit(v, false);
       }
     }
-    for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
-    return finish();
+    return normalise();
   }
   // G on the lattice of edges, then cell volumes by inclusion-exclusion.
   constexpr int ne = max_span + 1;
@@ -234,24 +232,18 @@ void sphere_weights_impl(const Axes& map, VoidageMethod method, const Vec3& x, d
       for (int k = 0; k <= s[2].m; ++k)
         G[i][j][k] =
             (i == 0 || j == 0 || k == 0) ? 0.0 : sphere_corner_volume(r, s[0].edge[i], s[1].edge[j], s[2].edge[k]);
-  double total = 0.0;
   for (int i = 0; i < s[0].m; ++i)
     for (int j = 0; j < s[1].m; ++j)
       for (int k = 0; k < s[2].m; ++k) {
         double v = G[i + 1][j + 1][k + 1] - G[i][j + 1][k + 1] - G[i + 1][j][k + 1] - G[i + 1][j + 1][k] +
                    G[i][j][k + 1] + G[i][j + 1][k] + G[i + 1][j][k] - G[i][j][k];
         if (!(v > 0.0)) continue;  // empty corner cells (and round-off negatives)
-        int c = map.local(s[0].first + i, s[1].first + j, s[2].first + k);
-        if (c < 0) {
-          c = home;
-          ++out.n_folded;
-        }
-        // duplicates come from a periodic wrap onto the same cell, or from folding
-        add_weight(out, row0, c, v, true);
-        total += v;
+        idx[0] = s[0].first + i;
+        idx[1] = s[1].first + j;
+        idx[2] = s[2].first + k;
+        emit(v, true);  // duplicates come from a periodic wrap onto the same cell, or from folding
       }
-  for (std::size_t e = row0; e < out.w.size(); ++e) out.w[e] /= total;
-  finish();
+  normalise();
 }
 
 }  // namespace
