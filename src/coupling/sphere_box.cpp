@@ -68,7 +68,6 @@ double disk_lower_area(double r, double b, double c) {
   return disk_quadrant_area(r, -b, -c);  // reflection y -> -y, z -> -z
 }
 
-
 // vol{unit ball, x > p, y > q} for p, q >= 0 (closed form, see the header).
 double wedge_unit_pos(double p, double q) {
   const double q2 = 1.0 - p * p - q * q;

@@ -15,15 +15,17 @@
 #include <mpi.h>
 
 #include <algorithm>
-#include <fstream>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <thread>
 
 #include "ccdm/case/load.hpp"
 #include "ccdm/core/error.hpp"
@@ -689,9 +691,10 @@ void Driver::write_run_json(const std::string& status) {
 
 // Not collective: a failure that is not numerical (a write to a full disk, an error on some
 // ranks only) may leave the ranks apart. Rank 0 rewrites the last run.json it wrote with the
-// failure as its status; another rank (which fails alone, and then aborts the job, rank 0
-// included) reads run.json back from the run folder and does the same, naming itself. If it
-// can: a full disk may refuse even that (then it says so on stderr).
+// failure as its status; another rank (which may fail alone, and then aborts the job, rank 0
+// included) reads run.json back from the run folder a second later and, unless rank 0 has
+// recorded a failure already, does the same, naming itself. If it can: a full disk may refuse
+// even that (then it says so on stderr).
 void Driver::record_failure(const std::string& msg) noexcept {
   try {
     nlohmann::json j;
@@ -700,9 +703,13 @@ void Driver::record_failure(const std::string& msg) noexcept {
       j = last_run_json_;
       j["status"] = "failed: " + msg;
     } else {
+      // A failure of every rank (a full disk) is rank 0's to record: give it a moment, and
+      // leave a run.json that already says "failed" as it is.
+      std::this_thread::sleep_for(std::chrono::seconds(1));
       std::ifstream in(out_ + "/run.json");
       if (!in) return;  // not written yet (the run stopped in its set-up)
       j = nlohmann::json::parse(in);
+      if (j.value("status", "").starts_with("failed")) return;
       j["status"] = fmt::format("failed (rank {}): {}", rank_, msg);
     }
     io::write_run_json(out_ + "/run.json", j, rank_ == 0 ? "" : std::to_string(rank_));

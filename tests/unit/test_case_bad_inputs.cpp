@@ -297,7 +297,10 @@ const std::vector<Row>& table() {
       {"", {"phases.0={name: a}"}, 2, {"--set phases.0={name: a}:", "phases.0.duration: missing"}},
       {"", {"phases.0.gas=on"}, 2, {"--set phases.0.gas=on:", "phases.0.gas", "no gas block"}},
       {"", {"time.dt=1e-6", "species.0.diameter=0"}, 2, {"--set species.0.diameter=0:", "species.0.diameter: found 0"}},
-      {"", {"contact.neighbor_skin=0"}, 2, {"--set contact.neighbor_skin=0:", "contact.neighbor_skin: found 0", "> 0 (m)"}},
+      {"",
+       {"contact.neighbor_skin=0"},
+       2,
+       {"--set contact.neighbor_skin=0:", "contact.neighbor_skin: found 0", "> 0 (m)"}},
       {"",  // 2.5 mm gas cells: a skin above min(2 h, 4 h - d_max) = 5 mm leaves the gas halo
        {"gas={cells: [4, 1, 8]}", "phases.0.gas=on", "contact.neighbor_skin=0.006"},
        2,

@@ -172,8 +172,8 @@ TEST(CouplingVoidage, FastPathsEqualTheLattice) {
     std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
     for (int p = 0; p < 4000; ++p) {
       Vec3 x{u(rng) * gr.g.hi[0], u(rng) * gr.g.hi[1], u(rng) * gr.g.hi[2]};
-      if (gr.half) x.x = u(rng) * 5 * sp.x;  // centres in the local cells
-      if (p % 7 == 0) x.z = std::round(x.z / sp.z) * sp.z;  // on an edge
+      if (gr.half) x.x = u(rng) * 5 * sp.x;                                          // centres in the local cells
+      if (p % 7 == 0) x.z = std::round(x.z / sp.z) * sp.z;                           // on an edge
       if (p % 11 == 0 && !gr.periodic[0]) x.x = gr.half ? 1e-4 : gr.g.hi[0] - 1e-4;  // at a wall
       const double r = ur(rng);
       ParticleWeights fast, ref;
