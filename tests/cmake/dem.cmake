@@ -28,11 +28,13 @@ add_test(NAME dem_settling_25k
 set_tests_properties(dem_settling_25k PROPERTIES LABELS long TIMEOUT 14400 PROCESSORS 2 ENVIRONMENT "${CCDM_TEST_ENV}")
 # The Verlet skin (contact.neighbor_skin) changes the cost, not the result: a large and a
 # small skin on 1, 2 and 4 ranks against the default skin on 1 rank (tests/dem/test_neighbor_skin.py).
+# Label verification only: under ASan its nine runs take ~3.5 min of the sanitizer stage, and
+# every other run exercises the skin code there.
 foreach(np 1 2 4)
   add_test(NAME dem_neighbor_skin_np${np}
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/dem/test_neighbor_skin.py --ccdm $<TARGET_FILE:ccdm>
                    --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(dem_neighbor_skin_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 300 PROCESSORS ${np}
+  set_tests_properties(dem_neighbor_skin_np${np} PROPERTIES LABELS verification TIMEOUT 300 PROCESSORS ${np}
                        ENVIRONMENT "${CCDM_TEST_ENV}")
 endforeach()
