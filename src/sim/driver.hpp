@@ -117,7 +117,7 @@ class Driver {
                              io::SimState& st, bool last_good);
   void save_gas_good();
   void add_gas_run_json(nlohmann::json& j, std::int64_t clipped_cells) const;  // rank 0, not collective
-  void record_failure(const std::string& msg) noexcept;  // rank 0: the last run.json, status failed
+  void record_failure(const std::string& msg) noexcept;  // run.json status failed (not collective)
   nlohmann::json last_run_json_;                         // as last written (rank 0)
   bool failure_recorded_ = false;                        // run.json already says why the run stops
   std::vector<std::vector<double>> ckpt_buffers_;        // storage behind the CellFields of a checkpoint

@@ -35,6 +35,7 @@
 #include "ccdm/dem/insertion.hpp"
 #include "ccdm/dem/integrator.hpp"
 #include "ccdm/dem/neighbor_list.hpp"
+#include "ccdm/dem/time_scales.hpp"
 #include "ccdm/dem/walls.hpp"
 #include "ccdm/diagnostics/diagnostics.hpp"
 #include "ccdm/io/checkpoint.hpp"
@@ -111,12 +112,9 @@ Driver::Driver(const Case& c, const RunOptions& opts) : c_(c), opts_(opts), comm
   MPI_Comm_size(comm_, &size_);
   model_ = dem::make_contact_model(c_);
   walls_ = dem::make_walls(c_);
-  double d_max = 0, d_min = 1e300;
-  for (const auto& s : c_.species) {
-    d_max = std::max(d_max, s.diameter);
-    d_min = std::min(d_min, s.diameter);
-  }
-  skin_ = c_.contact.neighbor_skin > 0 ? c_.contact.neighbor_skin : default_skin_fraction * d_min;
+  double d_max = 0;
+  for (const auto& s : c_.species) d_max = std::max(d_max, s.diameter);
+  skin_ = dem::neighbor_skin(c_);
   cutoff_ = d_max + skin_;
   nlist_ = dem::NeighborList(skin_, dem::has_friction(model_));
   for (int a = 0; a < 3; ++a) periodic_[a] = c_.domain.boundaries[std::size_t(a)] == BoundaryKind::periodic;

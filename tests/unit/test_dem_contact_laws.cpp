@@ -189,5 +189,5 @@ TEST(DemContactLaws, TimeScales) {
   // shortest contact at 1 m/s is the 1 mm pair (the wall contact has twice the m* and R*)
   const double tc = ref["hertz_elastic_1mm_pair_v1"]["t_c"];
   EXPECT_NEAR(ts.contact, tc, 1e-6 * tc);
-  EXPECT_NEAR(default_skin(make_case({0.002, 0.001})), 0.0002, 1e-15);
+  EXPECT_NEAR(neighbor_skin(make_case({0.002, 0.001})), 0.0002, 1e-15);
 }

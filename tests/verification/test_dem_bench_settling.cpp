@@ -28,7 +28,7 @@ TEST(DemBench, SettlingBed25k) {
   const char* env = std::getenv("CCDM_DEM_BENCH_STEPS");
   const int steps = env ? std::atoi(env) : 40000;
   const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, 1);
-  Sim sim(c, default_skin(c));
+  Sim sim(c, neighbor_skin(c));
   for (const auto& p : ins) sim.add(p.species, p.x);
   init_particle_properties(sim.s, c);
   sim.nl.sort_by_bin(sim.s);

@@ -65,7 +65,7 @@ inline TimeScales time_scales(const Case& c, double v_ref = 1.0) {
 
 // The case's Verlet skin (contact.neighbor_skin), else the default: default_skin_fraction x the
 // smallest diameter (what the loader resolves and the driver uses).
-inline double default_skin(const Case& c) {
+inline double neighbor_skin(const Case& c) {
   if (c.contact.neighbor_skin > 0) return c.contact.neighbor_skin;
   double d = std::numeric_limits<double>::infinity();
   for (const auto& s : c.species) d = std::min(d, s.diameter);
