@@ -3,12 +3,53 @@
 #include "ccdm/dem/contact_forces.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "ccdm/core/error.hpp"
 
 namespace ccdm::dem {
 namespace {
+
+// The wall rows of the list's current build (NeighborList::WallRows), made on the first
+// sweep after a build from the build positions: a particle-face pair is listed when its
+// overlap at the build exceeds -skin; the others cannot touch before the next build (no
+// particle moves more than skin/2 in between), so their tangential history is zeroed here,
+// once, instead of at every step.
+const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, const Walls& walls) {
+  NeighborList::WallRows& wr = nl.wall_rows();
+  std::array<double, 6> plane{};
+  for (int a = 0; a < 3; ++a) {
+    plane[std::size_t(2 * a)] = walls.lo[a];
+    plane[std::size_t(2 * a + 1)] = walls.hi[a];
+  }
+  if (wr.build == nl.builds() && wr.plane == plane && wr.active == walls.active) return wr;
+  wr.build = nl.builds();
+  wr.plane = plane;
+  wr.active = walls.active;
+  wr.row.clear();
+  wr.faces.clear();
+  const std::vector<Vec3>& x0 = nl.build_positions();
+  const double margin = nl.skin();
+  const bool clear_history = s.has_wall_history && s.wall_history.size() >= x0.size();
+  for (std::size_t i = 0; i < x0.size(); ++i) {
+    unsigned bits = 0;
+    for (int face = 0; face < 6; ++face) {
+      if (!walls.active[std::size_t(face)]) continue;
+      const int ax = face >> 1;
+      const double gap = (face & 1) ? walls.hi[ax] - x0[i][ax] : x0[i][ax] - walls.lo[ax];
+      if (s.radius[i] - gap > -margin)
+        bits |= 1u << face;
+      else if (clear_history)
+        s.wall_history[i][std::size_t(face)] = Vec3{};
+    }
+    if (bits != 0) {
+      wr.row.push_back(std::uint32_t(i));
+      wr.faces.push_back(std::uint8_t(bits));
+    }
+  }
+  return wr;
+}
 
 template <class Model, bool Friction, bool Rolling>
 ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const Walls& walls, double dt) {
@@ -103,44 +144,42 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     }
   };
 
-  // The six wall faces of particle i, added to f[i] and t[i] right after its pair row (the
-  // same additions in the same order as a separate pass over the particles, in one pass).
+  // Wall face `face` of particle i, added to f[i] and t[i]. Called after all pair rows, for
+  // the wall rows of this build only: f[i] is final for pairs once row i is done (rows write
+  // only to higher-index neighbours), so the additions are the same, in the same order, as
+  // right after row i.
   WallHistory* wh = Friction ? s.wall_history.data() : nullptr;
-  auto wall_contacts = [&](std::size_t i) __attribute__((always_inline)) {
-    for (int face = 0; face < 6; ++face) {
-      if (!walls.active[std::size_t(face)]) continue;
-      const int ax = face >> 1;
-      const bool hi_face = face & 1;
-      const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
-      const double dn = r[i] - gap;
-      if (dn <= 0.0) {
-        if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
-        continue;
-      }
-      ContactState cs;
-      cs.n[ax] = hi_face ? 1.0 : -1.0;
-      cs.dn = dn;
-      cs.r_star = r[i];
-      cs.m_star = 1.0 / im[i];
-      cs.v_rel = v[i] + cross(r[i] * w[i], cs.n);
-      if constexpr (Rolling) cs.omega_rel = w[i];
-      Vec3 dummy;
-      Vec3& h = Friction ? wh[i][std::size_t(face)] : dummy;
-      const ContactForce cf = model.template force<Friction, Rolling>(model.table.at_wall(sp[i]), cs, h, dt);
-      f[i] += cf.fn + cf.ft;
-      if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
-      if constexpr (Rolling) t[i] += cf.mr;
-      ++n_wall;
-      const double ratio = dn / (2.0 * r[i]);
-      if (ratio > max_wall_ratio) {
-        max_wall_ratio = ratio;
-        max_wall_i = i;
-        max_wall_face = face;
-      }
+  auto wall_face = [&](std::size_t i, int face) __attribute__((always_inline)) {
+    const int ax = face >> 1;
+    const bool hi_face = face & 1;
+    const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
+    const double dn = r[i] - gap;
+    if (dn <= 0.0) {
+      if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
+      return;
+    }
+    ContactState cs;
+    cs.n[ax] = hi_face ? 1.0 : -1.0;
+    cs.dn = dn;
+    cs.r_star = r[i];
+    cs.m_star = 1.0 / im[i];
+    cs.v_rel = v[i] + cross(r[i] * w[i], cs.n);
+    if constexpr (Rolling) cs.omega_rel = w[i];
+    Vec3 dummy;
+    Vec3& h = Friction ? wh[i][std::size_t(face)] : dummy;
+    const ContactForce cf = model.template force<Friction, Rolling>(model.table.at_wall(sp[i]), cs, h, dt);
+    f[i] += cf.fn + cf.ft;
+    if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
+    if constexpr (Rolling) t[i] += cf.mr;
+    ++n_wall;
+    const double ratio = dn / (2.0 * r[i]);
+    if (ratio > max_wall_ratio) {
+      max_wall_ratio = ratio;
+      max_wall_i = i;
+      max_wall_face = face;
     }
   };
 
-  const bool any_wall = walls.any();
   for (std::size_t i = 0; i < no; ++i) {
     Vec3 fi, ti;
     const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];
@@ -148,7 +187,16 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     for (std::uint32_t k = k1; k < k2; ++k) pair.template operator()<false>(i, k, fi, ti);
     f[i] += fi;
     t[i] += ti;
-    if (any_wall) wall_contacts(i);
+  }
+  if (walls.any()) {
+    const NeighborList::WallRows& wr = wall_rows(nl, s, walls);
+    const std::size_t nw = wr.row.size();
+    for (std::size_t q = 0; q < nw; ++q) {
+      const std::size_t i = wr.row[q];
+      const unsigned bits = wr.faces[q];
+      for (int face = 0; face < 6; ++face)
+        if (bits >> face & 1u) wall_face(i, face);
+    }
   }
   // Walls after pairs, as the separate pass did: a wall overlap wins only if strictly larger.
   if (max_wall_ratio > max_ratio) {

@@ -7,7 +7,7 @@ namespace {
 // Half kick (v, omega) and, with Drift, the drift of the positions in the same pass over the
 // particles (the same operations per particle as a kick loop followed by a drift loop, so
 // bit-identical results, with half the memory traffic).
-template <bool Drift>
+template <bool Drift, bool Fluid>
 void kick(ParticleStore& s, double dt, const Vec3& g) {
   const double half_dt = 0.5 * dt;
   const std::size_t n = s.n_owned;
@@ -21,7 +21,10 @@ void kick(ParticleStore& s, double dt, const Vec3& g) {
   const double* __restrict ii = s.inv_inertia.data();
   for (std::size_t i = 0; i < n; ++i) {
     const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
-    v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
+    if constexpr (Fluid)
+      v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
+    else
+      v[i] += f[i] * (im[i] * half_dt) + g * gi;
     w[i] += t[i] * (ii[i] * half_dt);
     if constexpr (Drift) x[i] += v[i] * dt;
   }
@@ -29,9 +32,13 @@ void kick(ParticleStore& s, double dt, const Vec3& g) {
 
 }  // namespace
 
-void integrate_first_half(ParticleStore& s, double dt, const Vec3& g) { kick<true>(s, dt, g); }
+void integrate_first_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {
+  fluid_force ? kick<true, true>(s, dt, g) : kick<true, false>(s, dt, g);
+}
 
-void integrate_second_half(ParticleStore& s, double dt, const Vec3& gravity) { kick<false>(s, dt, gravity); }
+void integrate_second_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {
+  fluid_force ? kick<false, true>(s, dt, g) : kick<false, false>(s, dt, g);
+}
 
 double kinetic_energy(const ParticleStore& s) {
   double e = 0;

@@ -78,7 +78,7 @@ class Driver {
   std::array<bool, 3> periodic_{};
   std::int64_t n_global_ = 0;
   long long n_rebuilds_ = 0;
-  bool fluid_force_on_ = false;
+  bool fluid_force_on_ = false;  // false: every owned fluid_force is zero (the integrator skips it)
 
   // partition
   CellGrid grid_;

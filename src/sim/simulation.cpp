@@ -258,6 +258,10 @@ void Driver::setup() {
     --n_rebuilds_;
     fluid_force_on_ = true;
   } else {
+    // A new run (also one inserted from another run's checkpoint) starts without fluid forces:
+    // the gas, if any, computes them at its first coupling; a stored force of another run
+    // must not act (a DEM-only run would otherwise carry it for ever).
+    for (auto& ff : store_.fluid_force) ff = Vec3{};
     rebuild(true);
     last_contact_ = dem::compute_contact_forces(store_, nlist_, model_, walls_, dt_);
   }
@@ -401,7 +405,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
   {
     ScopedTimer t(timers_.integrate);
     CpuTimer cpu(cpu_compute_);
-    dem::integrate_first_half(store_, dt_, g);
+    dem::integrate_first_half(store_, dt_, g, fluid_force_on_);
   }
   bool need = force_rebuild_;
   if (!need) {
@@ -430,7 +434,7 @@ void Driver::step(const Phase& phase, bool gas_on) {
   {
     ScopedTimer t(timers_.integrate);
     CpuTimer cpu(cpu_compute_);
-    dem::integrate_second_half(store_, dt_, g);
+    dem::integrate_second_half(store_, dt_, g, fluid_force_on_);
   }
   ++step_;
   ++phase_step_;

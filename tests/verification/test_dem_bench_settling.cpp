@@ -3,7 +3,9 @@
 // hertz-mindlin (friction 0.3, c_n = 0.2) at dt = 2.5e-6 s, DEM only. Prints particle-steps
 // per second of CPU time split into contact / neighbour / integrate, for comparison with
 // LIGGGHTS on the same bed. Steps: env CCDM_DEM_BENCH_STEPS (default 40 000 = 0.1 s).
-// Asserts the run stays healthy (finite, inside, overlaps < 5 % of d) and loses energy.
+// Asserts the run stays healthy (finite, inside, overlaps < 5 % of d) and loses mechanical
+// energy (kinetic + potential; damped contacts can only dissipate it). Not the kinetic energy
+// alone: inserted over the whole 0.26 m height, most of the bed is still falling at 0.1 s.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -33,8 +35,14 @@ TEST(DemBench, SettlingBed25k) {
   init_particle_properties(sim.s, c);
   sim.nl.sort_by_bin(sim.s);
   sim.start();
+  const auto mechanical_energy = [&] {
+    double pe = 0;
+    for (std::size_t i = 0; i < sim.s.n_owned; ++i) pe -= dot(sim.g, sim.s.x[i]) / sim.s.inv_mass[i];
+    return kinetic_energy(sim.s) + pe;
+  };
+  const double e0 = mechanical_energy();
   const auto cpu = [] { return double(std::clock()) / CLOCKS_PER_SEC; };
-  double t_contact = 0, t_neigh = 0, t_int = 0, ke_max = 0;
+  double t_contact = 0, t_neigh = 0, t_int = 0;
   std::int64_t contacts = 0;
   for (int k = 0; k < steps; ++k) {
     const double a0 = cpu();
@@ -54,7 +62,6 @@ TEST(DemBench, SettlingBed25k) {
     t_neigh += a2 - a1;
     t_contact += a3 - a2;
     contacts += sim.stats.n_contacts + sim.stats.n_wall_contacts;
-    ke_max = std::max(ke_max, kinetic_energy(sim.s));
     ASSERT_LT(sim.stats.max_overlap_ratio, 0.05) << "step " << k;
   }
   std::string msg;
@@ -64,7 +71,7 @@ TEST(DemBench, SettlingBed25k) {
               sim.s.n_owned, double(contacts) / steps / double(sim.s.n_owned), sim.nl.builds());
   std::printf("dem bench: cpu s: contact %.2f neighbour %.2f integrate %.2f -> %.3e particle-steps/s\n", t_contact,
               t_neigh, t_int, double(steps) * double(sim.s.n_owned) / total);
-  if (steps >= 40000) {
-    EXPECT_LT(kinetic_energy(sim.s), ke_max);
-  }
+  const double e1 = mechanical_energy();
+  std::printf("dem bench: mechanical energy %.6e J -> %.6e J (kinetic %.6e J)\n", e0, e1, kinetic_energy(sim.s));
+  EXPECT_LT(e1, e0);
 }

@@ -13,8 +13,10 @@
 
 namespace ccdm::dem {
 
-void integrate_first_half(ParticleStore& store, double dt, const Vec3& gravity);
-void integrate_second_half(ParticleStore& store, double dt, const Vec3& gravity);
+// fluid_force = false: the caller guarantees store.fluid_force is all zero (no gas coupling
+// on), so it is not read (one array less per pass over the particles; same result).
+void integrate_first_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force = true);
+void integrate_second_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force = true);
 
 // Kinetic energy (translation + rotation) and momentum of the owned particles (diagnostics,
 // tests).

@@ -18,6 +18,7 @@
 // Rebuild sequence: h = nl.extract_history(); [nl.sort_by_bin(store);] refill ghosts;
 // nl.build(store, h).
 #pragma once
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -63,6 +64,21 @@ class NeighborList {
   std::vector<Vec3>& history() { return hist_; }  // per pair (empty without history)
   const std::vector<Vec3>& history() const { return hist_; }
   std::size_t builds() const { return n_builds_; }
+  const std::vector<Vec3>& build_positions() const { return x0_; }  // owned, at the build
+
+  // Wall rows: the owned particles that were within `skin` of an active wall face at the
+  // build, each with one bit per such face (bit w = face w of dem::Walls). Only they can
+  // touch a wall before the next build (none moves more than skin/2 in between), so the
+  // contact sweep visits only them. Filled by the sweep on its first call after a build
+  // (the list does not know the walls); `build` is the build it belongs to (0 = none).
+  struct WallRows {
+    std::size_t build = 0;
+    std::array<double, 6> plane{};    // wall positions it was made for
+    std::array<bool, 6> active{};
+    std::vector<std::uint32_t> row;   // owned particle index, increasing
+    std::vector<std::uint8_t> faces;  // face bits per row
+  };
+  WallRows& wall_rows() { return wall_rows_; }
 
  private:
   double skin_ = 0.0;
@@ -74,6 +90,7 @@ class NeighborList {
   std::vector<Vec3> hist_;
   std::vector<std::int64_t> ids_;  // ids at build time (for extract_history)
   std::vector<Vec3> x0_;           // owned positions at build time
+  WallRows wall_rows_;
   // scratch kept between builds (no reallocation)
   std::vector<std::uint32_t> bin_start_, bin_items_, bin_of_;
 };
