@@ -165,3 +165,48 @@ TEST(DemNeighborList, NoHistoryWithoutFriction) {
   EXPECT_TRUE(sim.nl.extract_history().empty());
   EXPECT_FALSE(sim.s.has_wall_history);
 }
+
+// The sweep visits wall contacts only for the wall rows of the current build (particles within
+// the skin of a wall face then). Beads rattling in a small box under gravity: at every step
+// the wall contacts the sweep counted equal a brute-force count over every particle and face,
+// and the run equals one with skin 0 (list and wall rows rebuilt at every step) exactly.
+TEST(DemNeighborList, WallRowsCoverEveryWallContact) {
+  Case c = make_case({0.001, 0.0015}, 0.3, 0.2, 0.003);
+  c.domain.gravity = {0, 0, -9.81};
+  const auto run = [&](double skin, bool brute_check) {
+    Sim sim(c, skin);
+    std::mt19937_64 rng(5);
+    int n = 0;
+    for (int ix = 0; ix < 4; ++ix)
+      for (int iy = 0; iy < 4; ++iy)
+        for (int iz = 0; iz < 3; ++iz) {
+          const Vec3 x{-0.0023 + 0.00155 * ix, -0.0023 + 0.00155 * iy, -0.0023 + 0.00155 * iz};
+          const Vec3 v{uniform01(rng()) - 0.5, uniform01(rng()) - 0.5, uniform01(rng()) - 0.5};
+          sim.add(n++ % 5 == 0 ? 1 : 0, x, v * 0.6);
+        }
+    sim.start();
+    std::int64_t total = 0, builds_before = std::int64_t(sim.nl.builds());
+    for (int k = 0; k < 6000; ++k) {
+      sim.step();
+      total += sim.stats.n_wall_contacts;
+      if (!brute_check) continue;
+      std::int64_t brute = 0;
+      for (std::size_t i = 0; i < sim.s.n_owned; ++i)
+        for (int a = 0; a < 3; ++a) {
+          brute += sim.s.radius[i] > sim.s.x[i][a] - c.domain.lo[a];
+          brute += sim.s.radius[i] > c.domain.hi[a] - sim.s.x[i][a];
+        }
+      EXPECT_EQ(sim.stats.n_wall_contacts, brute) << "step " << k;
+      if (sim.stats.n_wall_contacts != brute) break;
+    }
+    std::printf("skin %g: %lld wall contact-steps, %lld list builds\n", skin, (long long)total,
+                (long long)(std::int64_t(sim.nl.builds()) - builds_before));
+    return std::make_pair(total, sim.s.x);
+  };
+  const auto [total_skin, x_skin] = run(3e-4, true);
+  const auto [total_zero, x_zero] = run(0.0, false);
+  EXPECT_GT(total_skin, 2000);  // the beads do touch the walls, many times (5329 contact-steps)
+  EXPECT_EQ(total_skin, total_zero);
+  ASSERT_EQ(x_skin.size(), x_zero.size());
+  for (std::size_t i = 0; i < x_skin.size(); ++i) EXPECT_EQ(x_skin[i], x_zero[i]) << "particle " << i;
+}
