@@ -73,7 +73,7 @@ class NeighborList {
   // (the list does not know the walls); `build` is the build it belongs to (0 = none).
   struct WallRows {
     std::size_t build = 0;
-    std::array<double, 6> plane{};    // wall positions it was made for
+    std::array<double, 6> plane{};  // wall positions it was made for
     std::array<bool, 6> active{};
     std::vector<std::uint32_t> row;   // owned particle index, increasing
     std::vector<std::uint8_t> faces;  // face bits per row
