@@ -328,6 +328,9 @@ def main():
         f.write(txt)
     with open(args.out + ".json", "w") as f:
         json.dump(summary, f, indent=1, default=str)
+    # the partial file only guards against a crash mid-run; the final JSON holds the same "raw"
+    if os.path.exists(args.out + ".partial.json"):
+        os.remove(args.out + ".partial.json")
 
 
 if __name__ == "__main__":

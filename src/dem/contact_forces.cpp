@@ -11,6 +11,12 @@
 namespace ccdm::dem {
 namespace {
 
+// Distance from a centre x to wall face `face` (0 x-, 1 x+, ... 5 z+), positive inside the box.
+inline double wall_gap(const Walls& walls, int face, const Vec3& x) {
+  const int ax = face >> 1;
+  return (face & 1) ? walls.hi[ax] - x[ax] : x[ax] - walls.lo[ax];
+}
+
 // The wall rows of the list's current build (NeighborList::WallRows), made on the first
 // sweep after a build from the build positions: a particle-face pair is listed when its
 // overlap at the build exceeds -skin; the others cannot touch before the next build (no
@@ -36,9 +42,7 @@ const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, cons
     unsigned bits = 0;
     for (int face = 0; face < 6; ++face) {
       if (!walls.active[std::size_t(face)]) continue;
-      const int ax = face >> 1;
-      const double gap = (face & 1) ? walls.hi[ax] - x0[i][ax] : x0[i][ax] - walls.lo[ax];
-      if (s.radius[i] - gap > -margin)
+      if (s.radius[i] - wall_gap(walls, face, x0[i]) > -margin)
         bits |= 1u << face;
       else if (clear_history)
         s.wall_history[i][std::size_t(face)] = Vec3{};
@@ -152,8 +156,7 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   auto wall_face = [&](std::size_t i, int face) __attribute__((always_inline)) {
     const int ax = face >> 1;
     const bool hi_face = face & 1;
-    const double gap = hi_face ? walls.hi[ax] - x[i][ax] : x[i][ax] - walls.lo[ax];
-    const double dn = r[i] - gap;
+    const double dn = r[i] - wall_gap(walls, face, x[i]);
     if (dn <= 0.0) {
       if constexpr (Friction) wh[i][std::size_t(face)] = Vec3{};
       return;
