@@ -256,13 +256,135 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
   sphere_weights_impl(Axes(map), VoidageMethod::divided, x, r, out, true);
 }
 
+namespace {
+
+// The row of one sphere written straight into the CSR arrays (no push_back), for the cases
+// that are most of a bed: a non-periodic grid, at most two cut axes, every cell of the row
+// local. The same expressions, order and normalisation as sphere_weights_impl (so the same
+// doubles; the unit test CouplingVoidage.BatchEqualsSphereBySphere checks it). Returns the
+// number of entries written at cell/w, or -1: this sphere needs the general path.
+inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r, int* cell, double* w, int& home) {
+  if (method == VoidageMethod::centroid) {
+    home = g.local(g.home_index(0, x.x), g.home_index(1, x.y), g.home_index(2, x.z));
+    if (home < 0) return -1;
+    cell[0] = home;
+    w[0] = 1.0;
+    return 1;
+  }
+  int first[3], m[3];
+  for (int a = 0; a < 3; ++a) axis_range(g, a, x[a], r, first[a], m[a]);
+  // non-periodic: `first` is clamped into the grid, so an uncut axis's index is the centre's
+  int hi3[3];
+  for (int a = 0; a < 3; ++a) hi3[a] = m[a] == 1 ? first[a] : g.home_index(a, x[a]);
+  home = g.local(hi3[0], hi3[1], hi3[2]);
+  if (home < 0) return -1;
+  int cut[3], ncut = 0;
+  for (int a = 0; a < 3; ++a)
+    if (m[a] > 1) cut[ncut++] = a;
+  if (ncut == 0) {
+    cell[0] = home;
+    w[0] = 1.0;
+    return 1;
+  }
+  if (ncut == 3) return -1;
+  int idx[3] = {first[0], first[1], first[2]};
+  double total = 0.0;
+  int ne = 0;
+  const int a0 = cut[0], m0 = m[a0];
+  double e0[max_span + 1];  // edges of the first cut axis relative to the centre
+  for (int k = 1; k < m0; ++k) e0[k] = g.lo[a0] + (first[a0] + k) * g.h[a0] - x[a0];
+  if (ncut == 1) {
+    const double vball = sphere_cap_volume_below(r, inf);
+    double g_lo = 0.0;
+    for (int i = 0; i < m0; ++i) {
+      const double g_hi = i + 1 < m0 ? sphere_cap_volume_below(r, e0[i + 1]) : vball;
+      const double v = g_hi - g_lo;
+      g_lo = g_hi;
+      if (!(v > 0.0)) continue;
+      idx[a0] = first[a0] + i;
+      const int c = g.local(idx[0], idx[1], idx[2]);
+      if (c < 0) return -1;
+      cell[ne] = c;
+      w[ne++] = v;
+      total += v;
+    }
+  } else {
+    const int a1 = cut[1], m1 = m[a1];
+    double e1[max_span + 1];
+    for (int k = 1; k < m1; ++k) e1[k] = g.lo[a1] + (first[a1] + k) * g.h[a1] - x[a1];
+    e0[m0] = inf;
+    e1[m1] = inf;
+    double G[max_span + 1][max_span + 1];
+    for (int i = 0; i <= m0; ++i) G[i][0] = 0.0;
+    for (int k = 1; k <= m1; ++k) G[0][k] = 0.0;
+    for (int i = 1; i <= m0; ++i)
+      for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, e0[i], e1[k]);
+    for (int i = 0; i < m0; ++i) {
+      idx[a0] = first[a0] + i;
+      for (int k = 0; k < m1; ++k) {
+        const double v = G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k];
+        if (!(v > 0.0)) continue;
+        idx[a1] = first[a1] + k;
+        const int c = g.local(idx[0], idx[1], idx[2]);
+        if (c < 0) return -1;
+        cell[ne] = c;
+        w[ne++] = v;
+        total += v;
+      }
+    }
+  }
+  for (int e = 0; e < ne; ++e) w[e] /= total;
+  return ne;
+}
+
+}  // namespace
+
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out) {
-  out.clear();
   const std::size_t n = store.n_owned;
-  out.home.reserve(n);
-  out.offset.reserve(n + 1);
   const Axes axes(map);
-  for (std::size_t p = 0; p < n; ++p) sphere_weights_impl(axes, method, store.x[p], store.radius[p], out);
+  if (axes.any_periodic) {  // the general path, sphere by sphere
+    out.clear();
+    out.home.reserve(n);
+    out.offset.reserve(n + 1);
+    for (std::size_t p = 0; p < n; ++p) sphere_weights_impl(axes, method, store.x[p], store.radius[p], out);
+    return;
+  }
+  // Rows written in place; the arrays grow when fewer than a whole row's worst case is left
+  // (not cleared first: resizing from the previous step's size fills only the difference).
+  constexpr std::size_t row_max = std::size_t(max_span) * max_span * max_span;
+  out.n_folded = 0;
+  out.home.resize(n);
+  out.offset.resize(n + 1);
+  std::size_t cap = std::max<std::size_t>(out.cell.capacity(), 2 * n + row_max);
+  out.cell.resize(cap);
+  out.w.resize(cap);
+  ParticleWeights one;  // a sphere of the general path
+  std::size_t e = 0;
+  out.offset[0] = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    if (e + row_max > cap) {
+      cap = 2 * cap;
+      out.cell.resize(cap);
+      out.w.resize(cap);
+    }
+    int home = -1;
+    const int k = fast_row(axes, method, store.x[p], store.radius[p], out.cell.data() + e, out.w.data() + e, home);
+    if (k >= 0) {
+      out.home[p] = home;
+      e += std::size_t(k);
+    } else {
+      one.clear();
+      sphere_weights_impl(axes, method, store.x[p], store.radius[p], one);
+      out.home[p] = one.home[0];
+      out.n_folded += one.n_folded;
+      std::copy(one.cell.begin(), one.cell.end(), out.cell.begin() + std::ptrdiff_t(e));
+      std::copy(one.w.begin(), one.w.end(), out.w.begin() + std::ptrdiff_t(e));
+      e += one.cell.size();
+    }
+    out.offset[p + 1] = std::uint32_t(e);
+  }
+  out.cell.resize(e);
+  out.w.resize(e);
 }
 
 }  // namespace ccdm::coupling

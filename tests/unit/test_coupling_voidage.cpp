@@ -193,3 +193,63 @@ TEST(CouplingVoidage, FastPathsEqualTheLattice) {
   // every path was exercised
   for (int c = 0; c < 3; ++c) EXPECT_GT(n_cut[c], 100u) << c << " cuts";
 }
+
+TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
+  // compute_weights writes the rows of a non-periodic grid in place (its own fast rows, the
+  // general path for three cuts and for rows with cells off the rank): the table must equal,
+  // bit for bit, the rows of sphere_weights one sphere at a time, for both methods, on the
+  // quasi-2D bed, a 3D grid (three cuts), a rank holding half the cells (folding) and a
+  // periodic grid; called twice into the same table (the second call reuses its storage).
+  struct Grid {
+    CellGrid g;
+    std::array<bool, 3> periodic;
+    bool half;
+  };
+  const std::vector<Grid> grids{
+      {{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}}, {false, false, false}, false},
+      {{{0, 0, 0}, {0.013, 0.013, 0.013}, {4, 4, 4}}, {false, false, false}, false},
+      {{{0, 0, 0}, {0.026, 0.013, 0.026}, {8, 4, 8}}, {false, false, false}, true},
+      {{{0, 0, 0}, {0.0195, 0.0065, 0.013}, {6, 2, 4}}, {true, false, false}, false},
+  };
+  std::mt19937_64 rng(5);
+  for (const Grid& gr : grids) {
+    CellMap map = CellMap::serial(gr.g, gr.periodic);
+    std::vector<int> lg;
+    if (gr.half) {
+      int next = 0;
+      for (std::int64_t c = 0; c < gr.g.count(); ++c) lg.push_back(gr.g.ijk(c)[0] < 5 ? next++ : -1);
+      map.local_of_global = lg.data();
+      map.n_local = map.n_owned = std::size_t(next);
+    }
+    const Vec3 sp = gr.g.spacing();
+    std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
+    ParticleWeights batch;
+    for (int round = 0; round < 2; ++round) {
+      std::vector<Vec3> x;
+      std::vector<double> r;
+      for (int p = 0; p < 3000; ++p) {
+        Vec3 c{u(rng) * gr.g.hi[0], u(rng) * gr.g.hi[1], u(rng) * gr.g.hi[2]};
+        if (gr.half) c.x = u(rng) * 5 * sp.x;
+        if (p % 7 == 0) c.z = std::round(c.z / sp.z) * sp.z;
+        if (p % 11 == 0 && !gr.periodic[0]) c.x = gr.half ? 1e-4 : gr.g.hi[0] - 1e-4;
+        x.push_back(c);
+        r.push_back(round == 0 ? ur(rng) : 0.5 * ur(rng));  // fewer entries in the second round
+      }
+      const ParticleStore s = make_store(x, r);
+      for (VoidageMethod m : {VoidageMethod::divided, VoidageMethod::centroid}) {
+        compute_weights(s, map, m, batch);
+        ParticleWeights ref;
+        for (std::size_t p = 0; p < x.size(); ++p) sphere_weights(map, m, x[p], r[p], ref);
+        ASSERT_EQ(batch.home, ref.home);
+        ASSERT_EQ(batch.offset, ref.offset);
+        ASSERT_EQ(batch.cell, ref.cell);
+        ASSERT_EQ(batch.n_folded, ref.n_folded);
+        ASSERT_EQ(batch.w.size(), ref.w.size());
+        for (std::size_t e = 0; e < ref.w.size(); ++e) ASSERT_EQ(batch.w[e], ref.w[e]) << "entry " << e;
+        if (gr.half && m == VoidageMethod::divided) {
+          EXPECT_GT(ref.n_folded, 0u);
+        }
+      }
+    }
+  }
+}
