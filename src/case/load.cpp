@@ -393,7 +393,7 @@ void read_phases(const Reader& r, const MapView& root, Case& c) {
                "duration: 0.5, gas: off}");
   for (std::size_t i = 0; i < node.size(); ++i) {
     const std::string path = "phases." + std::to_string(i);
-    MapView m(r, node[i], path, {"name", "duration", "gas", "inlet_velocity"});
+    MapView m(r, node[i], path, {"name", "duration", "gas", "inlet_velocity", "inlet_ramp"});
     Phase ph;
     ph.name = m.has("name") ? read_name(r, m.get("name"), m.path_of("name")) : "phase" + std::to_string(i);
     for (const auto& other : c.phases)
@@ -407,17 +407,23 @@ void read_phases(const Reader& r, const MapView& root, Case& c) {
       if (ph.gas)
         r.fail(m.get("gas"), m.path_of("gas"),
                "found 'on', but the case has no gas block; expected off, or add a gas block");
-      if (m.has("inlet_velocity"))
-        r.fail(m.get("inlet_velocity"), m.path_of("inlet_velocity"),
-               "found " + detail::describe(m.get("inlet_velocity")) +
-                   ", but the case has no gas block (every phase is gas off); remove it or add a gas block");
+      for (const char* key : {"inlet_velocity", "inlet_ramp"})
+        if (m.has(key))
+          r.fail(m.get(key), m.path_of(key),
+                 "found " + detail::describe(m.get(key)) +
+                     ", but the case has no gas block (every phase is gas off); remove it or add a gas block");
     } else if (!ph.gas) {
       if (m.has("inlet_velocity")) {
         m.number("inlet_velocity", detail::non_negative("m/s"), 0.0);
         c.load_warnings.push_back(path + ".inlet_velocity is ignored: the phase has gas: off");
       }
+      if (m.has("inlet_ramp")) {
+        m.number("inlet_ramp", detail::non_negative("s"), 0.0);
+        c.load_warnings.push_back(path + ".inlet_ramp is ignored: the phase has gas: off");
+      }
     } else {
       ph.inlet_velocity = m.number("inlet_velocity", detail::non_negative("m/s"), 0.0);
+      ph.inlet_ramp = m.number("inlet_ramp", detail::non_negative("s"), 5e-3);
     }
     c.phases.push_back(ph);
   }

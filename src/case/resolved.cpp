@@ -131,7 +131,10 @@ std::string resolved_yaml(const Case& c) {
     out << YAML::Key << "name" << YAML::Value << p.name;
     kv(out, "duration", p.duration);
     out << YAML::Key << "gas" << YAML::Value << p.gas;
-    if (p.gas) kv(out, "inlet_velocity", p.inlet_velocity);
+    if (p.gas) {
+      kv(out, "inlet_velocity", p.inlet_velocity);
+      kv(out, "inlet_ramp", p.inlet_ramp);
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;

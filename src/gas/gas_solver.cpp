@@ -59,6 +59,7 @@ struct GasSolver::Impl {
   std::vector<Vec3> uf_prev;  // face velocities at the start of the step (outlet backflow sign)
   std::vector<int> slot;      // per owned cell and direction: entry of that neighbour in its row
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
+  double ramp_time = -1;  // of the ramp in progress; < 0: prm.inlet_ramp_time
   bool first_step = true;
   // work
   std::vector<Vec3> ustar, dcoef, adiag, rfix;
@@ -710,7 +711,7 @@ double GasSolver::inlet_velocity() const { return impl_->u_in; }
 double GasSolver::time() const { return impl_->time; }
 const std::vector<double>& GasSolver::mass_residual() const { return impl_->mass_res; }
 
-GasStepStats GasSolver::step(double dt, double inlet_velocity) {
+GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time) {
   auto& m = *impl_;
   CCDM_CHECK(dt > 0 && std::isfinite(dt), "GasSolver::step: dt must be > 0");
   CCDM_CHECK(std::isfinite(inlet_velocity), "GasSolver::step: inlet velocity must be finite");
@@ -726,13 +727,15 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity) {
     m.ramp_from = m.u_in;
     m.ramp_to = inlet_velocity;
     m.ramp_t0 = m.time;
+    m.ramp_time = ramp_time;
   }
+  const double ramp = m.ramp_time >= 0 ? m.ramp_time : m.prm.inlet_ramp_time;
   const double t_new = m.time + dt;
   double uin_new = m.ramp_to;
   if (m.prm.periodic[2])
     uin_new = 0;
-  else if (m.prm.inlet_ramp_time > 0)
-    uin_new = m.ramp_from + (m.ramp_to - m.ramp_from) * std::min(1.0, (t_new - m.ramp_t0) / m.prm.inlet_ramp_time);
+  else if (ramp > 0)
+    uin_new = m.ramp_from + (m.ramp_to - m.ramp_from) * std::min(1.0, (t_new - m.ramp_t0) / ramp);
 
   std::copy(m.uf.begin(), m.uf.end(), m.uf_prev.begin());
   m.predict(dt, uin_new);
@@ -829,8 +832,13 @@ GasState GasSolver::state() const {
   field("gas_voidage_old", [&](int c) { return m.eps_old[std::size_t(c)]; });
   // the current voidage: the cell velocities (outputs) are computed with it
   field("gas_voidage", [&](int c) { return m.eps[std::size_t(c)]; });
-  s.scalars = {{"gas_time", m.time},       {"gas_inlet_velocity", m.u_in}, {"gas_ramp_from", m.ramp_from},
-               {"gas_ramp_to", m.ramp_to}, {"gas_ramp_t0", m.ramp_t0},     {"gas_started", m.first_step ? 0.0 : 1.0}};
+  s.scalars = {{"gas_time", m.time},
+               {"gas_inlet_velocity", m.u_in},
+               {"gas_ramp_from", m.ramp_from},
+               {"gas_ramp_to", m.ramp_to},
+               {"gas_ramp_t0", m.ramp_t0},
+               {"gas_ramp_time", m.ramp_time},
+               {"gas_started", m.first_step ? 0.0 : 1.0}};
   return s;
 }
 
@@ -884,6 +892,9 @@ void GasSolver::set_state(const GasState& s) {
   m.ramp_from = scalar("gas_ramp_from");
   m.ramp_to = scalar("gas_ramp_to");
   m.ramp_t0 = scalar("gas_ramp_t0");
+  m.ramp_time = -1;  // checkpoints before the inlet_ramp key: the solver's ramp time
+  for (const auto& [k, v] : s.scalars)
+    if (k == "gas_ramp_time") m.ramp_time = v;
   m.first_step = scalar("gas_started") == 0.0;
   m.halo.update_ghosts(&m.uf.data()->x, 3);
   m.halo.update_ghosts(m.p.data(), 1);

@@ -184,7 +184,7 @@ void Driver::couple(const Phase& phase) {
   }
   {
     ScopedTimer t(timers_.gas);
-    last_gas_ = gas_->step(dt_ * c_.gas->coupling_interval, phase.inlet_velocity);
+    last_gas_ = gas_->step(dt_ * c_.gas->coupling_interval, phase.inlet_velocity, phase.inlet_ramp);
     ++gas_steps_;
     ksp_iterations_ += last_gas_.ksp_iterations;
     max_rel_mass_residual_ = std::max(max_rel_mass_residual_, last_gas_.relative_mass_residual);

@@ -97,6 +97,7 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.phases[i].duration, b.phases[i].duration);
     EXPECT_EQ(a.phases[i].gas, b.phases[i].gas);
     EXPECT_EQ(a.phases[i].inlet_velocity, b.phases[i].inlet_velocity);
+    EXPECT_EQ(a.phases[i].inlet_ramp, b.phases[i].inlet_ramp);
   }
   EXPECT_EQ(a.output.timeseries_every, b.output.timeseries_every);
   EXPECT_EQ(a.output.snapshot_every, b.output.snapshot_every);
@@ -174,6 +175,24 @@ TEST(CaseLoad, GasBlockDefaultsAndPhasesDefaultToGasOn) {
   EXPECT_EQ(c.gas->solver.petsc_options, "");
   EXPECT_TRUE(c.phases[0].gas);
   EXPECT_EQ(c.phases[0].inlet_velocity, 0.0);
+  EXPECT_EQ(c.phases[0].inlet_ramp, 5e-3);
+}
+
+TEST(CaseLoad, InletRampKey) {
+  const std::string gas = "gas={}";
+  EXPECT_EQ(load_case(kMinimal, {gas, "phases.0={name: blow, duration: 0.1, inlet_velocity: 1, inlet_ramp: 0.05}"})
+                .phases[0]
+                .inlet_ramp,
+            0.05);
+  EXPECT_EQ(load_case(kMinimal, {gas, "phases.0={name: blow, duration: 0.1, inlet_ramp: 0}"}).phases[0].inlet_ramp,
+            0.0);
+  EXPECT_NE(load_error(kMinimal, {gas, "phases.0={name: blow, duration: 0.1, inlet_ramp: -1}"})
+                .find("phases.0.inlet_ramp: found -1"),
+            std::string::npos);
+  // a gas-off phase has no inlet: warned about; a case without a gas block: an error
+  const Case off = load_case(kMinimal, {gas, "phases.0={name: settle, duration: 0.1, gas: off, inlet_ramp: 0.1}"});
+  EXPECT_TRUE(has_warning(off.load_warnings, "phases.0.inlet_ramp is ignored"));
+  EXPECT_NE(load_error(kMinimal, {"phases.0.inlet_ramp=0.1"}).find("no gas block"), std::string::npos);
 }
 
 TEST(CaseLoad, GasUsedOnlyWhenAPhaseRunsTheGas) {
@@ -316,6 +335,7 @@ TEST(CaseLoad, ResolvedYamlLoadsBackToTheSameCase) {
            {kPacking, {}},
            {kFull, {"contact={model: linear-spring-dashpot, normal_stiffness: 1.5e3, restitution: 0.6}"}},
            {kFull, {"contact.model=hertz-restitution", "gas.drag=koch-hill", "time.dt=3.3e-7"}},
+           {kFull, {"phases.1.inlet_ramp=0.25"}},
            {kPacking, {"insertion.seed=5", "insertion.region={lo: [0, 0, 0]}", "phases.0.name=p.1"}},
            {kMinimal, {"insertion={method: checkpoint, file: packing.csv}"}}}) {
     const Case a = load_case(file, sets);

@@ -58,6 +58,20 @@ void uniform_porous_medium(Formulation f) {
 TEST(GasPorous, UniformMediumModelB) { uniform_porous_medium(Formulation::B); }
 TEST(GasPorous, UniformMediumModelA) { uniform_porous_medium(Formulation::A); }
 
+// From u = 0.5: a ramp to 1.5 over 20 ms; after 5 of the 1 ms steps the state goes into a new
+// solver (its own ramp time 5 ms), which must finish the 20 ms ramp of the old one.
+static void u_ramp_restart(GasSolver& gas, const parallel::CellHalo& halo, const GasParams& prm, MPI_Comm comm) {
+  for (int s = 1; s <= 5; ++s)
+    EXPECT_NEAR(gas.step(1e-3, 1.5, 20e-3).inlet_velocity, 0.5 + 1.0 * s / 20.0, 1e-12) << "step " << s;
+  GasSolver again(prm, halo, comm);
+  again.set_state(gas.state());
+  for (int s = 6; s <= 25; ++s) {
+    // a ramp time applies only when the target changes: the 0 here must not cut it short
+    const double u = again.step(1e-3, 1.5, 0.0).inlet_velocity;
+    EXPECT_NEAR(u, std::min(1.5, 0.5 + 1.0 * s / 20.0), 1e-12) << "step " << s;
+  }
+}
+
 TEST(GasPorous, InletRamp) {
   MPI_Comm comm = MPI_COMM_WORLD;
   const auto g = make_grid({0, 0, 0}, {0.013, 0.0081, 0.052}, {4, 1, 16});
@@ -75,6 +89,10 @@ TEST(GasPorous, InletRamp) {
   // a new target ramps from the current value
   const auto st = gas.step(1e-3, 0.2);
   EXPECT_NEAR(st.inlet_velocity, 1.2 + (0.2 - 1.2) * 0.2, 1e-12);
+  // a ramp time given with a new target (a phase's inlet_ramp): 0 jumps at once ...
+  EXPECT_NEAR(gas.step(1e-3, 0.5, 0.0).inlet_velocity, 0.5, 1e-12);
+  // ... and 20 ms takes 20 steps, also across a restart from state() in the middle of it
+  u_ramp_restart(gas, halo, prm, comm);
 }
 
 // A band of low voidage moves up through the column; discrete continuity

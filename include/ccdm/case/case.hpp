@@ -92,6 +92,9 @@ struct Phase {
   double duration = 0;        // s
   bool gas = true;            // false: no gas solve, no fluid force
   double inlet_velocity = 0;  // superficial, m/s
+  // s: at the phase start the inlet velocity goes linearly from its current value to
+  // inlet_velocity over this time (0 = at once)
+  double inlet_ramp = 5e-3;
 };
 
 struct LaceyOutput {

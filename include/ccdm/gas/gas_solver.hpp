@@ -77,7 +77,8 @@ struct GasParams {
   double atol = 1e-50;               // KSP absolute tolerance (m^3/s of mass-balance residual)
   std::string petsc_options;         // inserted into the PETSc options database (e.g. "-pc_type hypre")
   Vec3 driving_pressure_gradient{};  // G = imposed mean -grad p (Pa/m), applied as theta G
-  double inlet_ramp_time = 5e-3;     // s; 0 = jump to a new inlet velocity at once
+  double inlet_ramp_time = 5e-3;     // s; 0 = jump to a new inlet velocity at once (step() may
+                                     // give another ramp time with a new inlet velocity)
   // Preconditioner set-up at most every pc_lag matrix updates (sooner if the KSP iterations grow
   // by half); the matrix itself is always current, so accuracy is unaffected. 1 = every step
   // and no reuse of multigrid interpolation: the solver is then history-free, and a restart from
@@ -140,7 +141,9 @@ class GasSolver {
   // ccdm::NumericalError (naming the cell and the residual) on a diverged solve or NaN, and
   // ccdm::InputError if the PETSc options database holds an option nobody used (after the first
   // solve, so misspelled options never pass).
-  GasStepStats step(double dt, double inlet_velocity);
+  // ramp_time >= 0: the ramp to a NEW inlet velocity takes this time instead of
+  // inlet_ramp_time (a ramp in progress keeps the time it started with).
+  GasStepStats step(double dt, double inlet_velocity, double ramp_time = -1);
 
   // Outputs per local cell (owned and ghosts valid after step()).
   const std::vector<Vec3>& cell_velocity() const;      // interstitial u at centres (face means)
