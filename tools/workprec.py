@@ -46,12 +46,14 @@ Settings (one at a time around the problem's own settings; `combo` points combin
   combo     Young's modulus reduction together with a longer coupling interval
 
 Each point: wall time (run.json wall_seconds, median of --repeats runs; the repeats cycle
-through all points so that the load of the machine hits every point alike) and the errors;
+through all points so that the load of the machine hits every point alike; --jobs N runs N
+side by side, the bed's reference alongside the first round) and the errors;
 the base point (the case's own settings) is run in the same invocation, so time ratios are
 taken within one invocation. Results (small files only) under tools/results/workprec/:
 points.csv, pareto.csv, workprec_<problem>.png, reference_bed.json.
 """
 import argparse
+import concurrent.futures
 import copy
 import csv
 import glob
@@ -62,6 +64,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -351,7 +354,7 @@ def bed_reference(a, runner, case, force=False):
 # CSV
 
 CSV = "points.csv"
-FIXED = ["problem", "setting", "label", "physics_change", "sets", "ranks", "repeats", "wall_s_median", "wall_s_all",
+FIXED = ["problem", "setting", "label", "physics_change", "sets", "ranks", "jobs", "repeats", "wall_s_median", "wall_s_all",
          "steps", "status", "error"]
 
 
@@ -380,42 +383,55 @@ def cmd_run(a):
     os.makedirs(a.results, exist_ok=True)
     rows = read_points(a.results)
     settings = set(a.settings.split(",")) | {"base"} if a.settings else None
+    lock = threading.Lock()
     for problem in a.problems.split(","):
         case = base_case(problem, a, runner)
-        ref = bed_reference(a, runner, case) if problem == "bed" else None
         pts = [p for p in points_for(problem, case, a.quick) if settings is None or p[0] in settings]
         walls = {p[1]: [] for p in pts}
         results = {}
-        for rep in range(a.repeats):
-            for setting, label, mods, phys in pts:
-                if rep > 0 and results.get(label) is None:
-                    continue  # failed the first time
-                tag = "%s_%s" % (problem, label.replace(" ", "_").replace("=", ""))
-                out = runner.run(apply(case, mods), tag)
+
+        def one(point, rep):
+            setting, label, mods, phys = point
+            tag = "%s_%s" % (problem, label.replace(" ", "_").replace("=", ""))
+            out = runner.run(apply(case, mods), tag)
+            with lock:
                 if out is None:
                     results[label] = None
-                    continue
+                    return
                 j = json.load(open(os.path.join(out, "run.json")))
                 walls[label].append(float(j["wall_seconds"]))
-                if rep == 0:
-                    vals, target = run_metrics(problem, out)
-                    if target is None:
-                        target = ref["values"]
-                    errs = {k: abs(vals[k] / target[k] - 1) for k in vals}
-                    results[label] = (vals, target, errs, int(j["steps"]))
-                print("%s %-28s rep %d: wall %.1f s  %s" % (problem, label, rep, walls[label][-1],
-                                                            " ".join("%s %.3g%%" % (k, 100 * e) for k, e in
-                                                                     results[label][2].items())), flush=True)
-                shutil.rmtree(os.path.dirname(out), ignore_errors=True)
+            if rep == 0:
+                vals, target = run_metrics(problem, out)
+                with lock:
+                    results[label] = (vals, target, int(j["steps"]))
+            print("%s %-28s rep %d: wall %.1f s" % (problem, label, rep, walls[label][-1]), flush=True)
+            shutil.rmtree(os.path.dirname(out), ignore_errors=True)
+
+        # --jobs runs side by side: the bed's reference alongside the first round of points.
+        # Each round (repeat) cycles through all points, so the load of the machine hits every
+        # point alike; a point that failed is not repeated.
+        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+            ref_job = pool.submit(bed_reference, a, runner, case) if problem == "bed" else None
+            for rep in range(a.repeats):
+                jobs = [pool.submit(one, p, rep) for p in pts if rep == 0 or results.get(p[1]) is not None]
+                for j in jobs:
+                    j.result()
+            ref = ref_job.result() if ref_job else None
         for setting, label, mods, phys in pts:
             rows = [r for r in rows if not (r["problem"] == problem and r["label"] == label)]
             r = {"problem": problem, "setting": setting, "label": label, "physics_change": int(phys),
-                 "sets": sets_text(mods), "ranks": a.np, "repeats": len(walls[label])}
+                 "sets": sets_text(mods), "ranks": a.np, "jobs": a.jobs, "repeats": len(walls[label])}
             res = results.get(label)
             if res is None:
                 r.update({"status": "failed", "wall_s_median": "", "error": ""})
             else:
-                vals, target, errs, steps = res
+                vals, target, steps = res
+                if target is None:
+                    target = ref["values"]
+                errs = {k: abs(vals[k] / target[k] - 1) for k in vals}
+                print("%s %-28s wall %.1f s (median of %d)  %s" % (
+                    problem, label, statistics.median(walls[label]), len(walls[label]),
+                    " ".join("%s %.3g%%" % (k, 100 * e) for k, e in errs.items())), flush=True)
                 r.update({"status": "ok", "wall_s_median": "%.4g" % statistics.median(walls[label]),
                           "wall_s_all": " ".join("%.3f" % w for w in walls[label]), "steps": steps,
                           "error": "%.4g" % max(errs.values())})
@@ -520,6 +536,9 @@ def main():
     ap.add_argument("--settings", default="", help="comma list of: dt,coupling,cells,voidage,rtol,skin,youngs,combo")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--np", type=int, default=1)
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="runs side by side (wall times then include the sharing of the machine; "
+                         "the CSV records it)")
     ap.add_argument("--quick", action="store_true", help="a shorter list of points (QUICK)")
     ap.add_argument("--spread", action="store_true",
                     help="bed reference: also run it on 2 ranks to measure the chaotic spread")
