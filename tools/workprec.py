@@ -5,7 +5,9 @@ trade accuracy for time.
     tools/workprec.py run    [--problems bed,packed,fluidized,terminal] [--settings dt,coupling,...]
                              [--repeats 3] [--np 1] [--quick] [--bed-fluidize 0.35] [--spread]
                              [--ccdm EXE] [--work DIR] [--results DIR]
-    tools/workprec.py reference [--spread]            (re)run the fine reference of the bed
+    tools/workprec.py reference [--spread] [--rerun]  the fine reference of the bed (a complete
+                                                      run in --work is reused unless --rerun;
+                                                      --spread adds the 2-rank run)
     tools/workprec.py front  [--results DIR]          Pareto fronts -> pareto.csv
     tools/workprec.py plot   [--results DIR]          workprec_<problem>.png
     tools/workprec.py all    [run options]            run + front + plot
@@ -318,7 +320,9 @@ def apply(case, mods):
     return c
 
 
-def bed_reference(a, runner, case, force=False):
+def bed_reference(a, runner, case, force=False, rerun=False):
+    """The reference values (reference_bed.json); force: recompute them from the run folders
+    in --work, which are reused when complete unless rerun."""
     path = os.path.join(a.results, "reference_bed.json")
     if os.path.exists(path) and not force:
         ref = json.load(open(path))
@@ -332,7 +336,7 @@ def bed_reference(a, runner, case, force=False):
         tag = "bed_reference_np%d_f%g" % (np_, a.bed_fluidize)
         out = os.path.join(a.work, tag, "run")
         done = os.path.exists(os.path.join(out, "run.json")) and \
-            json.load(open(os.path.join(out, "run.json"))).get("status") == "completed" and not force
+            json.load(open(os.path.join(out, "run.json"))).get("status") == "completed" and not rerun
         if not done:
             out = runner.run(apply(case, mods), tag, np_=np_)
         if out is None:
@@ -543,6 +547,8 @@ def main():
     ap.add_argument("--spread", action="store_true",
                     help="bed reference: also run it on 2 ranks to measure the chaotic spread")
     ap.add_argument("--bed-fluidize", type=float, default=0.35)
+    ap.add_argument("--rerun", action="store_true",
+                    help="reference: run it again even if its run folder in --work is complete")
     ap.add_argument("--ccdm", default=os.path.join(ROOT, "build", "bin", "ccdm"))
     ap.add_argument("--mpiexec", default="mpirun")
     ap.add_argument("--work", default="/tmp/ccdm_workprec")
@@ -555,7 +561,7 @@ def main():
     if a.cmd == "reference":
         runner = Runner(a)
         os.makedirs(a.results, exist_ok=True)
-        bed_reference(a, runner, base_case("bed", a, runner), force=True)
+        bed_reference(a, runner, base_case("bed", a, runner), force=True, rerun=a.rerun)
         return 0
     if a.cmd in ("run", "all"):
         cmd_run(a)
