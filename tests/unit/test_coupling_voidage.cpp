@@ -33,6 +33,26 @@ std::vector<double> deposit_volume(const ParticleStore& s, const CellMap& map, c
     for (auto e = w.offset[p]; e < w.offset[p + 1]; ++e) v[w.cell[e]] += w.w[e] * vol(s.radius[p]);
   return v;
 }
+// A test grid: periodic axes, and `half`: the rank holds only the cells with i < 5 (the
+// others fold into the home cell).
+struct TestGrid {
+  CellGrid g;
+  std::array<bool, 3> periodic;
+  bool half;
+};
+
+// The cell map of a test grid; lg keeps the local-of-global table of a half grid alive.
+CellMap test_map(const TestGrid& gr, std::vector<int>& lg) {
+  CellMap map = CellMap::serial(gr.g, gr.periodic);
+  lg.clear();
+  if (gr.half) {  // cells with i < 5 local (indices 0..), the others not on this rank
+    int next = 0;
+    for (std::int64_t c = 0; c < gr.g.count(); ++c) lg.push_back(gr.g.ijk(c)[0] < 5 ? next++ : -1);
+    map.local_of_global = lg.data();
+    map.n_local = map.n_owned = std::size_t(next);
+  }
+  return map;
+}
 }  // namespace
 
 TEST(CouplingVoidage, TotalVolumeConserved) {
@@ -147,27 +167,16 @@ TEST(CouplingVoidage, FastPathsEqualTheLattice) {
   // periodic in x and y (spheres across the periodic faces wrap), and a rank holding
   // half the cells (the rest fold into the home cell). Particles of 0.2-3 mm, random
   // positions plus ones on edges and beyond the walls.
-  struct Grid {
-    CellGrid g;
-    std::array<bool, 3> periodic;
-    bool half;
-  };
-  const std::vector<Grid> grids{
+  const std::vector<TestGrid> grids{
       {{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}}, {false, false, false}, false},
       {{{0, 0, 0}, {0.0195, 0.0065, 0.013}, {6, 2, 4}}, {true, true, false}, false},
       {{{0, 0, 0}, {0.026, 0.013, 0.026}, {8, 4, 8}}, {false, false, false}, true},
   };
   std::mt19937_64 rng(11);
   std::size_t n_cut[4] = {0, 0, 0, 0};
-  for (const Grid& gr : grids) {
-    CellMap map = CellMap::serial(gr.g, gr.periodic);
+  for (const TestGrid& gr : grids) {
     std::vector<int> lg;
-    if (gr.half) {  // cells with i < 5 local (indices 0..), the others not on this rank
-      int next = 0;
-      for (std::int64_t c = 0; c < gr.g.count(); ++c) lg.push_back(gr.g.ijk(c)[0] < 5 ? next++ : -1);
-      map.local_of_global = lg.data();
-      map.n_local = map.n_owned = std::size_t(next);
-    }
+    const CellMap map = test_map(gr, lg);
     const Vec3 sp = gr.g.spacing();
     std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
     for (int p = 0; p < 4000; ++p) {
@@ -200,27 +209,16 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
   // bit for bit, the rows of sphere_weights one sphere at a time, for both methods, on the
   // quasi-2D bed, a 3D grid (three cuts), a rank holding half the cells (folding) and a
   // periodic grid; called twice into the same table (the second call reuses its storage).
-  struct Grid {
-    CellGrid g;
-    std::array<bool, 3> periodic;
-    bool half;
-  };
-  const std::vector<Grid> grids{
+  const std::vector<TestGrid> grids{
       {{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}}, {false, false, false}, false},
       {{{0, 0, 0}, {0.013, 0.013, 0.013}, {4, 4, 4}}, {false, false, false}, false},
       {{{0, 0, 0}, {0.026, 0.013, 0.026}, {8, 4, 8}}, {false, false, false}, true},
       {{{0, 0, 0}, {0.0195, 0.0065, 0.013}, {6, 2, 4}}, {true, false, false}, false},
   };
   std::mt19937_64 rng(5);
-  for (const Grid& gr : grids) {
-    CellMap map = CellMap::serial(gr.g, gr.periodic);
+  for (const TestGrid& gr : grids) {
     std::vector<int> lg;
-    if (gr.half) {
-      int next = 0;
-      for (std::int64_t c = 0; c < gr.g.count(); ++c) lg.push_back(gr.g.ijk(c)[0] < 5 ? next++ : -1);
-      map.local_of_global = lg.data();
-      map.n_local = map.n_owned = std::size_t(next);
-    }
+    const CellMap map = test_map(gr, lg);
     const Vec3 sp = gr.g.spacing();
     std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
     ParticleWeights batch;
