@@ -46,6 +46,7 @@ import glob
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -373,9 +374,25 @@ def lacey_figure(fam, title, path):
     return path
 
 
+def frozen_profile_path(run, phase="freeze"):
+    """(path, t) of the run's frozen-bed profile: its own profile_<phase>.csv (t: the end of its
+    fluidization), else that of its newest completed freeze_at_<T>s folder
+    (tools/feng2004_matrix.py --freeze-now: the bed frozen at T s after the gas came on)."""
+    own = os.path.join(run.path, f"profile_{phase}.csv")
+    if os.path.exists(own):
+        return own, run.fluidize_duration
+    best = None
+    for d in glob.glob(os.path.join(run.path, "freeze_at_*s")):
+        m = re.fullmatch(r"freeze_at_([0-9.e+-]+)s", os.path.basename(d))
+        f = os.path.join(d, f"profile_{phase}.csv")
+        if m and os.path.exists(f) and (best is None or float(m.group(1)) > best[1]):
+            best = (f, float(m.group(1)))
+    return best if best else (None, None)
+
+
 def read_profile(run, phase="freeze"):
-    p = os.path.join(run.path, f"profile_{phase}.csv")
-    if not os.path.exists(p):
+    p, _ = frozen_profile_path(run, phase)
+    if p is None:
         return None
     with open(p, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -403,7 +420,9 @@ def profiles_figure(fam, title, path):
             z, x = pr
             ok = ~np.isnan(x)
             c, ls = MODEL_STYLE.get(m, ("tab:green", ":"))
-            ax.plot(x[ok], z[ok] * 1e3, marker="o", ms=2.5, color=c, ls=ls, lw=1.0, label=f"model {m}")
+            t_frozen = frozen_profile_path(fam[(m, u)])[1]
+            at = f", frozen at {t_frozen:g} s" if t_frozen is not None else ""
+            ax.plot(x[ok], z[ok] * 1e3, marker="o", ms=2.5, color=c, ls=ls, lw=1.0, label=f"model {m}{at}")
         ax.axvline(0.5, color="0.7", lw=0.8, ls=":")
         ax.set_xlim(0, 1)
         ax.set_title(f"U = {u:g} m/s", fontsize=9)
@@ -507,6 +526,7 @@ def summarize(run, lacey_at, window_start):
         row[f"z_final_{s}_mm"] = float(z[-1]) * 1e3 if z is not None else math.nan
     pr = read_profile(run)
     row["frozen_flotsam_top"] = row["frozen_flotsam_bottom"] = math.nan
+    row["frozen_at_s"] = frozen_profile_path(run)[1] if pr is not None else math.nan
     if pr is not None:
         x = pr[1][~np.isnan(pr[1])]
         if len(x):
@@ -541,7 +561,9 @@ def write_summary(rows, out, lacey_at, window, command):
         f.write(f"Times after the gas comes on. Pressure drop (Pa) and fluid force over weight: mean over the "
                 f"fluidized window [{window:g} s, end of fluidization reached] (the second half of what was reached "
                 f"when that is shorter than {window:g} s); M: Lacey index; z_final: mean height at the last row; "
-                "frozen flotsam: flotsam mass fraction of the bottom and top layers of profile_freeze.csv; "
+                "frozen flotsam: flotsam mass fraction of the bottom and top layers of profile_freeze.csv, of the bed "
+                "frozen at frozen_at_s after the gas came on (the run's own freeze phase, else its newest "
+                "`tools/feng2004_matrix.py --freeze-now` folder); "
                 "wall_s: wall seconds of the whole run (sum over the sittings of tools/feng2004_matrix.py, else "
                 "the last ccdm process). Empty: not reached.\n\n")
         f.write("| " + " | ".join(cols) + " |\n")

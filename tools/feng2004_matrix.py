@@ -37,6 +37,13 @@ simulated time from and to): the run's wall time is their sum.
 cells, soft spheres with a 4x longer step, settle 0.08 s, fluidize 0.06 s, freeze 0.02 s):
 the whole chain in seconds, for the CTest (tests/feng2004) and for trying a set-up.
 
+--freeze-now runs, for every selected case with a checkpoint, the case's freeze phase (gas
+off; --freeze-duration S to shorten it) from the run's newest checkpoint into
+ROOT/<case name>/freeze_at_<T>s (T: seconds after the gas came on), without touching the run:
+the frozen-bed profile (profile_freeze.csv) of a run that has not reached the end of its
+fluidization, and of a later state after it continues. The figures command reads the newest
+such profile when the run has none of its own.
+
 Exit code: 0 every selected run completed; 3 stopped by --time-limit or a signal (run again
 to continue); 1 a run failed; 2 bad arguments or case files.
 Needs /usr/bin/python3 with PyYAML (Debian: python3-yaml)."""
@@ -281,6 +288,7 @@ class Plan:
 
     def __init__(self, a, case, run, sets, total):
         self.a, self.case, self.run, self.sets, self.total = a, case, run, sets, total
+        self.label = case.name
 
     def command(self, restart):
         a = self.a
@@ -333,6 +341,47 @@ def case_plan(a, case, packing):
     return Plan(a, case, os.path.join(a.out, case.name), sets, sum(p["duration"] for p in phases))
 
 
+def run_dt(run, case):
+    """The time step the run used: from its run.json's resolved case (it holds the --set
+    overrides, e.g. --smoke's), else the case file's."""
+    rj = read_run_json(run) or {}
+    doc = rj.get("case")
+    if isinstance(doc, str):
+        try:
+            doc = yaml.load(doc, Loader=YAML_LOADER)
+        except yaml.YAMLError:
+            doc = None
+    for d in (doc, case.doc):
+        if isinstance(d, dict) and (d.get("time") or {}).get("dt"):
+            return float(d["time"]["dt"])
+    return 0.0
+
+
+def freeze_plan(a, case):
+    """The frozen bed now (--freeze-now): the case's freeze phase from the newest checkpoint of
+    its run, into RUN/freeze_at_<T>s; None (with the reason) when there is nothing to freeze.
+    A freeze folder already started for that checkpoint is reused (and continued if stopped)."""
+    run = os.path.join(a.out, case.name)
+    ck = checkpoints(run)
+    if not ck:
+        return None, "no checkpoint"
+    phase = next((dict(p) for p in case.doc["phases"] if p.get("name") == "freeze"), None)
+    if phase is None:
+        return None, "the case has no freeze phase"
+    if a.freeze_duration is not None:
+        phase["duration"] = a.freeze_duration
+    elif a.smoke:
+        phase["duration"] = SMOKE_DURATIONS["freeze"]
+    step = int(re.fullmatch(r"checkpoint_(\d+)\.h5", os.path.basename(ck[-1])).group(1))
+    t_gas = step * run_dt(run, case)
+    sub = os.path.join(run, f"freeze_at_{t_gas:.6g}s")
+    sets = (SMOKE_SETS if a.smoke else []) + [f"insertion={flow({'method': 'checkpoint', 'file': ck[-1]})}",
+                                               f"phases={flow([phase])}"] + [x for x in a.set if not x.startswith("phases")]
+    plan = Plan(a, case, sub, sets, float(phase["duration"]))
+    plan.label = f"{case.name}/{os.path.basename(sub)}"
+    return plan, ""
+
+
 def packing_of(a):
     """The shared packing: --packing, else the newest checkpoint of the completed settle run, or None."""
     if a.packing:
@@ -377,7 +426,7 @@ class Runner:
     def launch(self, plan):
         """Start one run; returns False when there is nothing to start."""
         state, detail = state_of(plan.run)
-        name = plan.case.name
+        name = plan.label
         if state == "completed":
             self.results[name] = "completed"
             return False
@@ -456,7 +505,7 @@ class Runner:
             elif self.stopping:
                 break
         for p in queue:
-            self.results.setdefault(p.case.name, "not started")
+            self.results.setdefault(p.label, "not started")
 
 
 # ---------------------------------------------------------------------------------------
@@ -539,6 +588,11 @@ def parse(argv):
                          "stored settle result; it has no contact history)")
     ap.add_argument("--task", type=int, default=None, metavar="I",
                     help="only case I of the (selected) list, 0-based; the settle run must be complete")
+    ap.add_argument("--freeze-now", action="store_true",
+                    help="the frozen bed of each selected run from its newest checkpoint, into RUN/freeze_at_<T>s "
+                         "(the run itself is left as it is)")
+    ap.add_argument("--freeze-duration", type=float, default=None, metavar="S",
+                    help="with --freeze-now: the freeze phase's duration instead of the case's")
     ap.add_argument("--dry-run", action="store_true", help="print the ccdm commands instead of running them")
     ap.add_argument("--print-out", action="store_true", help="print the absolute run root and exit (job scripts)")
     a = ap.parse_args(argv)
@@ -577,6 +631,28 @@ def main(argv=None):
     if a.status:
         print_table(status_rows(a, settle, chosen))
         return 0
+    if a.freeze_now:
+        if not a.dry_run and not os.access(a.ccdm, os.X_OK):
+            say(f"error: no ccdm binary at {a.ccdm} (--ccdm or $CCDM)")
+            return 2
+        plans = []
+        for c in chosen:
+            plan, why = freeze_plan(a, c)
+            if plan is None:
+                say(f"{c.name}: not frozen: {why}")
+            else:
+                plans.append(plan)
+        if not plans:
+            return 1
+        runner = Runner(a)
+        runner.run_all(plans)
+        res = [runner.results.get(p.label, "") for p in plans]
+        for p, r in zip(plans, res):
+            prof = os.path.join(p.run, "profile_freeze.csv")
+            say(f"{p.label}: {r}" + (f" -> {prof}" if os.path.exists(prof) else ""))
+        if a.dry_run or all(r == "completed" for r in res):
+            return 0
+        return 1 if any(r == "failed" for r in res) else 3
     if a.packing and not os.path.isfile(a.packing):
         say(f"error: --packing {a.packing}: no such file")
         return 2

@@ -11,6 +11,8 @@
    the timeseries has no gap or repeated row across the restart; each run started from the
    settle run's final packing (its first snapshot holds the settle run's last positions), with
    the gas on at t = 0 (no settle phase);
+2b. --freeze-now on one partial run: the freeze phase from its newest checkpoint in
+   RUN/freeze_at_<T>s, the run folder otherwise untouched; the figures read that profile;
 4. the driver a third time: nothing to do (completed runs are skipped), exit 0;
 5. the figures and the summary from the completed runs.
 
@@ -167,6 +169,44 @@ def main():
             t = float(rows[c]["t_reached"])
             check(0 < t < TOTAL - 1e-3, f"{c}: partial summary time reached {t} s < {TOTAL} s")
 
+    # 2b. the frozen bed of a partial run, from its newest checkpoint (--freeze-now), the run untouched
+    c0 = os.path.join(out, CASES[0])
+    ck0 = sorted(glob.glob(os.path.join(c0, "checkpoint_*.h5")))
+    before = sorted(os.listdir(c0))
+    r = run(base + ["--only", CASES[0], "--freeze-now"], "--freeze-now on a partial run")
+    check(r.returncode == 0, f"--freeze-now: exit 0 (got {r.returncode})")
+    fz = glob.glob(os.path.join(c0, "freeze_at_*s"))
+    require(len(fz) == 1, f"--freeze-now: one freeze folder in the run folder ({fz})")
+    fz = fz[0]
+    step = int(os.path.basename(ck0[-1])[len("checkpoint_"):-3])
+    check(os.path.basename(fz) == f"freeze_at_{step * 1e-5:.6g}s",
+          f"freeze folder named by the newest checkpoint's time after gas on ({os.path.basename(fz)}, step {step})")
+    j = run_json(fz)
+    check(j["status"] == "completed" and os.path.basename(ck0[-1]) in j["case"] and "name: freeze" in j["case"]
+          and "fluidize" not in j["case"], "freeze run: completed, from the run's newest checkpoint, freeze phase only")
+    t, ph = timeseries(fz)
+    check(set(ph) == {"freeze"} and abs(t[-1] - 0.02) < 1e-6, f"freeze run: 0.02 s of the freeze phase ({t[-1]} s)")
+    check(os.path.exists(os.path.join(fz, "profile_freeze.csv")), "freeze run: profile_freeze.csv written")
+    x_ck = positions(snapshots(fz)[0][1])
+    with h5py.File(ck0[-1], "r") as h:
+        ids = np.asarray(h["particles/id"])
+        x_run = np.asarray(h["particles/position"])[np.argsort(ids)]
+    check(x_ck.shape == x_run.shape and np.allclose(x_ck, x_run, atol=1e-12),
+          "freeze run: its first snapshot holds the checkpoint's positions")
+    check(sorted(os.listdir(c0)) == sorted(before + [os.path.basename(fz)]),
+          "--freeze-now leaves the run folder's own files as they were")
+    r = run(base + ["--only", CASES[0], "--freeze-now"], "--freeze-now again")
+    check(r.returncode == 0 and "starts" not in r.stdout, "--freeze-now again on the same checkpoint: nothing started")
+    figs = os.path.join(a.work, "figures_frozen")
+    r = run(["/usr/bin/python3", FIGURES, out, "--out", figs, "--no-figure9", "--times", "0"], "figures with a freeze")
+    with open(os.path.join(figs, "summary.csv"), newline="") as f:
+        rows = {r["case"]: r for r in csv.DictReader(f)}
+    fa = float(rows.get(CASES[0], {}).get("frozen_at_s") or "nan")
+    fb = float(rows.get(CASES[0], {}).get("frozen_flotsam_bottom") or "nan")
+    check(r.returncode == 0 and abs(fa - step * 1e-5) < 1e-6 * fa and 0 <= fb <= 1,
+          f"summary of a partial run: the frozen profile of its freeze folder (frozen_at_s {fa}, bottom {fb})")
+    check(not (rows.get(CASES[1], {}).get("frozen_at_s") or ""), f"{CASES[1]}: no frozen profile yet")
+
     # 3. continue both from their checkpoints
     r = run(base + only + ["--jobs", "2", "--ranks", "1"], "matrix, continued")
     check(r.returncode == 0, f"continued matrix: driver exit 0 (got {r.returncode})")
@@ -230,6 +270,8 @@ def main():
         check(w > 0, f"{c}: summary wall seconds over both sittings {w} > 0")
         fb, ft = float(row.get("frozen_flotsam_bottom") or "nan"), float(row.get("frozen_flotsam_top") or "nan")
         check(0 <= fb <= 1 and 0 <= ft <= 1, f"{c}: frozen-bed flotsam fractions bottom {fb}, top {ft} in [0, 1]")
+        fa = float(row.get("frozen_at_s") or "nan")
+        check(abs(fa - 0.06) < 1e-9, f"{c}: the completed run's own frozen profile, at the end of fluidization ({fa})")
     finish()
 
 
