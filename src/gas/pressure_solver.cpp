@@ -32,6 +32,12 @@ struct PressureSolver::Impl {
   bool singular = false;
   bool symmetric = true;
   bool have_matrix = false;
+  // The matrix's sparsity pattern as given to MatSetPreallocationCOO (CSR order of the rows:
+  // global row and column per entry); every later set_matrix with the same pattern only hands
+  // PETSc the values (MatSetValuesCOO: one call instead of one MatSetValues per row and the
+  // assembly). Another pattern rebuilds the matrix.
+  std::vector<int> coo_ptr;
+  std::vector<std::int64_t> coo_col;
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -139,39 +145,38 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   const auto& halo = m.halo;
   const PetscInt n = halo.n_owned();
   CCDM_CHECK(rows.ptr.size() == std::size_t(n) + 1, "pressure rows: one row per owned cell");
-  const std::int64_t lo = halo.packed_offset(halo.rank()), hi = halo.packed_offset(halo.rank() + 1);
-  if (!m.have_matrix) {
-    std::vector<PetscInt> d_nnz(std::size_t(n), 0), o_nnz(std::size_t(n), 0);
+  const std::int64_t lo = halo.packed_offset(halo.rank());
+  // A new pattern on any rank rebuilds the matrix on every rank (MatCreate is collective).
+  int changed = m.have_matrix && m.coo_ptr == rows.ptr && m.coo_col == rows.col ? 0 : 1;
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, halo.comm());
+  if (changed) {
+    if (m.A) CCDM_PETSC(MatDestroy(&m.A));
+    const PetscInt N = PetscInt(halo.n_global());
+    CCDM_PETSC(MatCreate(halo.comm(), &m.A));
+    CCDM_PETSC(MatSetSizes(m.A, n, n, N, N));
+    CCDM_PETSC(MatSetType(m.A, MATAIJ));
+    const std::size_t nnz = std::size_t(rows.ptr[std::size_t(n)]);
+    std::vector<PetscInt> ci(nnz), cj(nnz);
     for (PetscInt i = 0; i < n; ++i)
       for (int p = rows.ptr[std::size_t(i)]; p < rows.ptr[std::size_t(i) + 1]; ++p) {
-        const std::int64_t c = rows.col[std::size_t(p)];
-        (c >= lo && c < hi ? d_nnz : o_nnz)[std::size_t(i)]++;
+        ci[std::size_t(p)] = PetscInt(lo + i);
+        cj[std::size_t(p)] = PetscInt(rows.col[std::size_t(p)]);
       }
-    const PetscInt N = PetscInt(halo.n_global());
-    CCDM_PETSC(MatCreateAIJ(halo.comm(), n, n, N, N, 0, d_nnz.data(), 0, o_nnz.data(), &m.A));
-    CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+    CCDM_PETSC(MatSetPreallocationCOO(m.A, PetscCount(nnz), ci.data(), cj.data()));
     if (m.symmetric) {
       CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRIC, PETSC_TRUE));
       CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
     }
     if (m.singular) {
-      CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
+      if (!m.nullspace) CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
       CCDM_PETSC(MatSetNullSpace(m.A, m.nullspace));
     }
+    m.coo_ptr = rows.ptr;
+    m.coo_col = rows.col;
+    m.base_iterations = -1;  // a new matrix object: the preconditioner is set up afresh
   }
-  std::vector<PetscInt> cols;
-  for (PetscInt i = 0; i < n; ++i) {
-    const int b = rows.ptr[std::size_t(i)], e = rows.ptr[std::size_t(i) + 1];
-    cols.assign(rows.col.begin() + b, rows.col.begin() + e);
-    const PetscInt row = PetscInt(lo + i);
-    CCDM_PETSC(MatSetValues(m.A, 1, &row, e - b, cols.data(), rows.val.data() + b, INSERT_VALUES));
-  }
-  CCDM_PETSC(MatAssemblyBegin(m.A, MAT_FINAL_ASSEMBLY));
-  CCDM_PETSC(MatAssemblyEnd(m.A, MAT_FINAL_ASSEMBLY));
-  if (!m.have_matrix) {
-    CCDM_PETSC(MatSetOption(m.A, MAT_NEW_NONZERO_LOCATIONS, PETSC_FALSE));
-    m.have_matrix = true;
-  }
+  CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
+  m.have_matrix = true;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
   // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up.
