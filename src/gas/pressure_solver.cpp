@@ -4,6 +4,7 @@
 #include <petscksp.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cctype>
 #include <cmath>
 #include <string>
@@ -32,10 +33,10 @@ struct PressureSolver::Impl {
   bool singular = false;
   bool symmetric = true;
   bool have_matrix = false;
-  // The matrix's sparsity pattern as given to MatSetPreallocationCOO (CSR order of the rows:
-  // global row and column per entry); every later set_matrix with the same pattern only hands
+  // The matrix's sparsity pattern as given to MatSetPreallocationCOO on the first set_matrix
+  // (CSR order of the rows: global row and column per entry); every later set_matrix only hands
   // PETSc the values (MatSetValuesCOO: one call instead of one MatSetValues per row and the
-  // assembly). Another pattern rebuilds the matrix.
+  // assembly).
   std::vector<int> coo_ptr;
   std::vector<std::int64_t> coo_col;
   bool options_checked = false;
@@ -146,11 +147,13 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   const PetscInt n = halo.n_owned();
   CCDM_CHECK(rows.ptr.size() == std::size_t(n) + 1, "pressure rows: one row per owned cell");
   const std::int64_t lo = halo.packed_offset(halo.rank());
-  // A new pattern on any rank rebuilds the matrix on every rank (MatCreate is collective).
-  int changed = m.have_matrix && m.coo_ptr == rows.ptr && m.coo_col == rows.col ? 0 : 1;
-  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, halo.comm());
-  if (changed) {
-    if (m.A) CCDM_PETSC(MatDestroy(&m.A));
+  if (m.have_matrix) {
+    // The pattern is that of the first call for the solver's whole life (the gas solver builds
+    // its rows once per partition, and a repartition makes new solvers): only the values are new.
+    CCDM_CHECK(rows.col.size() == m.coo_col.size() && rows.ptr.size() == m.coo_ptr.size(),
+               "pressure rows: the sparsity pattern changed after the first matrix");
+    assert(rows.col == m.coo_col && rows.ptr == m.coo_ptr);
+  } else {
     const PetscInt N = PetscInt(halo.n_global());
     CCDM_PETSC(MatCreate(halo.comm(), &m.A));
     CCDM_PETSC(MatSetSizes(m.A, n, n, N, N));
@@ -173,7 +176,6 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     }
     m.coo_ptr = rows.ptr;
     m.coo_col = rows.col;
-    m.base_iterations = -1;  // a new matrix object: the preconditioner is set up afresh
   }
   CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
   m.have_matrix = true;
