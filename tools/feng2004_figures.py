@@ -391,7 +391,8 @@ def frozen_profile_path(run, phase="freeze"):
 
 
 def read_profile(run, phase="freeze"):
-    p, _ = frozen_profile_path(run, phase)
+    """(z, flotsam mass fraction, time frozen at) of the run's frozen-bed profile, or None."""
+    p, t_frozen = frozen_profile_path(run, phase)
     if p is None:
         return None
     with open(p, newline="") as f:
@@ -403,7 +404,7 @@ def read_profile(run, phase="freeze"):
         return None
     z = np.array([0.5 * (float(r["z_lo"]) + float(r["z_hi"])) for r in rows])
     x = np.array([float(r[col]) if r[col] != "" else np.nan for r in rows])
-    return z, x
+    return z, x, t_frozen
 
 
 def profiles_figure(fam, title, path):
@@ -417,10 +418,9 @@ def profiles_figure(fam, title, path):
             pr = have.get((m, u))
             if pr is None:
                 continue
-            z, x = pr
+            z, x, t_frozen = pr
             ok = ~np.isnan(x)
             c, ls = MODEL_STYLE.get(m, ("tab:green", ":"))
-            t_frozen = frozen_profile_path(fam[(m, u)])[1]
             at = f", frozen at {t_frozen:g} s" if t_frozen is not None else ""
             ax.plot(x[ok], z[ok] * 1e3, marker="o", ms=2.5, color=c, ls=ls, lw=1.0, label=f"model {m}{at}")
         ax.axvline(0.5, color="0.7", lw=0.8, ls=":")
@@ -526,7 +526,7 @@ def summarize(run, lacey_at, window_start):
         row[f"z_final_{s}_mm"] = float(z[-1]) * 1e3 if z is not None else math.nan
     pr = read_profile(run)
     row["frozen_flotsam_top"] = row["frozen_flotsam_bottom"] = math.nan
-    row["frozen_at_s"] = frozen_profile_path(run)[1] if pr is not None else math.nan
+    row["frozen_at_s"] = pr[2] if pr is not None and pr[2] is not None else math.nan
     if pr is not None:
         x = pr[1][~np.isnan(pr[1])]
         if len(x):

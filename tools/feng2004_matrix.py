@@ -175,15 +175,20 @@ def select(cases, patterns):
 # Run folders
 
 
-def checkpoints(run):
-    """Checkpoint files of a run folder, oldest first by step (not by name: the step is padded
-    to six digits only)."""
+def checkpoint_steps(run):
+    """(step, file) of the checkpoints of a run folder, oldest first by step (not by name: the
+    step is padded to six digits only)."""
     out = []
     for f in glob.glob(os.path.join(run, "checkpoint_*.h5")):
         m = re.fullmatch(r"checkpoint_(\d+)\.h5", os.path.basename(f))
         if m:
             out.append((int(m.group(1)), f))
-    return [f for _, f in sorted(out)]
+    return sorted(out)
+
+
+def checkpoints(run):
+    """Checkpoint files of a run folder, oldest first by step."""
+    return [f for _, f in checkpoint_steps(run)]
 
 
 def read_run_json(run):
@@ -363,9 +368,10 @@ def freeze_plan(a, case):
     its run, into RUN/freeze_at_<T>s; None (with the reason) when there is nothing to freeze.
     A freeze folder already started for that checkpoint is reused (and continued if stopped)."""
     run = os.path.join(a.out, case.name)
-    ck = checkpoints(run)
+    ck = checkpoint_steps(run)
     if not ck:
         return None, "no checkpoint"
+    step, newest = ck[-1]
     phase = next((dict(p) for p in case.doc["phases"] if p.get("name") == "freeze"), None)
     if phase is None:
         return None, "the case has no freeze phase"
@@ -373,10 +379,9 @@ def freeze_plan(a, case):
         phase["duration"] = a.freeze_duration
     elif a.smoke:
         phase["duration"] = SMOKE_DURATIONS["freeze"]
-    step = int(re.fullmatch(r"checkpoint_(\d+)\.h5", os.path.basename(ck[-1])).group(1))
     t_gas = step * run_dt(run, case)
     sub = os.path.join(run, f"freeze_at_{t_gas:.6g}s")
-    sets = (SMOKE_SETS if a.smoke else []) + [f"insertion={flow({'method': 'checkpoint', 'file': ck[-1]})}",
+    sets = (SMOKE_SETS if a.smoke else []) + [f"insertion={flow({'method': 'checkpoint', 'file': newest})}",
                                                f"phases={flow([phase])}"] + [x for x in a.set if not x.startswith("phases")]
     plan = Plan(a, case, sub, sets, float(phase["duration"]))
     plan.label = f"{case.name}/{os.path.basename(sub)}"

@@ -4,7 +4,6 @@
 #include <petscksp.h>
 
 #include <algorithm>
-#include <cassert>
 #include <cctype>
 #include <cmath>
 #include <string>
@@ -33,12 +32,11 @@ struct PressureSolver::Impl {
   bool singular = false;
   bool symmetric = true;
   bool have_matrix = false;
-  // The matrix's sparsity pattern as given to MatSetPreallocationCOO on the first set_matrix
+  // Entries of the sparsity pattern given to MatSetPreallocationCOO on the first set_matrix
   // (CSR order of the rows: global row and column per entry); every later set_matrix only hands
   // PETSc the values (MatSetValuesCOO: one call instead of one MatSetValues per row and the
   // assembly).
-  std::vector<int> coo_ptr;
-  std::vector<std::int64_t> coo_col;
+  std::size_t coo_nnz = 0;
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -147,13 +145,10 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   const PetscInt n = halo.n_owned();
   CCDM_CHECK(rows.ptr.size() == std::size_t(n) + 1, "pressure rows: one row per owned cell");
   const std::int64_t lo = halo.packed_offset(halo.rank());
-  if (m.have_matrix) {
-    // The pattern is that of the first call for the solver's whole life (the gas solver builds
-    // its rows once per partition, and a repartition makes new solvers): only the values are new.
-    CCDM_CHECK(rows.col.size() == m.coo_col.size() && rows.ptr.size() == m.coo_ptr.size(),
-               "pressure rows: the sparsity pattern changed after the first matrix");
-    assert(rows.col == m.coo_col && rows.ptr == m.coo_ptr);
-  } else {
+  // The pattern is that of the first call for the solver's whole life (the gas solver builds
+  // its rows once per partition, and a repartition makes new solvers): later calls bring only
+  // new values.
+  if (!m.have_matrix) {
     const PetscInt N = PetscInt(halo.n_global());
     CCDM_PETSC(MatCreate(halo.comm(), &m.A));
     CCDM_PETSC(MatSetSizes(m.A, n, n, N, N));
@@ -171,12 +166,13 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
       CCDM_PETSC(MatSetOption(m.A, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
     }
     if (m.singular) {
-      if (!m.nullspace) CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
+      CCDM_PETSC(MatNullSpaceCreate(halo.comm(), PETSC_TRUE, 0, nullptr, &m.nullspace));
       CCDM_PETSC(MatSetNullSpace(m.A, m.nullspace));
     }
-    m.coo_ptr = rows.ptr;
-    m.coo_col = rows.col;
+    m.coo_nnz = nnz;
   }
+  CCDM_CHECK(rows.col.size() == m.coo_nnz && rows.val.size() == m.coo_nnz,
+             "pressure rows: the sparsity pattern changed after the first matrix");
   CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
   m.have_matrix = true;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
