@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "ccdm/core/error.hpp"
 #include "pressure_solver.hpp"
@@ -17,6 +18,22 @@ namespace ccdm::gas {
 namespace {
 // Neighbour codes (cells are >= 0).
 constexpr int kWall = -1, kInlet = -2, kOutlet = -3, kMissing = -4;
+
+// f(std::integral_constant<int, a>) for a = 0, 1, 2.
+template <class F>
+inline void for_each_axis(F&& f) {
+  f(std::integral_constant<int, 0>{});
+  f(std::integral_constant<int, 1>{});
+  f(std::integral_constant<int, 2>{});
+}
+
+// f(std::integral_constant<int, b>) for the axes b != A in increasing order.
+template <int A, class F>
+inline void for_other_axes(F&& f) {
+  if constexpr (A != 0) f(std::integral_constant<int, 0>{});
+  if constexpr (A != 1) f(std::integral_constant<int, 1>{});
+  if constexpr (A != 2) f(std::integral_constant<int, 2>{});
+}
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -55,9 +72,10 @@ struct GasSolver::Impl {
   // state
   std::vector<double> eps_old, p;
   std::vector<Vec3> uf;
-  std::vector<Vec3> flux;     // volume flux eps u A on the high faces, time level n
-  std::vector<Vec3> uf_prev;  // face velocities at the start of the step (outlet backflow sign)
-  std::vector<int> slot;      // per owned cell and direction: entry of that neighbour in its row
+  std::vector<Vec3> flux;                        // volume flux eps u A on the high faces, time level n
+  std::vector<Vec3> feps;                        // voidage on the high faces of the local cells during the step
+  std::vector<std::array<double, 3>> fcoef, fq;  // build_rows: per high face ef A d / h, ef A u**
+  std::vector<int> slot;                         // per owned cell and direction: entry of that neighbour in its row
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
   double ramp_time = -1;  // of the ramp in progress; < 0: prm.inlet_ramp_time
   bool first_step = true;
@@ -83,6 +101,8 @@ struct GasSolver::Impl {
   Impl(const GasParams& p_, const parallel::CellHalo& h_, MPI_Comm c) : prm(p_), halo(h_), comm(c) {}
 
   int nbr(int d, int c) const { return nb[std::size_t(d)][std::size_t(c)]; }
+  // One rank and no ghost cells: the ghost exchanges have nothing to move (and no partner).
+  bool no_ghosts() const { return halo.size() == 1 && nl == no; }
   double theta(double e) const { return model_a ? e : 1.0; }
 
   // eps on the high a-face of cell c from the cell array e; u_sign: sign of the velocity there
@@ -111,12 +131,11 @@ struct GasSolver::Impl {
   }
   double div_u(int c) const {  // div u at a cell centre (time level n velocities)
     double d = 0;
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      const int N = nbr(2 * a + 1, c);
-      (void)N;
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      if (!active[std::size_t(a)]) return;
       d += (uf[std::size_t(c)][a] - u_lo(c, a, u_in, eps_old)) / h[std::size_t(a)];
-    }
+    });
     return d;
   }
 
@@ -124,6 +143,8 @@ struct GasSolver::Impl {
   void exchange_inputs();
   void check_inputs() const;
   void predict(double dt, double uin_new);
+  template <int a, bool lagged>
+  void predict_faces(double dt, double uin_new);
   bool build_rows(double dt, double uin_new);
   void correct(double dt, double uin_new);
   void outputs(double uin_new);
@@ -187,7 +208,6 @@ void GasSolver::Impl::setup() {
   eps_old.assign(std::size_t(nl), 1.0);
   p.assign(std::size_t(nl), 0.0);
   uf.assign(std::size_t(nl), Vec3{});
-  uf_prev.assign(std::size_t(nl), Vec3{});
   flux.assign(std::size_t(nl), Vec3{});
   ustar.assign(std::size_t(nl), Vec3{});
   dcoef.assign(std::size_t(nl), Vec3{});
@@ -247,6 +267,7 @@ void GasSolver::Impl::setup() {
 }
 
 void GasSolver::Impl::exchange_inputs() {
+  if (no_ghosts()) return;
   constexpr int k = 8;
   pack.resize(std::size_t(nl) * k);
   for (int c = 0; c < no; ++c) {
@@ -299,12 +320,201 @@ void GasSolver::Impl::check_inputs() const {
   for (int c = 0; c < no && bad < 0; ++c) {
     const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
     bool ok = std::isfinite(e) && e > 0 && e <= 1 + 1e-12 && std::isfinite(b) && b >= 0;
-    for (int a = 0; a < 3; ++a)
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+
       ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
+    });
     if (!ok) bad = halo.global_of_local(c);
   }
   const std::int64_t g = first_bad_global(bad >= 0, bad);
   if (g >= 0) fail_cell(g, "invalid input (voidage outside (0, 1], negative beta, or NaN)");
+}
+
+// The face equations of component a on every owned cell (a template on the axis, so the
+// component selections below are compile-time). The step's constants (rho / dt, 1 / vol, the
+// viscous mu / h^2 factors) are formed once, so a face costs one division. With lagged
+// neighbours u** follows at once and the coefficients stay local; the implicit path keeps
+// a_f, r_f and the k_d for its matrices.
+template <int a, bool lagged>
+void GasSolver::Impl::predict_faces(double dt, double uin_new) {
+  if (!active[std::size_t(a)]) {  // inactive component: u** = 0, d = 0
+    for (int c = 0; c < no; ++c) {
+      dcoef[std::size_t(c)][a] = 0.0;
+      if (lagged) {
+        ustar[std::size_t(c)][a] = 0.0;
+      } else {
+        std::fill_n(&knb[(std::size_t(c) * 3 + std::size_t(a)) * 6], 6, 0.0);
+        adiag[std::size_t(c)][a] = 1.0;
+        rfix[std::size_t(c)][a] = 0.0;
+      }
+    }
+    return;
+  }
+  const double rho = prm.density, mu = prm.viscosity;
+  const double Ga = prm.driving_pressure_gradient[a];
+  const double rho_dt = rho / dt;
+  const double inv_vol = 1.0 / vol;
+  const double conv = 0.5 * rho * inv_vol;  // mass flux per unit volume of half a volume-flux sum
+  const double ha = h[std::size_t(a)], inv_ha = 1.0 / ha;
+  const double mu_aa = mu / (ha * ha);
+  std::array<double, 3> mu_bb{}, mu_ab{};  // mu / hb^2 and mu / (ha hb)
+  for (int b = 0; b < 3; ++b) {
+    mu_bb[std::size_t(b)] = mu / (h[std::size_t(b)] * h[std::size_t(b)]);
+    mu_ab[std::size_t(b)] = mu / (ha * h[std::size_t(b)]);
+  }
+  const bool no_slip = prm.walls == GasWalls::no_slip;
+  for (int c = 0; c < no; ++c) {
+    double kloc[6] = {0, 0, 0, 0, 0, 0};
+    double* kn = lagged ? kloc : &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+    if (!lagged) std::fill(kn, kn + 6, 0.0);
+    const int N = nbr(2 * a + 1, c);
+    if (N == kWall) {  // wall face: u** = 0, d = 0
+      dcoef[std::size_t(c)][a] = 0.0;
+      if (lagged) {
+        ustar[std::size_t(c)][a] = 0.0;
+      } else {
+        adiag[std::size_t(c)][a] = 1.0;
+        rfix[std::size_t(c)][a] = 0.0;
+      }
+      continue;
+    }
+    const bool outlet = N == kOutlet;
+    const double uo = uf[std::size_t(c)][a];
+    const double ef = feps[std::size_t(c)][a];
+    const double ec = eps[std::size_t(c)], eN = outlet ? ec : eps[std::size_t(N)];
+    const double bf = outlet ? beta[std::size_t(c)] : 0.5 * (beta[std::size_t(c)] + beta[std::size_t(N)]);
+    const double usf = outlet ? us[std::size_t(c)][a] : 0.5 * (us[std::size_t(c)][a] + us[std::size_t(N)][a]);
+    const double sf = outlet ? src[std::size_t(c)][a] : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
+    double diag = rho_dt * ef + bf;
+    double r = rho_dt * ef * uo + bf * usf + sf + theta(ef) * Ga;
+    const int M = nbr(2 * a, c);
+    // boundary value of the low face (wall 0, inlet U / eps) when M is not a cell
+    const double ulo_bc = M >= 0 ? 0.0 : u_lo(c, a, uin_new, eps);
+
+    // --- convection (upwind, inflow coefficients implicit): through each face of the control
+    // volume the mass flux m = rho * (mean of two volume fluxes); inflow (m < 0) adds -m / vol
+    {                                                          // back face (centre of c), outward -a
+      const double q = flux_lo_old(c, a) + flux_hi_old(c, a);  // m = -0.5 rho q
+      if (q > 0) {
+        const double k = conv * q;
+        diag += k;
+        if (M >= 0)
+          kn[2 * a] += k;
+        else
+          r += k * ulo_bc;
+      }
+    }
+    if (!outlet) {  // front face (centre of N), outward +a; the outlet is zero-gradient
+      const double q = flux_hi_old(c, a) + flux_hi_old(N, a);  // m = 0.5 rho q
+      if (q < 0) {
+        const double k = -conv * q;
+        diag += k;
+        kn[2 * a + 1] += k;
+      }
+    }
+    for_other_axes<a>([&](auto b_) {
+      constexpr int b = decltype(b_)::value;
+      if (!active[std::size_t(b)]) return;
+      const int Pp = nbr(2 * b + 1, c);
+      if (Pp >= 0) {  // +b edge (walls carry no flux; the outlet is zero-gradient)
+        const double fN = outlet ? flux_hi_old(c, b) : flux_hi_old(N, b);
+        const double q = flux_hi_old(c, b) + fN;  // m = 0.5 rho q
+        if (q < 0) {
+          const double k = -conv * q;
+          diag += k;
+          kn[2 * b + 1] += k;
+        }
+      }
+      const int Pm = nbr(2 * b, c);
+      if (Pm >= 0) {  // -b edge
+        const int Nm = outlet ? Pm : nbr(2 * b, N);
+        const double q = flux_hi_old(Pm, b) + (Nm >= 0 ? flux_hi_old(Nm, b) : 0.0);  // m = -0.5 rho q
+        if (q > 0) {
+          const double k = conv * q;
+          diag += k;
+          kn[2 * b] += k;
+        }
+      } else if (Pm == kInlet) {
+        diag += rho * u_in * area[std::size_t(b)] * inv_vol;  // inflow with zero tangential velocity
+      }
+    });
+
+    // --- viscous term div(eps tau)
+    if (mu > 0) {
+      // normal part along a at the centres of c and N: eps mu d_a u_a implicit (neighbours
+      // lagged or implicit), plus the explicit transpose and dilatation parts
+      // eps mu d_a u_a - (2/3) eps mu div u.
+      const double kc = ec * mu_aa;
+      diag += kc;
+      if (M >= 0)
+        kn[2 * a] += kc;
+      else
+        r += kc * ulo_bc;
+      const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) * inv_ha;
+      double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * divu[std::size_t(c)]);
+      double tau_N = 0;
+      if (!outlet) {
+        const double uNN = uf[std::size_t(N)][a];  // 0 on a wall
+        const double kN = eN * mu_aa;
+        diag += kN;
+        kn[2 * a + 1] += kN;
+        tau_N = eN * mu * ((uNN - uo) * inv_ha - (2.0 / 3.0) * divu[std::size_t(N)]);
+      } else {
+        tau_c = 0;  // traction-free outlet for the explicit parts
+      }
+      r += (tau_N - tau_c) * inv_ha;
+      // shear along each other active axis b
+      for_other_axes<a>([&](auto b_) {
+        constexpr int b = decltype(b_)::value;
+        if (!active[std::size_t(b)]) return;
+        for (int s = 0; s < 2; ++s) {
+          const int Q = nbr(2 * b + s, c);  // cell across the edge on side s
+          if (Q >= 0) {
+            const int QN = outlet ? Q : nbr(2 * b + s, N);
+            const double eQ = eps[std::size_t(Q)];
+            const double eQN = outlet ? eQ : (QN >= 0 ? eps[std::size_t(QN)] : eQ);
+            const double ee = 0.25 * (ec + eN + eQ + eQN);
+            const double k = ee * mu_bb[std::size_t(b)];
+            diag += k;
+            kn[2 * b + s] += k;
+            // transpose part eps mu d_a u_b at the edge (explicit): u_b on the b-faces between
+            // (c, Q) and (N, QN); zero-gradient across the outlet
+            if (!outlet) {
+              const int fc = s ? c : Q, fN = s ? N : QN;
+              const double ubN = fN >= 0 ? uf[std::size_t(fN)][b] : 0.0;
+              const double ubc = uf[std::size_t(fc)][b];
+              const double t = ee * mu_ab[std::size_t(b)] * (ubN - ubc);
+              r += s ? t : -t;
+            }
+          } else if (Q == kInlet || (Q == kWall && no_slip)) {
+            // no-slip wall or distributor: ghost u = -u, shear 2 eps mu u / h
+            diag += (ec + eN) * mu_bb[std::size_t(b)];
+          }
+          // free-slip wall or outlet: no shear
+        }
+      });
+    }
+    const double inv_diag = 1.0 / diag;
+    dcoef[std::size_t(c)][a] = theta(ef) * inv_diag;
+    if (!lagged) {
+      adiag[std::size_t(c)][a] = diag;
+      rfix[std::size_t(c)][a] = r;
+    } else {  // lagged neighbours: u** at once
+      // k_d > 0 only towards a neighbour cell (along an active axis), in the order d = 0..5
+      auto lag = [&](auto d_) {
+        constexpr int d = decltype(d_)::value;
+        if (active[std::size_t(d / 2)] && kn[d] != 0.0) r += kn[d] * uf[std::size_t(nbr(d, c))][a];
+      };
+      lag(std::integral_constant<int, 0>{});
+      lag(std::integral_constant<int, 1>{});
+      lag(std::integral_constant<int, 2>{});
+      lag(std::integral_constant<int, 3>{});
+      lag(std::integral_constant<int, 4>{});
+      lag(std::integral_constant<int, 5>{});
+      ustar[std::size_t(c)][a] = r * inv_diag;
+    }
+  }
 }
 
 // Momentum predictor on every owned high face: u** (velocity without the new pressure gradient)
@@ -313,141 +523,21 @@ void GasSolver::Impl::check_inputs() const {
 // with the neighbour faces (same component, 6 directions) lagged at time level n (default) or
 // implicit (implicit_momentum: one linear solve per component, incremental in p).
 void GasSolver::Impl::predict(double dt, double uin_new) {
-  const double rho = prm.density, mu = prm.viscosity;
-  const Vec3 G = prm.driving_pressure_gradient;
+  const double mu = prm.viscosity;
   // div u of every local cell once (each face needs it at both of its cells)
   if (mu > 0) {
     divu.resize(std::size_t(nl));
     for (int c = 0; c < nl; ++c) divu[std::size_t(c)] = div_u(c);
   }
-  for (int c = 0; c < no; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
-      std::fill(kn, kn + 6, 0.0);
-      const int N = nbr(2 * a + 1, c);
-      if (!active[std::size_t(a)] || N == kWall) {
-        adiag[std::size_t(c)][a] = 1.0;
-        rfix[std::size_t(c)][a] = 0.0;
-        continue;
-      }
-      const bool outlet = N == kOutlet;
-      const double ha = h[std::size_t(a)];
-      const double uo = uf[std::size_t(c)][a];
-      const double ef = face_eps(eps, c, a, uf_prev[std::size_t(c)][a]);
-      const double ec = eps[std::size_t(c)], eN = outlet ? ec : eps[std::size_t(N)];
-      const double bf = outlet ? beta[std::size_t(c)] : 0.5 * (beta[std::size_t(c)] + beta[std::size_t(N)]);
-      const double usf = outlet ? us[std::size_t(c)][a] : 0.5 * (us[std::size_t(c)][a] + us[std::size_t(N)][a]);
-      const double sf = outlet ? src[std::size_t(c)][a] : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
-      double diag = rho * ef / dt + bf;
-      double r = rho * ef * uo / dt + bf * usf + sf + theta(ef) * G[a];
-      const int M = nbr(2 * a, c);
-      // boundary value of the low face (wall 0, inlet U / eps) when M is not a cell
-      const double ulo_bc = M >= 0 ? 0.0 : u_lo(c, a, uin_new, eps);
-
-      // --- convection (upwind, inflow coefficients implicit); mass fluxes m = rho * volume flux
-      {  // back face (centre of c), outward -a
-        const double m = -0.5 * rho * (flux_lo_old(c, a) + flux_hi_old(c, a));
-        if (m < 0) {
-          diag += -m / vol;
-          if (M >= 0)
-            kn[2 * a] += -m / vol;
-          else
-            r += -m * ulo_bc / vol;
-        }
-      }
-      if (!outlet) {  // front face (centre of N), outward +a; the outlet is zero-gradient
-        const double m = 0.5 * rho * (flux_hi_old(c, a) + flux_hi_old(N, a));
-        if (m < 0) {
-          diag += -m / vol;
-          kn[2 * a + 1] += -m / vol;
-        }
-      }
-      for (int b = 0; b < 3; ++b) {
-        if (b == a || !active[std::size_t(b)]) continue;
-        const int Pp = nbr(2 * b + 1, c);
-        if (Pp >= 0) {  // +b edge (walls carry no flux; the outlet is zero-gradient)
-          const double fN = outlet ? flux_hi_old(c, b) : flux_hi_old(N, b);
-          const double m = 0.5 * rho * (flux_hi_old(c, b) + fN);
-          if (m < 0) {
-            diag += -m / vol;
-            kn[2 * b + 1] += -m / vol;
-          }
-        }
-        const int Pm = nbr(2 * b, c);
-        if (Pm >= 0) {  // -b edge
-          const int Nm = outlet ? Pm : nbr(2 * b, N);
-          const double m = -0.5 * rho * (flux_hi_old(Pm, b) + (Nm >= 0 ? flux_hi_old(Nm, b) : 0.0));
-          if (m < 0) {
-            diag += -m / vol;
-            kn[2 * b] += -m / vol;
-          }
-        } else if (Pm == kInlet) {
-          diag += rho * u_in * area[std::size_t(b)] / vol;  // inflow with zero tangential velocity
-        }
-      }
-
-      // --- viscous term div(eps tau)
-      if (mu > 0) {
-        // normal part along a at the centres of c and N: eps mu d_a u_a implicit (neighbours
-        // lagged or implicit), plus the explicit transpose and dilatation parts
-        // eps mu d_a u_a - (2/3) eps mu div u.
-        diag += ec * mu / (ha * ha);
-        if (M >= 0)
-          kn[2 * a] += ec * mu / (ha * ha);
-        else
-          r += ec * mu * ulo_bc / (ha * ha);
-        const double dudx_c = (uo - u_lo(c, a, u_in, eps_old)) / ha;
-        double tau_c = ec * mu * (dudx_c - (2.0 / 3.0) * divu[std::size_t(c)]);
-        double tau_N = 0;
-        if (!outlet) {
-          const double uNN = uf[std::size_t(N)][a];  // 0 on a wall
-          diag += eN * mu / (ha * ha);
-          kn[2 * a + 1] += eN * mu / (ha * ha);
-          tau_N = eN * mu * ((uNN - uo) / ha - (2.0 / 3.0) * divu[std::size_t(N)]);
-        } else {
-          tau_c = 0;  // traction-free outlet for the explicit parts
-        }
-        r += (tau_N - tau_c) / ha;
-        // shear along each other active axis b
-        for (int b = 0; b < 3; ++b) {
-          if (b == a || !active[std::size_t(b)]) continue;
-          const double hb = h[std::size_t(b)];
-          for (int s = 0; s < 2; ++s) {
-            const int Q = nbr(2 * b + s, c);  // cell across the edge on side s
-            const double sign = s ? 1.0 : -1.0;
-            if (Q >= 0) {
-              const int QN = outlet ? Q : nbr(2 * b + s, N);
-              const double eQ = eps[std::size_t(Q)];
-              const double eQN = outlet ? eQ : (QN >= 0 ? eps[std::size_t(QN)] : eQ);
-              const double ee = 0.25 * (ec + eN + eQ + eQN);
-              diag += ee * mu / (hb * hb);
-              kn[2 * b + s] += ee * mu / (hb * hb);
-              // transpose part eps mu d_a u_b at the edge (explicit): u_b on the b-faces between
-              // (c, Q) and (N, QN); zero-gradient across the outlet
-              if (!outlet) {
-                const int fc = s ? c : Q, fN = s ? N : QN;
-                const double ubN = fN >= 0 ? uf[std::size_t(fN)][b] : 0.0;
-                const double ubc = uf[std::size_t(fc)][b];
-                r += sign * ee * mu * (ubN - ubc) / (ha * hb);
-              }
-            } else if (Q == kInlet || (Q == kWall && prm.walls == GasWalls::no_slip)) {
-              // no-slip wall or distributor: ghost u = -u, shear 2 eps mu u / h
-              const double ee = 0.5 * (ec + eN);
-              diag += 2.0 * ee * mu / (hb * hb);
-            }
-            // free-slip wall or outlet: no shear
-          }
-        }
-      }
-      adiag[std::size_t(c)][a] = diag;
-      rfix[std::size_t(c)][a] = r;
-      dcoef[std::size_t(c)][a] = theta(ef) / diag;
-    }
+  if (prm.implicit_momentum) {
+    predict_faces<0, false>(dt, uin_new);
+    predict_faces<1, false>(dt, uin_new);
+    predict_faces<2, false>(dt, uin_new);
+  } else {
+    predict_faces<0, true>(dt, uin_new);
+    predict_faces<1, true>(dt, uin_new);
+    predict_faces<2, true>(dt, uin_new);
   }
-  // Wall faces and inactive components: u** = 0, d = 0.
-  for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a)
-      if (!active[std::size_t(a)] || nbr(2 * a + 1, c) == kWall) dcoef[std::size_t(c)][a] = 0.0;
 
   if (prm.implicit_momentum) {
     // SIMPLEC: d = theta / (a_f - sum k), the row sum of the implicit operator, so that the
@@ -464,19 +554,6 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         }
         dcoef[std::size_t(c)][a] *= adiag[std::size_t(c)][a] / (adiag[std::size_t(c)][a] - ks);
       }
-  }
-  if (!prm.implicit_momentum) {
-    for (int c = 0; c < no; ++c)
-      for (int a = 0; a < 3; ++a) {
-        const double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
-        double r = rfix[std::size_t(c)][a];
-        for (int d = 0; d < 6; ++d) {
-          const int q = kn[d] != 0.0 ? nbr(d, c) : -1;
-          if (q >= 0) r += kn[d] * uf[std::size_t(q)][a];
-        }
-        ustar[std::size_t(c)][a] = r / adiag[std::size_t(c)][a];
-      }
-  } else {
     // a_f u* - sum k u*_nb = r_f - theta_f grad p^n, then u** = u* + d grad p^n.
     for (int a = 0; a < 3; ++a) {
       if (!active[std::size_t(a)]) continue;
@@ -490,8 +567,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         const int N = nbr(2 * a + 1, c);
         const double gp = N >= 0 ? (p[std::size_t(N)] - p[std::size_t(c)]) / h[std::size_t(a)]
                                  : (N == kOutlet ? -2.0 * p[std::size_t(c)] / h[std::size_t(a)] : 0.0);
-        const double th =
-            dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(face_eps(eps, c, a, uf_prev[std::size_t(c)][a]));
+        const double th = dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(feps[std::size_t(c)][a]);
         mrhs[std::size_t(c)] = rfix[std::size_t(c)][a] - th * gp;
         xbuf[std::size_t(c)] = uf[std::size_t(c)][a];
       }
@@ -511,6 +587,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     }
   }
   // Ghost copies of u** and d for the rows of the pressure equation.
+  if (no_ghosts()) return;
   constexpr int k = 6;
   pack.resize(std::size_t(nl) * k);
   for (int c = 0; c < no; ++c)
@@ -529,6 +606,17 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 // Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
 // matrix value changed (collective).
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
+  // Each face once (its two cells read the same numbers): the coefficient ef A d / h and the
+  // volume flux ef A u** of the high faces of every local cell.
+  fcoef.resize(std::size_t(nl));
+  fq.resize(std::size_t(nl));
+  for (int c = 0; c < nl; ++c)
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      const double efA = feps[std::size_t(c)][a] * area[std::size_t(a)];
+      fcoef[std::size_t(c)][std::size_t(a)] = efA * dcoef[std::size_t(c)][a] / h[std::size_t(a)];
+      fq[std::size_t(c)][std::size_t(a)] = efA * ustar[std::size_t(c)][a];
+    });
   std::fill(rows.val.begin(), rows.val.end(), 0.0);
   double gross2 = 0;
   for (int c = 0; c < no; ++c) {
@@ -538,15 +626,16 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     double b = -vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
     double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
     double dsum = 0;
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      const double ha = h[std::size_t(a)], Aa = area[std::size_t(a)];
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      if (!active[std::size_t(a)]) return;
+      const double Aa = area[std::size_t(a)];
       const int N = nbr(2 * a + 1, c);
       if (N >= 0 || N == kOutlet) {
-        const double ef = face_eps(eps, c, a, uf_prev[std::size_t(c)][a]);
-        const double cf = ef * Aa * dcoef[std::size_t(c)][a] / ha;
-        b -= ef * Aa * ustar[std::size_t(c)][a];
-        gross += std::abs(ef * Aa * ustar[std::size_t(c)][a]);
+        const double cf = fcoef[std::size_t(c)][std::size_t(a)];
+        const double q = fq[std::size_t(c)][std::size_t(a)];
+        b -= q;
+        gross += std::abs(q);
         if (N >= 0) {
           dsum += cf;
           add(2 * a + 1, cf);
@@ -556,17 +645,17 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       }
       const int M = nbr(2 * a, c);
       if (M >= 0) {
-        const double ef = face_eps(eps, M, a, uf_prev[std::size_t(M)][a]);
-        const double cf = ef * Aa * dcoef[std::size_t(M)][a] / ha;
-        b += ef * Aa * ustar[std::size_t(M)][a];
-        gross += std::abs(ef * Aa * ustar[std::size_t(M)][a]);
+        const double cf = fcoef[std::size_t(M)][std::size_t(a)];
+        const double q = fq[std::size_t(M)][std::size_t(a)];
+        b += q;
+        gross += std::abs(q);
         dsum += cf;
         add(2 * a, cf);
       } else if (M == kInlet) {
         b += uin_new * Aa;
         gross += std::abs(uin_new * Aa);
       }
-    }
+    });
     rows.val[std::size_t(r0)] = dsum;
     rhs[std::size_t(c)] = b;
     gross2 += gross * gross;
@@ -586,44 +675,50 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   // p^{n+1} on ghosts, then u^{n+1} = u** - d grad p on the owned faces, then their ghosts.
   halo.update_ghosts(p.data(), 1);
   for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
       const int N = nbr(2 * a + 1, c);
       if (!active[std::size_t(a)] || N == kWall) {
         uf[std::size_t(c)][a] = 0;
-        continue;
+        return;
       }
       const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
       uf[std::size_t(c)][a] =
           ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
-    }
+    });
   update_flux(false);
-  constexpr int k = 6;  // u and flux in one exchange
-  pack.resize(std::size_t(nl) * k);
-  for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
-      pack[std::size_t(c) * k + std::size_t(a)] = uf[std::size_t(c)][a];
-      pack[std::size_t(c) * k + 3 + std::size_t(a)] = flux[std::size_t(c)][a];
-    }
-  halo.update_ghosts(pack.data(), k);
-  for (int c = no; c < nl; ++c)
-    for (int a = 0; a < 3; ++a) {
-      uf[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
-      flux[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
-    }
+  if (!no_ghosts()) {
+    constexpr int k = 6;  // u and flux in one exchange
+    pack.resize(std::size_t(nl) * k);
+    for (int c = 0; c < no; ++c)
+      for_each_axis([&](auto a_) {
+        constexpr int a = decltype(a_)::value;
+        pack[std::size_t(c) * k + std::size_t(a)] = uf[std::size_t(c)][a];
+        pack[std::size_t(c) * k + 3 + std::size_t(a)] = flux[std::size_t(c)][a];
+      });
+    halo.update_ghosts(pack.data(), k);
+    for (int c = no; c < nl; ++c)
+      for_each_axis([&](auto a_) {
+        constexpr int a = decltype(a_)::value;
+        uf[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
+        flux[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
+      });
+  }
   // Discrete continuity residual of every owned cell with the new velocities.
   for (int c = 0; c < no; ++c) {
     double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      if (!active[std::size_t(a)]) return;
       const double Aa = area[std::size_t(a)];
       const int N = nbr(2 * a + 1, c);
-      if (N >= 0 || N == kOutlet) r += face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * Aa * uf[std::size_t(c)][a];
+      if (N >= 0 || N == kOutlet) r += feps[std::size_t(c)][a] * Aa * uf[std::size_t(c)][a];
       const int M = nbr(2 * a, c);
       if (M >= 0)
-        r -= face_eps(eps, M, a, uf_prev[std::size_t(M)][a]) * Aa * uf[std::size_t(M)][a];
+        r -= feps[std::size_t(M)][a] * Aa * uf[std::size_t(M)][a];
       else if (M == kInlet)
         r -= uin_new * Aa;
-    }
+    });
     mass_res[std::size_t(c)] = r;
   }
 }
@@ -632,13 +727,13 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
 // their ghost copies: the mass fluxes of the next step's convection.
 void GasSolver::Impl::update_flux(bool exchange) {
   for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
       const int N = nbr(2 * a + 1, c);
-      flux[std::size_t(c)][a] =
-          (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
-              ? face_eps(eps, c, a, uf_prev[std::size_t(c)][a]) * uf[std::size_t(c)][a] * area[std::size_t(a)]
-              : 0.0;
-    }
+      flux[std::size_t(c)][a] = (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
+                                    ? feps[std::size_t(c)][a] * uf[std::size_t(c)][a] * area[std::size_t(a)]
+                                    : 0.0;
+    });
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
@@ -646,8 +741,9 @@ void GasSolver::Impl::outputs(double uin_new) {
   const Vec3 G = prm.driving_pressure_gradient;
   for (int c = 0; c < no; ++c) {
     Vec3 u{}, g{};
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      if (!active[std::size_t(a)]) return;
       const int N = nbr(2 * a + 1, c), M = nbr(2 * a, c);
       const double ha = h[std::size_t(a)];
       const double uh = (N >= 0 || N == kOutlet) ? uf[std::size_t(c)][a] : 0.0;
@@ -666,23 +762,26 @@ void GasSolver::Impl::outputs(double uin_new) {
         ++cnt;
       }
       g[a] = cnt ? sum / cnt : 0.0;
-    }
+    });
     ucell[std::size_t(c)] = u;
     gradp[std::size_t(c)] = g - G;
   }
+  if (no_ghosts()) return;
   constexpr int k = 6;
   pack.resize(std::size_t(nl) * k);
   for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
       pack[std::size_t(c) * k + std::size_t(a)] = ucell[std::size_t(c)][a];
       pack[std::size_t(c) * k + 3 + std::size_t(a)] = gradp[std::size_t(c)][a];
-    }
+    });
   halo.update_ghosts(pack.data(), k);
   for (int c = no; c < nl; ++c)
-    for (int a = 0; a < 3; ++a) {
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
       ucell[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
       gradp[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
-    }
+    });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -737,7 +836,14 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   else if (ramp > 0)
     uin_new = m.ramp_from + (m.ramp_to - m.ramp_from) * std::min(1.0, (t_new - m.ramp_t0) / ramp);
 
-  std::copy(m.uf.begin(), m.uf.end(), m.uf_prev.begin());
+  // The face voidage of the step (every equation below uses the same values; the outlet takes
+  // the sign of the velocity at the start of the step).
+  m.feps.resize(std::size_t(m.nl));
+  for (int c = 0; c < m.nl; ++c)
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      m.feps[std::size_t(c)][a] = m.face_eps(m.eps, c, a, m.uf[std::size_t(c)][a]);
+    });
   m.predict(dt, uin_new);
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
@@ -778,7 +884,10 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
          !std::isfinite(m.mass_res[std::size_t(c)])))
       loc[2] = -double(m.halo.global_of_local(c));
     loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
-    for (int a = 0; a < 3; ++a) loc[1] = std::max(loc[1], std::abs(m.uf[std::size_t(c)][a]) * m.area[std::size_t(a)]);
+    for_each_axis([&](auto a_) {
+      constexpr int a = decltype(a_)::value;
+      loc[1] = std::max(loc[1], std::abs(u[a]) * m.area[std::size_t(a)]);
+    });
   }
   double glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_MAX, m.comm);

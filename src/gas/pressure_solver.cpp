@@ -37,6 +37,10 @@ struct PressureSolver::Impl {
   // PETSc the values (MatSetValuesCOO: one call instead of one MatSetValues per row and the
   // assembly).
   std::size_t coo_nnz = 0;
+  // On one rank (MATSEQAIJ): the position of each entry in the AIJ value array, and the number
+  // of AIJ values; later matrices are written there directly. Empty: MatSetValuesCOO.
+  std::vector<PetscInt> aij_pos;
+  PetscInt aij_nz = 0;
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -173,7 +177,45 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   }
   CCDM_CHECK(rows.col.size() == m.coo_nnz && rows.val.size() == m.coo_nnz,
              "pressure rows: the sparsity pattern changed after the first matrix");
-  CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
+  if (!m.aij_pos.empty()) {
+    // One rank: the values straight into the AIJ array, at the positions found on the first
+    // call (an entry repeated in a row adds up, as in MatSetValuesCOO).
+    // (MatSeqAIJRestoreArray raises the matrix's object state, by which the preconditioner
+    // set-up sees a new matrix.)
+    PetscScalar* a = nullptr;
+    CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
+    std::fill(a, a + m.aij_nz, PetscScalar(0));
+    for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] += rows.val[e];
+    CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  } else {
+    CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
+    PetscBool seq = PETSC_FALSE;
+    CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(m.A), MATSEQAIJ, &seq));
+    if (seq && !m.have_matrix) {  // find each entry's place in the assembled AIJ rows
+      PetscInt nr = 0;
+      const PetscInt *ia = nullptr, *ja = nullptr;
+      PetscBool done = PETSC_FALSE;
+      CCDM_PETSC(MatGetRowIJ(m.A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+      if (done && nr == n) {
+        std::vector<PetscInt> pos(m.coo_nnz);
+        bool ok = true;
+        for (PetscInt i = 0; i < n && ok; ++i)
+          for (int p = rows.ptr[std::size_t(i)]; p < rows.ptr[std::size_t(i) + 1]; ++p) {
+            const PetscInt* f = std::lower_bound(ja + ia[i], ja + ia[i + 1], PetscInt(rows.col[std::size_t(p)]));
+            if (f == ja + ia[i + 1] || *f != PetscInt(rows.col[std::size_t(p)])) {
+              ok = false;
+              break;
+            }
+            pos[std::size_t(p)] = PetscInt(f - ja);
+          }
+        if (ok) {
+          m.aij_pos = std::move(pos);
+          m.aij_nz = ia[n];
+        }
+      }
+      CCDM_PETSC(MatRestoreRowIJ(m.A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+    }
+  }
   m.have_matrix = true;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
