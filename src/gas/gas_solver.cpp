@@ -60,7 +60,7 @@ struct GasSolver::Impl {
   MPI_Comm comm;
   int nl = 0, no = 0;
   std::array<int, 3> n{};
-  std::array<double, 3> h{}, area{};
+  std::array<double, 3> h{}, inv_h{}, area{};
   double vol = 0;
   std::array<bool, 3> active{};
   bool model_a = false;
@@ -169,6 +169,7 @@ void GasSolver::Impl::setup() {
   const Vec3 sp = gr.spacing();
   for (int a = 0; a < 3; ++a) {
     h[std::size_t(a)] = sp[a];
+    inv_h[std::size_t(a)] = 1.0 / sp[a];
     active[std::size_t(a)] = n[std::size_t(a)] > 1;
   }
   area = {h[1] * h[2], h[0] * h[2], h[0] * h[1]};
@@ -316,17 +317,27 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
 }
 
 void GasSolver::Impl::check_inputs() const {
-  std::int64_t bad = -1;
-  for (int c = 0; c < no && bad < 0; ++c) {
+  // A branch-free pass first: x - x is 0 for every finite x and NaN otherwise, and the range
+  // tests are false for NaN; only a rank that finds something looks for the first bad cell.
+  double probe = 0;
+  bool in_range = true;
+  for (int c = 0; c < no; ++c) {
     const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
-    bool ok = std::isfinite(e) && e > 0 && e <= 1 + 1e-12 && std::isfinite(b) && b >= 0;
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-
-      ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
-    });
-    if (!ok) bad = halo.global_of_local(c);
+    const Vec3& v = us[std::size_t(c)];
+    const Vec3& f = src[std::size_t(c)];
+    probe +=
+        ((e - e) + (b - b)) + ((v.x - v.x) + (v.y - v.y) + (v.z - v.z)) + ((f.x - f.x) + (f.y - f.y) + (f.z - f.z));
+    in_range &= (e > 0) & (e <= 1 + 1e-12) & (b >= 0);
   }
+  std::int64_t bad = -1;
+  if (!(probe == 0) || !in_range)
+    for (int c = 0; c < no && bad < 0; ++c) {
+      const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
+      bool ok = std::isfinite(e) && e > 0 && e <= 1 + 1e-12 && std::isfinite(b) && b >= 0;
+      for (int a = 0; a < 3; ++a)
+        ok = ok && std::isfinite(us[std::size_t(c)][a]) && std::isfinite(src[std::size_t(c)][a]);
+      if (!ok) bad = halo.global_of_local(c);
+    }
   const std::int64_t g = first_bad_global(bad >= 0, bad);
   if (g >= 0) fail_cell(g, "invalid input (voidage outside (0, 1], negative beta, or NaN)");
 }
@@ -684,7 +695,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
       }
       const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
       uf[std::size_t(c)][a] =
-          ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) / h[std::size_t(a)];
+          ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) * inv_h[std::size_t(a)];
     });
   update_flux(false);
   if (!no_ghosts()) {
@@ -745,23 +756,23 @@ void GasSolver::Impl::outputs(double uin_new) {
       constexpr int a = decltype(a_)::value;
       if (!active[std::size_t(a)]) return;
       const int N = nbr(2 * a + 1, c), M = nbr(2 * a, c);
-      const double ha = h[std::size_t(a)];
       const double uh = (N >= 0 || N == kOutlet) ? uf[std::size_t(c)][a] : 0.0;
       u[a] = 0.5 * (uh + u_lo(c, a, uin_new, eps));
+      // mean of the one-sided differences that exist (the outlet: p = 0 half a cell out)
       double sum = 0;
       int cnt = 0;
       if (N >= 0) {
-        sum += (p[std::size_t(N)] - p[std::size_t(c)]) / ha;
+        sum += p[std::size_t(N)] - p[std::size_t(c)];
         ++cnt;
       } else if (N == kOutlet) {
-        sum += -2.0 * p[std::size_t(c)] / ha;
+        sum += -2.0 * p[std::size_t(c)];
         ++cnt;
       }
       if (M >= 0) {
-        sum += (p[std::size_t(c)] - p[std::size_t(M)]) / ha;
+        sum += p[std::size_t(c)] - p[std::size_t(M)];
         ++cnt;
       }
-      g[a] = cnt ? sum / cnt : 0.0;
+      g[a] = sum * (cnt == 2 ? 0.5 * inv_h[std::size_t(a)] : inv_h[std::size_t(a)]);
     });
     ucell[std::size_t(c)] = u;
     gradp[std::size_t(c)] = g - G;
