@@ -141,6 +141,7 @@ struct GasSolver::Impl {
 
   void setup();
   void exchange_inputs();
+  void update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>& g);
   void check_inputs() const;
   void predict(double dt, double uin_new);
   template <int a, bool lagged>
@@ -265,6 +266,24 @@ void GasSolver::Impl::setup() {
     for (int a = 0; a < 3; ++a)
       if (active[std::size_t(a)]) msolver[std::size_t(a)] = std::make_unique<detail::PressureSolver>(halo, mc, "");
   }
+}
+
+// Ghost values of two vector fields in one exchange (nothing to do on one rank without ghosts).
+void GasSolver::Impl::update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>& g) {
+  if (no_ghosts()) return;
+  constexpr int k = 6;
+  pack.resize(std::size_t(nl) * k);
+  for (int c = 0; c < no; ++c)
+    for (int a = 0; a < 3; ++a) {
+      pack[std::size_t(c) * k + std::size_t(a)] = f[std::size_t(c)][a];
+      pack[std::size_t(c) * k + 3 + std::size_t(a)] = g[std::size_t(c)][a];
+    }
+  halo.update_ghosts(pack.data(), k);
+  for (int c = no; c < nl; ++c)
+    for (int a = 0; a < 3; ++a) {
+      f[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
+      g[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
+    }
 }
 
 void GasSolver::Impl::exchange_inputs() {
@@ -405,7 +424,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
 
     // --- convection (upwind, inflow coefficients implicit): through each face of the control
     // volume the mass flux m = rho * (mean of two volume fluxes); inflow (m < 0) adds -m / vol
-    {                                                          // back face (centre of c), outward -a
+    // back face (centre of c), outward -a
+    {
       const double q = flux_lo_old(c, a) + flux_hi_old(c, a);  // m = -0.5 rho q
       if (q > 0) {
         const double k = conv * q;
@@ -598,20 +618,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     }
   }
   // Ghost copies of u** and d for the rows of the pressure equation.
-  if (no_ghosts()) return;
-  constexpr int k = 6;
-  pack.resize(std::size_t(nl) * k);
-  for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
-      pack[std::size_t(c) * k + std::size_t(a)] = ustar[std::size_t(c)][a];
-      pack[std::size_t(c) * k + 3 + std::size_t(a)] = dcoef[std::size_t(c)][a];
-    }
-  halo.update_ghosts(pack.data(), k);
-  for (int c = no; c < nl; ++c)
-    for (int a = 0; a < 3; ++a) {
-      ustar[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
-      dcoef[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
-    }
+  update_ghost_pair(ustar, dcoef);
 }
 
 // Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
@@ -698,23 +705,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
           ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) * inv_h[std::size_t(a)];
     });
   update_flux(false);
-  if (!no_ghosts()) {
-    constexpr int k = 6;  // u and flux in one exchange
-    pack.resize(std::size_t(nl) * k);
-    for (int c = 0; c < no; ++c)
-      for_each_axis([&](auto a_) {
-        constexpr int a = decltype(a_)::value;
-        pack[std::size_t(c) * k + std::size_t(a)] = uf[std::size_t(c)][a];
-        pack[std::size_t(c) * k + 3 + std::size_t(a)] = flux[std::size_t(c)][a];
-      });
-    halo.update_ghosts(pack.data(), k);
-    for (int c = no; c < nl; ++c)
-      for_each_axis([&](auto a_) {
-        constexpr int a = decltype(a_)::value;
-        uf[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
-        flux[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
-      });
-  }
+  update_ghost_pair(uf, flux);  // u and flux in one exchange
   // Discrete continuity residual of every owned cell with the new velocities.
   for (int c = 0; c < no; ++c) {
     double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
@@ -777,22 +768,7 @@ void GasSolver::Impl::outputs(double uin_new) {
     ucell[std::size_t(c)] = u;
     gradp[std::size_t(c)] = g - G;
   }
-  if (no_ghosts()) return;
-  constexpr int k = 6;
-  pack.resize(std::size_t(nl) * k);
-  for (int c = 0; c < no; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      pack[std::size_t(c) * k + std::size_t(a)] = ucell[std::size_t(c)][a];
-      pack[std::size_t(c) * k + 3 + std::size_t(a)] = gradp[std::size_t(c)][a];
-    });
-  halo.update_ghosts(pack.data(), k);
-  for (int c = no; c < nl; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      ucell[std::size_t(c)][a] = pack[std::size_t(c) * k + std::size_t(a)];
-      gradp[std::size_t(c)][a] = pack[std::size_t(c) * k + 3 + std::size_t(a)];
-    });
+  update_ghost_pair(ucell, gradp);
 }
 
 // ---------------------------------------------------------------------------------------------
