@@ -2,6 +2,7 @@
 // (analytic pressure gradient for models A and B), the inlet ramp, and a moving low-voidage
 // piston (discrete continuity in every cell to the KSP tolerance).
 #include <cmath>
+#include <cstdio>
 
 #include "../mpi/test_gas_common.hpp"
 
@@ -175,6 +176,45 @@ TEST(GasPorous, MovingPistonContinuity) {
   EXPECT_LT(max_ratio, 1e-8);
   // the piston really moved mass: the d(eps)/dt source is far above the residual
   EXPECT_GT(0.6 * vp / 0.004 * hz, 1e3 * max_ratio);
+}
+
+// The lagged preconditioner follows the matrix. A band of low voidage rises through the
+// column, so the pressure matrix changes at every step; the preconditioner is rebuilt at most
+// every pc_lag updates or when the iterations grow, and every solve must stay close to the
+// iterations of a freshly built one. (On one rank the values go straight into the AIJ array
+// and only the matrix's object state tells PETSc they changed: a preconditioner that never
+// saw the change would keep the factor of the first matrix and iterate ever longer.)
+TEST(GasPorous, PreconditionerFollowsTheMatrix) {
+  MPI_Comm comm = MPI_COMM_WORLD;
+  const int nx = 5, nz = 30;
+  const double W = 0.0163, H = 0.0975, T = 0.0081;
+  const auto g = make_grid({0, 0, 0}, {W, T, H}, {nx, 1, nz});
+  const Partition part = irregular_partition(g, comm);
+  parallel::CellHalo halo(part, 1, comm);
+  GasParams prm = through_flow_params(g, Formulation::B);
+  prm.walls = GasWalls::no_slip;
+  prm.rtol = 1e-10;
+  GasSolver gas(prm, halo, comm);
+  const double hz = H / nz, dt = 5e-4, vp = 0.5, U = 0.3;
+  int first = -1, worst = 0;
+  for (int s = 0; s < 150; ++s) {
+    const double zc = 0.015 + vp * (s + 1) * dt;
+    for (int c = 0; c < halo.n_owned(); ++c) {
+      const auto ijk = g.ijk(halo.global_of_local(c));
+      const double z = (ijk[2] + 0.5) * hz;
+      const double band = 0.5 * (std::tanh((z - zc + 0.008) / 0.002) - std::tanh((z - zc - 0.008) / 0.002));
+      gas.voidage()[std::size_t(c)] = 1.0 - 0.6 * band;
+      gas.beta()[std::size_t(c)] = 2.0e5 * band * band + 10.0;
+    }
+    const auto st = gas.step(dt, U);
+    ASSERT_TRUE(st.converged);
+    if (s == 1) first = st.ksp_iterations;
+    if (s > 1) worst = std::max(worst, st.ksp_iterations);
+  }
+  RecordProperty("first_iterations", first);
+  RecordProperty("worst_iterations", worst);
+  std::printf("KSP iterations: %d at the second step, at most %d later\n", first, worst);
+  EXPECT_LE(worst, (3 * std::max(first, 1)) / 2 + 3);
 }
 
 }  // namespace
