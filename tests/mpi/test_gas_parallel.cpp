@@ -2,6 +2,7 @@
 // serial solve of the same problem on each rank), checkpoint state round trip, PETSc options
 // honoured and misspelled options reported.
 #include <cmath>
+#include <limits>
 
 #include "ccdm/core/error.hpp"
 #include "test_gas_common.hpp"
@@ -197,20 +198,32 @@ TEST(GasParallel, PetscOptionsAreHonoured) {
   }
 }
 
-TEST(GasParallel, InvalidVoidageNamesTheCell) {
+// Each kind of bad input (NaN voidage, voidage above 1, negative beta, infinite particle
+// velocity, NaN source) is refused, naming its cell, on any rank count.
+TEST(GasParallel, InvalidInputNamesTheCell) {
   MPI_Comm world = MPI_COMM_WORLD;
   const Partition p = irregular_partition(kBed, world);
   parallel::CellHalo h(p, 1, world);
-  GasSolver g(bed_params(Formulation::B), h, world);
-  fill_inputs(g, h, 0);
   const std::int64_t bad = kBed.index(7, 0, 11);
   const int l = h.local_of_global(bad);
-  if (l >= 0 && l < h.n_owned()) g.voidage()[std::size_t(l)] = std::nan("");
-  try {
-    g.step(1e-4, 1.0);
-    FAIL() << "NaN voidage accepted";
-  } catch (const NumericalError& e) {
-    EXPECT_NE(std::string(e.what()).find("(7, 0, 11)"), std::string::npos) << e.what();
+  const bool mine = l >= 0 && l < h.n_owned();
+  for (int kind = 0; kind < 5; ++kind) {
+    GasSolver g(bed_params(Formulation::B), h, world);
+    fill_inputs(g, h, 0);
+    if (mine) {
+      const std::size_t c = std::size_t(l);
+      if (kind == 0) g.voidage()[c] = std::nan("");
+      if (kind == 1) g.voidage()[c] = 1.5;
+      if (kind == 2) g.beta()[c] = -1.0;
+      if (kind == 3) g.particle_velocity()[c].y = std::numeric_limits<double>::infinity();
+      if (kind == 4) g.source()[c].z = std::nan("");
+    }
+    try {
+      g.step(1e-4, 1.0);
+      FAIL() << "bad input " << kind << " accepted";
+    } catch (const NumericalError& e) {
+      EXPECT_NE(std::string(e.what()).find("(7, 0, 11)"), std::string::npos) << kind << ": " << e.what();
+    }
   }
 }
 
