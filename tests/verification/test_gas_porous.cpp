@@ -20,6 +20,17 @@ GasParams through_flow_params(const CellGrid& g, Formulation f) {
   return prm;
 }
 
+// The 5 x 1 x 30 column of the moving-band tests: no-slip side walls, rtol 1e-10.
+constexpr int kColumnNx = 5, kColumnNz = 30;
+constexpr double kColumnW = 0.0163, kColumnH = 0.0975, kColumnT = 0.0081;
+CellGrid column_grid() { return make_grid({0, 0, 0}, {kColumnW, kColumnT, kColumnH}, {kColumnNx, 1, kColumnNz}); }
+GasParams column_params(const CellGrid& g, Formulation f) {
+  GasParams prm = through_flow_params(g, f);
+  prm.walls = GasWalls::no_slip;
+  prm.rtol = 1e-10;
+  return prm;
+}
+
 // Steady uniform flow u = U/eps: model B  -dp/dz = beta u,  model A  -eps dp/dz = beta u.
 void uniform_porous_medium(Formulation f) {
   MPI_Comm comm = MPI_COMM_WORLD;
@@ -101,14 +112,12 @@ TEST(GasPorous, InletRamp) {
 // is recomputed here from the outputs in every owned cell.
 TEST(GasPorous, MovingPistonContinuity) {
   MPI_Comm comm = MPI_COMM_WORLD;
-  const int nx = 5, nz = 30;
-  const double W = 0.0163, H = 0.0975, T = 0.0081;
-  const auto g = make_grid({0, 0, 0}, {W, T, H}, {nx, 1, nz});
+  const int nx = kColumnNx, nz = kColumnNz;
+  const double W = kColumnW, H = kColumnH, T = kColumnT;
+  const auto g = column_grid();
   const Partition part = irregular_partition(g, comm);
   parallel::CellHalo halo(part, 1, comm);
-  GasParams prm = through_flow_params(g, Formulation::A);
-  prm.walls = GasWalls::no_slip;
-  prm.rtol = 1e-10;
+  const GasParams prm = column_params(g, Formulation::A);
   GasSolver gas(prm, halo, comm);
   const double hx = W / nx, hz = H / nz, dt = 2e-4, vp = 0.5, U = 0.3;
   auto eps_at = [&](double z, double xi, double t) {
@@ -186,16 +195,11 @@ TEST(GasPorous, MovingPistonContinuity) {
 // saw the change would keep the factor of the first matrix and iterate ever longer.)
 TEST(GasPorous, PreconditionerFollowsTheMatrix) {
   MPI_Comm comm = MPI_COMM_WORLD;
-  const int nx = 5, nz = 30;
-  const double W = 0.0163, H = 0.0975, T = 0.0081;
-  const auto g = make_grid({0, 0, 0}, {W, T, H}, {nx, 1, nz});
+  const auto g = column_grid();
   const Partition part = irregular_partition(g, comm);
   parallel::CellHalo halo(part, 1, comm);
-  GasParams prm = through_flow_params(g, Formulation::B);
-  prm.walls = GasWalls::no_slip;
-  prm.rtol = 1e-10;
-  GasSolver gas(prm, halo, comm);
-  const double hz = H / nz, dt = 5e-4, vp = 0.5, U = 0.3;
+  GasSolver gas(column_params(g, Formulation::B), halo, comm);
+  const double hz = kColumnH / kColumnNz, dt = 5e-4, vp = 0.5, U = 0.3;
   int first = -1, worst = 0;
   for (int s = 0; s < 150; ++s) {
     const double zc = 0.015 + vp * (s + 1) * dt;
