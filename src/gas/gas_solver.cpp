@@ -19,14 +19,6 @@ namespace {
 // Neighbour codes (cells are >= 0).
 constexpr int kWall = -1, kInlet = -2, kOutlet = -3, kMissing = -4;
 
-// f(std::integral_constant<int, a>) for a = 0, 1, 2.
-template <class F>
-inline void for_each_axis(F&& f) {
-  f(std::integral_constant<int, 0>{});
-  f(std::integral_constant<int, 1>{});
-  f(std::integral_constant<int, 2>{});
-}
-
 // f(std::integral_constant<int, b>) for the axes b != A in increasing order.
 template <int A, class F>
 inline void for_other_axes(F&& f) {
@@ -131,11 +123,10 @@ struct GasSolver::Impl {
   }
   double div_u(int c) const {  // div u at a cell centre (time level n velocities)
     double d = 0;
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      if (!active[std::size_t(a)]) return;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
       d += (uf[std::size_t(c)][a] - u_lo(c, a, u_in, eps_old)) / h[std::size_t(a)];
-    });
+    }
     return d;
   }
 
@@ -629,12 +620,11 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   fcoef.resize(std::size_t(nl));
   fq.resize(std::size_t(nl));
   for (int c = 0; c < nl; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
+    for (int a = 0; a < 3; ++a) {
       const double efA = feps[std::size_t(c)][a] * area[std::size_t(a)];
       fcoef[std::size_t(c)][std::size_t(a)] = efA * dcoef[std::size_t(c)][a] / h[std::size_t(a)];
       fq[std::size_t(c)][std::size_t(a)] = efA * ustar[std::size_t(c)][a];
-    });
+    }
   std::fill(rows.val.begin(), rows.val.end(), 0.0);
   double gross2 = 0;
   for (int c = 0; c < no; ++c) {
@@ -644,9 +634,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     double b = -vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
     double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
     double dsum = 0;
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      if (!active[std::size_t(a)]) return;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
       const double Aa = area[std::size_t(a)];
       const int N = nbr(2 * a + 1, c);
       if (N >= 0 || N == kOutlet) {
@@ -673,7 +662,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         b += uin_new * Aa;
         gross += std::abs(uin_new * Aa);
       }
-    });
+    }
     rows.val[std::size_t(r0)] = dsum;
     rhs[std::size_t(c)] = b;
     gross2 += gross * gross;
@@ -693,25 +682,23 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   // p^{n+1} on ghosts, then u^{n+1} = u** - d grad p on the owned faces, then their ghosts.
   halo.update_ghosts(p.data(), 1);
   for (int c = 0; c < no; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
+    for (int a = 0; a < 3; ++a) {
       const int N = nbr(2 * a + 1, c);
       if (!active[std::size_t(a)] || N == kWall) {
         uf[std::size_t(c)][a] = 0;
-        return;
+        continue;
       }
       const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
       uf[std::size_t(c)][a] =
           ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) * inv_h[std::size_t(a)];
-    });
+    }
   update_flux(false);
   update_ghost_pair(uf, flux);  // u and flux in one exchange
   // Discrete continuity residual of every owned cell with the new velocities.
   for (int c = 0; c < no; ++c) {
     double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      if (!active[std::size_t(a)]) return;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
       const double Aa = area[std::size_t(a)];
       const int N = nbr(2 * a + 1, c);
       if (N >= 0 || N == kOutlet) r += feps[std::size_t(c)][a] * Aa * uf[std::size_t(c)][a];
@@ -720,7 +707,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         r -= feps[std::size_t(M)][a] * Aa * uf[std::size_t(M)][a];
       else if (M == kInlet)
         r -= uin_new * Aa;
-    });
+    }
     mass_res[std::size_t(c)] = r;
   }
 }
@@ -729,13 +716,12 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
 // their ghost copies: the mass fluxes of the next step's convection.
 void GasSolver::Impl::update_flux(bool exchange) {
   for (int c = 0; c < no; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
+    for (int a = 0; a < 3; ++a) {
       const int N = nbr(2 * a + 1, c);
       flux[std::size_t(c)][a] = (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
                                     ? feps[std::size_t(c)][a] * uf[std::size_t(c)][a] * area[std::size_t(a)]
                                     : 0.0;
-    });
+    }
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
@@ -743,9 +729,8 @@ void GasSolver::Impl::outputs(double uin_new) {
   const Vec3 G = prm.driving_pressure_gradient;
   for (int c = 0; c < no; ++c) {
     Vec3 u{}, g{};
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
-      if (!active[std::size_t(a)]) return;
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
       const int N = nbr(2 * a + 1, c), M = nbr(2 * a, c);
       const double uh = (N >= 0 || N == kOutlet) ? uf[std::size_t(c)][a] : 0.0;
       u[a] = 0.5 * (uh + u_lo(c, a, uin_new, eps));
@@ -764,7 +749,7 @@ void GasSolver::Impl::outputs(double uin_new) {
         ++cnt;
       }
       g[a] = sum * (cnt == 2 ? 0.5 * inv_h[std::size_t(a)] : inv_h[std::size_t(a)]);
-    });
+    }
     ucell[std::size_t(c)] = u;
     gradp[std::size_t(c)] = g - G;
   }
@@ -827,10 +812,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // the sign of the velocity at the start of the step).
   m.feps.resize(std::size_t(m.nl));
   for (int c = 0; c < m.nl; ++c)
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
+    for (int a = 0; a < 3; ++a) {
       m.feps[std::size_t(c)][a] = m.face_eps(m.eps, c, a, m.uf[std::size_t(c)][a]);
-    });
+    }
   m.predict(dt, uin_new);
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
@@ -871,10 +855,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
          !std::isfinite(m.mass_res[std::size_t(c)])))
       loc[2] = -double(m.halo.global_of_local(c));
     loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
-    for_each_axis([&](auto a_) {
-      constexpr int a = decltype(a_)::value;
+    for (int a = 0; a < 3; ++a) {
       loc[1] = std::max(loc[1], std::abs(u[a]) * m.area[std::size_t(a)]);
-    });
+    }
   }
   double glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_MAX, m.comm);
