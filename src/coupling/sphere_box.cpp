@@ -122,6 +122,8 @@ double sphere_wedge_volume(double R, double a, double b) {
   return R * R * R * wedge_unit(-lo / R, -hi / R);
 }
 
+double sphere_wedge_fraction(double ta, double tb) { return (3.0 / (4.0 * pi)) * wedge_unit(-ta, -tb); }
+
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss) {
   std::array<double, 3> t{a, b, c};
   int finite = 0;

@@ -29,6 +29,7 @@ struct Axes {
   bool periodic[3];
   bool any_periodic;
   const int* local_of_global;
+  int drop_pref = 1;  // the axis fast_row leaves out when it may: a one-cell axis if there is one
   explicit Axes(const CellMap& map)
       : any_periodic(map.periodic[0] || map.periodic[1] || map.periodic[2]), local_of_global(map.local_of_global) {
     const CellGrid& g = map.grid;
@@ -40,6 +41,8 @@ struct Axes {
       n[a] = g.n[a];
       periodic[a] = map.periodic[a];
     }
+    for (int a = 2; a >= 0; --a)
+      if (n[a] == 1) drop_pref = a;
   }
   // CellMap::local(i, j, k) (periodic wrap; indices are at most a few cells out of range).
   int local(int i, int j, int k) const {
@@ -258,11 +261,18 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
 
 namespace {
 
-// The row of one sphere written straight into the CSR arrays (no push_back), for the cases
-// that are most of a bed: a non-periodic grid, at most two cut axes, every cell of the row
-// local. The same expressions, order and normalisation as sphere_weights_impl (so the same
-// doubles; the unit test CouplingVoidage.BatchEqualsSphereBySphere checks it). Returns the
-// number of entries written at cell/w, or -1: this sphere needs the general path.
+// The row of one sphere written straight into the CSR arrays (no push_back) for the spheres
+// that are most of a bed: a non-periodic grid, at most two cells along every axis, at most two
+// cut axes, every cell of the row local (else -1: the general path, sphere_weights_impl).
+// Branch-light: the weights are unit-ball fractions in closed form,
+//   F_a = (1 + t_a)^2 (2 - t_a) / 4   (the cap below the cut t_a = (edge - x_a) / r; 1 if uncut)
+//   G   = the wedge fraction below both cuts (sphere_wedge_fraction), F_0 F_1 if fewer than two
+// and the four candidate cells (lo/hi along the two axes) get G, F_0 - G, F_1 - G and
+// (1 - F_0) - (F_1 - G) (exact zeros for the cells an uncut axis does not reach); entries of
+// zero (or round-off negative) weight are compacted away without a branch. The weights equal
+// the lattice's (cell volumes by inclusion-exclusion of G) to round-off, not bit for bit; the
+// unit test CouplingVoidage.BatchEqualsSphereBySphere bounds the difference. `cell` and `w`
+// must have room for 4 entries.
 inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r, int* cell, double* w, int& home) {
   if (method == VoidageMethod::centroid) {
     home = g.local(g.home_index(0, x.x), g.home_index(1, x.y), g.home_index(2, x.z));
@@ -271,70 +281,53 @@ inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r
     w[0] = 1.0;
     return 1;
   }
-  int first[3], m[3];
-  for (int a = 0; a < 3; ++a) axis_range(g, a, x[a], r, first[a], m[a]);
-  // non-periodic: `first` is clamped into the grid, so an uncut axis's index is the centre's
-  int hi3[3];
-  for (int a = 0; a < 3; ++a) hi3[a] = m[a] == 1 ? first[a] : g.home_index(a, x[a]);
+  const double inv_r = 1.0 / r;
+  int i0[3], hi3[3];
+  bool cut[3];
+  double t[3];
+  for (int a = 0; a < 3; ++a) {
+    if (g.n[a] == 1) {  // non-periodic axis of one cell: the whole extent
+      i0[a] = hi3[a] = 0;
+      cut[a] = false;
+      t[a] = 1.0;
+      continue;
+    }
+    const int lo = std::clamp(floor_int((x[a] - r - g.lo[a]) * g.inv_h[a]), 0, g.n[a] - 1);
+    const int hi = std::clamp(floor_int((x[a] + r - g.lo[a]) * g.inv_h[a]), 0, g.n[a] - 1);
+    if (hi - lo > 1) return -1;
+    i0[a] = lo;
+    cut[a] = hi != lo;
+    // the centre's cell: along an uncut axis the one index (see sphere_weights_impl)
+    hi3[a] = cut[a] ? g.home_index(a, x[a]) : lo;
+    t[a] = cut[a] ? std::clamp((g.lo[a] + hi * g.h[a] - x[a]) * inv_r, -1.0, 1.0) : 1.0;
+  }
   home = g.local(hi3[0], hi3[1], hi3[2]);
   if (home < 0) return -1;
-  int cut[3], ncut = 0;
-  for (int a = 0; a < 3; ++a)
-    if (m[a] > 1) cut[ncut++] = a;
-  if (ncut == 0) {
-    cell[0] = home;
-    w[0] = 1.0;
-    return 1;
-  }
-  if (ncut == 3) return -1;
-  int idx[3] = {first[0], first[1], first[2]};
-  double total = 0.0;
+  if (cut[0] && cut[1] && cut[2]) return -1;
+  // the two axes (a0 < a1) that carry the cuts; the third is uncut
+  const int drop = !cut[g.drop_pref] ? g.drop_pref : (!cut[2] ? 2 : (!cut[1] ? 1 : 0));
+  const int a0 = drop == 0 ? 1 : 0, a1 = drop == 2 ? 1 : 2;
+  const double f0 = 0.25 * (1.0 + t[a0]) * (1.0 + t[a0]) * (2.0 - t[a0]);
+  const double f1 = 0.25 * (1.0 + t[a1]) * (1.0 + t[a1]) * (2.0 - t[a1]);
+  const double gw = cut[a0] && cut[a1] ? sphere_wedge_fraction(t[a0], t[a1]) : f0 * f1;
+  const double w_hl = f1 - gw;
+  const double wv[4] = {gw, f0 - gw, w_hl, (1.0 - f0) - w_hl};
+  // global indices of the candidates: (lo, lo), (lo, hi), (hi, lo), (hi, hi) along (a0, a1)
+  const std::int64_t stride[3] = {1, std::int64_t(g.n[0]), std::int64_t(g.n[0]) * g.n[1]};
+  const std::int64_t base = i0[0] + stride[1] * i0[1] + stride[2] * i0[2];
+  const std::int64_t s0 = cut[a0] ? stride[a0] : 0, s1 = cut[a1] ? stride[a1] : 0;
+  const std::int64_t gi[4] = {base, base + s1, base + s0, base + s0 + s1};
   int ne = 0;
-  const int a0 = cut[0], m0 = m[a0];
-  double e0[max_span + 1];  // edges of the first cut axis relative to the centre
-  for (int k = 1; k < m0; ++k) e0[k] = g.lo[a0] + (first[a0] + k) * g.h[a0] - x[a0];
-  if (ncut == 1) {
-    const double vball = sphere_cap_volume_below(r, inf);
-    double g_lo = 0.0;
-    for (int i = 0; i < m0; ++i) {
-      const double g_hi = i + 1 < m0 ? sphere_cap_volume_below(r, e0[i + 1]) : vball;
-      const double v = g_hi - g_lo;
-      g_lo = g_hi;
-      if (!(v > 0.0)) continue;
-      idx[a0] = first[a0] + i;
-      const int c = g.local(idx[0], idx[1], idx[2]);
-      if (c < 0) return -1;
-      cell[ne] = c;
-      w[ne++] = v;
-      total += v;
-    }
-  } else {
-    const int a1 = cut[1], m1 = m[a1];
-    double e1[max_span + 1];
-    for (int k = 1; k < m1; ++k) e1[k] = g.lo[a1] + (first[a1] + k) * g.h[a1] - x[a1];
-    e0[m0] = inf;
-    e1[m1] = inf;
-    double G[max_span + 1][max_span + 1];
-    for (int i = 0; i <= m0; ++i) G[i][0] = 0.0;
-    for (int k = 1; k <= m1; ++k) G[0][k] = 0.0;
-    for (int i = 1; i <= m0; ++i)
-      for (int k = 1; k <= m1; ++k) G[i][k] = sphere_corner_volume_2(r, e0[i], e1[k]);
-    for (int i = 0; i < m0; ++i) {
-      idx[a0] = first[a0] + i;
-      for (int k = 0; k < m1; ++k) {
-        const double v = G[i + 1][k + 1] - G[i][k + 1] - G[i + 1][k] + G[i][k];
-        if (!(v > 0.0)) continue;
-        idx[a1] = first[a1] + k;
-        const int c = g.local(idx[0], idx[1], idx[2]);
-        if (c < 0) return -1;
-        cell[ne] = c;
-        w[ne++] = v;
-        total += v;
-      }
-    }
+  bool missing = false;
+  for (int k = 0; k < 4; ++k) {
+    const int c = g.local_of_global ? g.local_of_global[gi[k]] : int(gi[k]);
+    const bool keep = wv[k] > 0.0;
+    missing |= keep && c < 0;
+    cell[ne] = c;
+    w[ne] = wv[k];
+    ne += keep ? 1 : 0;
   }
-  for (int e = 0; e < ne; ++e) w[e] /= total;
-  return ne;
+  return missing ? -1 : ne;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -203,12 +204,33 @@ TEST(CouplingVoidage, FastPathsEqualTheLattice) {
   for (int c = 0; c < 3; ++c) EXPECT_GT(n_cut[c], 100u) << c << " cuts";
 }
 
+namespace {
+// The largest difference between two weight tables row by row (a cell missing from a row
+// has weight 0), and whether both have the same home cells and fold counts.
+double max_row_difference(const ParticleWeights& a, const ParticleWeights& b) {
+  EXPECT_EQ(a.home, b.home);
+  EXPECT_EQ(a.n_folded, b.n_folded);
+  double worst = 0.0;
+  for (std::size_t p = 0; p < a.size(); ++p) {
+    std::map<int, double> d;
+    for (auto e = a.offset[p]; e < a.offset[p + 1]; ++e) d[a.cell[e]] += a.w[e];
+    for (auto e = b.offset[p]; e < b.offset[p + 1]; ++e) d[b.cell[e]] -= b.w[e];
+    for (const auto& [c, v] : d) worst = std::max(worst, std::abs(v));
+  }
+  return worst;
+}
+}  // namespace
+
 TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
-  // compute_weights writes the rows of a non-periodic grid in place (its own fast rows, the
-  // general path for three cuts and for rows with cells off the rank): the table must equal,
-  // bit for bit, the rows of sphere_weights one sphere at a time, for both methods, on the
+  // compute_weights writes the rows of a non-periodic grid in place (its own fast rows: unit-
+  // ball fractions in closed form; the general path for three cuts and for rows with cells off
+  // the rank): the table must equal the rows of sphere_weights one sphere at a time (cell
+  // volumes by inclusion-exclusion on the lattice of G) to round-off, for both methods, on the
   // quasi-2D bed, a 3D grid (three cuts), a rank holding half the cells (folding) and a
   // periodic grid; called twice into the same table (the second call reuses its storage).
+  // Same home cells and fold counts; a weight may differ by a few ulp of 1, and an entry of
+  // round-off size (a sphere touching a cell face) may be present in one table only (seen:
+  // at most 8e-16).
   const std::vector<TestGrid> grids{
       {{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}}, {false, false, false}, false},
       {{{0, 0, 0}, {0.013, 0.013, 0.013}, {4, 4, 4}}, {false, false, false}, false},
@@ -238,12 +260,20 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
         compute_weights(s, map, m, batch);
         ParticleWeights ref;
         for (std::size_t p = 0; p < x.size(); ++p) sphere_weights(map, m, x[p], r[p], ref);
-        ASSERT_EQ(batch.home, ref.home);
-        ASSERT_EQ(batch.offset, ref.offset);
-        ASSERT_EQ(batch.cell, ref.cell);
-        ASSERT_EQ(batch.n_folded, ref.n_folded);
-        ASSERT_EQ(batch.w.size(), ref.w.size());
-        for (std::size_t e = 0; e < ref.w.size(); ++e) ASSERT_EQ(batch.w[e], ref.w[e]) << "entry " << e;
+        ASSERT_EQ(batch.size(), ref.size());
+        EXPECT_LE(max_row_difference(batch, ref), 2e-15);
+        for (std::size_t p = 0; p < batch.size(); ++p) {
+          double sum = 0.0;
+          for (auto e = batch.offset[p]; e < batch.offset[p + 1]; ++e) {
+            EXPECT_GT(batch.w[e], 0.0);
+            sum += batch.w[e];
+          }
+          EXPECT_NEAR(sum, 1.0, 1e-15);
+        }
+        if (m == VoidageMethod::centroid) {  // one cell of weight 1: bit for bit
+          EXPECT_EQ(batch.cell, ref.cell);
+          EXPECT_EQ(batch.offset, ref.offset);
+        }
         if (gr.half && m == VoidageMethod::divided) {
           EXPECT_GT(ref.n_folded, 0u);
         }

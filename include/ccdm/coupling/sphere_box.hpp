@@ -48,6 +48,10 @@ inline double sphere_cap_volume_below(double R, double a) {
 // vol{ball(0, R), x < a, y < b} for finite |a|, |b| < R (the closed form W above).
 double sphere_wedge_volume(double R, double a, double b);
 
+// vol{unit ball, x < ta, y < tb} / (4/3 pi) for |ta|, |tb| <= 1: the wedge as a fraction of
+// the ball (the closed form W above, by reflection), for the divided weights' fast rows.
+double sphere_wedge_fraction(double ta, double tb);
+
 // sphere_corner_volume(R, a, +inf, b) (or any placement of the infinite bound), without the
 // three-cut branch: closed forms only, bit-identical to sphere_corner_volume. Inline: the
 // divided weights call it for every cut particle, and only the wedge is costly.
