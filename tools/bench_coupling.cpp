@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
                 "%.4f m, scheme 3, di-felice feng2004, %d repeats (median thread-CPU ns per particle)\n",
                 n, n1, n2, bed_h, repeats);
   text += line;
-  std::snprintf(line, sizeof line, "%-10s %-10s %10s %12s %16s %10s   %s\n", "voidage", "form", "deposit",
-                "cell_fields", "particle_forces", "total", "checksum sum|f|, sum eps");
+  std::snprintf(line, sizeof line, "%-10s %-10s %10s %12s %16s %10s   %-45s %s\n", "voidage", "form", "deposit",
+                "cell_fields", "particle_forces", "total", "checksum sum|f|, sum eps", "weights (part of deposit)");
   text += line;
   for (VoidageMethod vm : {VoidageMethod::centroid, VoidageMethod::divided})
     for (Formulation fm : {Formulation::B, Formulation::A_surface}) {
@@ -102,9 +102,13 @@ int main(int argc, char** argv) {
       cell_fields(c, m, map, nullptr, f);
       const std::vector<double> eps_prev = f.eps, dm_prev = f.d_mean;
       const PreviousField prev{eps_prev.data(), u.data(), dm_prev.data()};
-      std::vector<double> td, tc, tf;
+      std::vector<double> td, tc, tf, tw;
       double chk_f = 0.0, chk_e = 0.0;
+      ParticleWeights wt;
       for (int r = 0; r < repeats; ++r) {
+        const double tw0 = cpu_ns();
+        compute_weights(store, map, vm, wt);  // what deposit computes first
+        tw.push_back((cpu_ns() - tw0) / double(n));
         const double t0 = cpu_ns();
         deposit(c, store, map, prev, m);
         const double t1 = cpu_ns();
@@ -122,9 +126,9 @@ int main(int argc, char** argv) {
         }
       }
       const double a = median(td), b = median(tc), d = median(tf);
-      std::snprintf(line, sizeof line, "%-10s %-10s %10.1f %12.1f %16.1f %10.1f   %.15e %.15e\n",
+      std::snprintf(line, sizeof line, "%-10s %-10s %10.1f %12.1f %16.1f %10.1f   %.15e %.15e %10.1f\n",
                     vm == VoidageMethod::divided ? "divided" : "centroid", fm == Formulation::B ? "B" : "A-surface", a,
-                    b, d, a + b + d, chk_f, chk_e);
+                    b, d, a + b + d, chk_f, chk_e, median(tw));
       text += line;
     }
   std::fputs(text.c_str(), stdout);

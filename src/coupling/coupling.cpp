@@ -32,9 +32,12 @@ struct MomentAcc {
 constexpr std::size_t kBlock = 256;
 
 // Per-particle inputs of the drag law for one block.
+// The arrays kBlockStride doubles apart (not a power-of-two 2 KB, whose loads and stores of one
+// particle alias modulo 4 KB).
+constexpr std::size_t kBlockStride = kBlock + 8;
 struct DragBlock {
-  double d[kBlock], eps[kBlock], w[kBlock], d_mean[kBlock], k[kBlock];
-  double t0[kBlock], t1[kBlock], t2[kBlock];  // scratch of the batched Di Felice
+  double d[kBlockStride], eps[kBlockStride], w[kBlockStride], d_mean[kBlockStride], k[kBlockStride];
+  double t0[kBlockStride], t1[kBlockStride], t2[kBlockStride];  // scratch of the batched Di Felice
 };
 
 // Generic law: one scalar call per particle (the same DragInput as before the batching).

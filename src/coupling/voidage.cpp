@@ -7,6 +7,10 @@
 #include <cstdint>
 #include <string>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 #include "ccdm/core/error.hpp"
 #include "ccdm/coupling/sphere_box.hpp"
 
@@ -330,7 +334,242 @@ inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r
   return missing ? -1 : ne;
 }
 
+// --- Quasi-2D grids: the divided rows of a block of spheres in vector-friendly passes ---
+// On a non-periodic grid with one axis of a single cell (the paper's bed) every sphere is cut
+// along the same two axes at most, so the arithmetic of fast_row runs over a block of spheres
+// as straight-line loops (indices as doubles; no calls, no branches) that the compiler
+// vectorizes, in an AVX2 clone when the CPU has it (the same IEEE operations without FMA, so
+// the same doubles as the scalar clone and as fast_row). Then the wedge of the spheres cut
+// twice (scalar) and the CSR rows (scalar compaction). A sphere the block cannot take (more
+// than two cells along an axis, a cell off the rank) goes through sphere_weights_impl.
+constexpr std::size_t kWBlock = 256;
+
+// Arrays of the block kWStride doubles apart: with a power-of-two stride (2 KB) the loads and
+// stores of one sphere would alias modulo 4 KB and stall the vector loops.
+constexpr std::size_t kWStride = kWBlock + 8;
+struct WeightBlock {
+  double xa[kWStride], xb[kWStride], r[kWStride];                 // the two cut axes' coordinates, radius
+  double la[kWStride], ha[kWStride], lb[kWStride], hb[kWStride];  // first / last cell (clamped)
+  double ca[kWStride], cb[kWStride];                              // the centre's cell
+  double ta[kWStride], tb[kWStride];                              // cut offsets / r (1: no cut)
+  double fa[kWStride], fb[kWStride], g[kWStride];                 // cap fractions below the cuts, corner
+  // the row: weights and global indices of the candidate cells (lo, lo), (lo, hi), (hi, lo),
+  // (hi, hi) along the two axes, the centre's cell, the span beyond two cells (> 0: general path)
+  double w[4][kWStride], gi[4][kWStride], home[kWStride], over[kWStride];
+};
+
+// The rows of a block from its cuts and corners: arithmetic only (vectorized by the compiler).
+// ha - la is 0 or 1 when the span fits (else `over` > 0 and the row is not used).
+void block_rows(WeightBlock& b, std::size_t nb, double sa, double sb) {
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double da = b.ha[i] - b.la[i], db = b.hb[i] - b.lb[i];
+    const double g = b.g[i], w_hl = b.fb[i] - g;
+    b.w[0][i] = g;
+    b.w[1][i] = b.fa[i] - g;
+    b.w[2][i] = w_hl;
+    b.w[3][i] = (1.0 - b.fa[i]) - w_hl;
+    const double base = b.la[i] * sa + b.lb[i] * sb, s0 = da * sa, s1 = db * sb;
+    b.gi[0][i] = base;
+    b.gi[1][i] = base + s1;
+    b.gi[2][i] = base + s0;
+    b.gi[3][i] = base + s0 + s1;
+    b.home[i] = b.ca[i] * sa + b.cb[i] * sb;
+    b.over[i] = std::max(da, db) - 1.0;
+  }
+}
+
+struct BlockAxes {
+  double lo[2], h[2], inv_h[2], nm1[2];
+};
+
+// Spheres [i0, nb) of the block, one at a time.
+void block_cuts_scalar(const BlockAxes& A, WeightBlock& b, std::size_t i0, std::size_t nb) {
+  for (std::size_t i = i0; i < nb; ++i) {
+    const double r = b.r[i], inv_r = 1.0 / r;
+    const double xa = b.xa[i], xb = b.xb[i];
+    // clamped into the grid (std::max(0.0, NaN) is 0: a NaN position names cell 0)
+    const double la = std::min(std::max(0.0, std::floor((xa - r - A.lo[0]) * A.inv_h[0])), A.nm1[0]);
+    const double ha = std::min(std::max(0.0, std::floor((xa + r - A.lo[0]) * A.inv_h[0])), A.nm1[0]);
+    const double lb = std::min(std::max(0.0, std::floor((xb - r - A.lo[1]) * A.inv_h[1])), A.nm1[1]);
+    const double hb = std::min(std::max(0.0, std::floor((xb + r - A.lo[1]) * A.inv_h[1])), A.nm1[1]);
+    const double ca = std::min(std::max(0.0, std::trunc((xa - A.lo[0]) / A.h[0])), A.nm1[0]);
+    const double cb = std::min(std::max(0.0, std::trunc((xb - A.lo[1]) / A.h[1])), A.nm1[1]);
+    const bool cut_a = ha > la, cut_b = hb > lb;
+    const double ta = cut_a ? std::min(std::max(-1.0, (A.lo[0] + ha * A.h[0] - xa) * inv_r), 1.0) : 1.0;
+    const double tb = cut_b ? std::min(std::max(-1.0, (A.lo[1] + hb * A.h[1] - xb) * inv_r), 1.0) : 1.0;
+    const double fa = 0.25 * (1.0 + ta) * (1.0 + ta) * (2.0 - ta);
+    const double fb = 0.25 * (1.0 + tb) * (1.0 + tb) * (2.0 - tb);
+    b.la[i] = la;
+    b.ha[i] = ha;
+    b.lb[i] = lb;
+    b.hb[i] = hb;
+    b.ca[i] = cut_a ? ca : la;
+    b.cb[i] = cut_b ? cb : lb;
+    b.ta[i] = ta;
+    b.tb[i] = tb;
+    b.fa[i] = fa;
+    b.fb[i] = fb;
+    b.g[i] = fa * fb;
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) inline __m256d clamp_cell(__m256d q, __m256d zero, __m256d nm1) {
+  return _mm256_min_pd(_mm256_max_pd(q, zero), nm1);
+}
+// The same operations four spheres at a time (max_pd(v, 0) is 0 for a NaN v, as std::max(0.0, v)).
+__attribute__((target("avx2"))) void block_cuts_avx2(const BlockAxes& A, WeightBlock& b, std::size_t nb) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), mone = _mm256_set1_pd(-1.0);
+  const __m256d two = _mm256_set1_pd(2.0), quarter = _mm256_set1_pd(0.25);
+  __m256d lo[2], h[2], ih[2], nm1[2];
+  for (int k = 0; k < 2; ++k) {
+    lo[k] = _mm256_set1_pd(A.lo[k]);
+    h[k] = _mm256_set1_pd(A.h[k]);
+    ih[k] = _mm256_set1_pd(A.inv_h[k]);
+    nm1[k] = _mm256_set1_pd(A.nm1[k]);
+  }
+  std::size_t i = 0;
+  for (; i + 4 <= nb; i += 4) {
+    const __m256d r = _mm256_loadu_pd(b.r + i), inv_r = _mm256_div_pd(one, r);
+    const __m256d x[2] = {_mm256_loadu_pd(b.xa + i), _mm256_loadu_pd(b.xb + i)};
+    __m256d l[2], hi[2], c[2], t[2], f[2];
+    for (int k = 0; k < 2; ++k) {
+      l[k] =
+          clamp_cell(_mm256_floor_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_sub_pd(x[k], r), lo[k]), ih[k])), zero, nm1[k]);
+      hi[k] =
+          clamp_cell(_mm256_floor_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_add_pd(x[k], r), lo[k]), ih[k])), zero, nm1[k]);
+      const __m256d cc = clamp_cell(
+          _mm256_round_pd(_mm256_div_pd(_mm256_sub_pd(x[k], lo[k]), h[k]), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC),
+          zero, nm1[k]);
+      const __m256d cut = _mm256_cmp_pd(hi[k], l[k], _CMP_GT_OQ);
+      const __m256d tt = _mm256_min_pd(
+          _mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_add_pd(lo[k], _mm256_mul_pd(hi[k], h[k])), x[k]), inv_r),
+                        mone),
+          one);
+      c[k] = _mm256_blendv_pd(l[k], cc, cut);
+      t[k] = _mm256_blendv_pd(one, tt, cut);
+      const __m256d t1 = _mm256_add_pd(one, t[k]);
+      f[k] = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(quarter, t1), t1), _mm256_sub_pd(two, t[k]));
+    }
+    _mm256_storeu_pd(b.la + i, l[0]);
+    _mm256_storeu_pd(b.ha + i, hi[0]);
+    _mm256_storeu_pd(b.lb + i, l[1]);
+    _mm256_storeu_pd(b.hb + i, hi[1]);
+    _mm256_storeu_pd(b.ca + i, c[0]);
+    _mm256_storeu_pd(b.cb + i, c[1]);
+    _mm256_storeu_pd(b.ta + i, t[0]);
+    _mm256_storeu_pd(b.tb + i, t[1]);
+    _mm256_storeu_pd(b.fa + i, f[0]);
+    _mm256_storeu_pd(b.fb + i, f[1]);
+    _mm256_storeu_pd(b.g + i, _mm256_mul_pd(f[0], f[1]));
+  }
+  block_cuts_scalar(A, b, i, nb);
+}
+const bool cpu_has_avx2 = __builtin_cpu_supports("avx2");
+bool weights_have_avx2 = cpu_has_avx2;
+#else
+void block_cuts_avx2(const BlockAxes& A, WeightBlock& b, std::size_t nb) { block_cuts_scalar(A, b, 0, nb); }
+constexpr bool cpu_has_avx2 = false;
+bool weights_have_avx2 = false;
+#endif
+
+// The rows of a quasi-2D grid (Axes::drop_pref has one cell, no axis periodic).
+void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, ParticleWeights& out) {
+  const std::size_t n = store.n_owned;
+  const int flat = g.drop_pref, a0 = flat == 0 ? 1 : 0, a1 = flat == 2 ? 1 : 2;
+  BlockAxes A{};
+  const int ax[2] = {a0, a1};
+  for (int k = 0; k < 2; ++k) {
+    A.lo[k] = g.lo[ax[k]];
+    A.h[k] = g.h[ax[k]];
+    A.inv_h[k] = g.inv_h[ax[k]];
+    A.nm1[k] = double(g.n[ax[k]] - 1);
+  }
+  const std::int64_t stride[3] = {1, std::int64_t(g.n[0]), std::int64_t(g.n[0]) * g.n[1]};
+  const std::int64_t sa = stride[a0], sb = stride[a1];
+  const int* l_of_g = g.local_of_global;
+  auto local = [l_of_g](double global) {
+    const std::int64_t gi = std::int64_t(global);
+    return l_of_g ? l_of_g[gi] : int(gi);
+  };
+  out.n_folded = 0;
+  out.home.resize(n);
+  out.offset.resize(n + 1);
+  constexpr std::size_t row_max = std::size_t(max_span) * max_span * max_span;
+  std::size_t cap = std::max<std::size_t>(out.cell.capacity(), 2 * n + row_max);
+  out.cell.resize(cap);
+  out.w.resize(cap);
+  ParticleWeights one;  // a sphere of the general path
+  WeightBlock b;        // ~60 KB on the stack, uninitialised
+  std::uint16_t twice[kWBlock];
+  std::size_t e = 0;
+  out.offset[0] = 0;
+  for (std::size_t p0 = 0; p0 < n; p0 += kWBlock) {
+    const std::size_t nb = std::min(kWBlock, n - p0);
+    for (std::size_t i = 0; i < nb; ++i) {
+      const Vec3& x = store.x[p0 + i];
+      b.xa[i] = x[a0];
+      b.xb[i] = x[a1];
+      b.r[i] = store.radius[p0 + i];
+    }
+    if (weights_have_avx2)
+      block_cuts_avx2(A, b, nb);
+    else
+      block_cuts_scalar(A, b, 0, nb);
+    // the spheres cut along both axes (listed without a branch: which they are is random)
+    std::size_t n2 = 0;
+    for (std::size_t i = 0; i < nb; ++i) {
+      twice[n2] = std::uint16_t(i);
+      n2 += (b.ha[i] > b.la[i]) & (b.hb[i] > b.lb[i]);
+    }
+    for (std::size_t k = 0; k < n2; ++k) b.g[twice[k]] = sphere_wedge_fraction(b.ta[twice[k]], b.tb[twice[k]]);
+    block_rows(b, nb, double(sa), double(sb));
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::size_t p = p0 + i;
+      if (e + row_max > cap) {
+        cap = 2 * cap;
+        out.cell.resize(cap);
+        out.w.resize(cap);
+      }
+      int* cell = out.cell.data() + e;
+      double* w = out.w.data() + e;
+      const int home = local(b.home[i]);
+      bool missing = home < 0 || b.over[i] > 0.0;
+      int ne = 0;
+      for (int k = 0; k < 4; ++k) {
+        const int c = local(b.gi[k][i]);
+        const double wk = b.w[k][i];
+        const bool keep = wk > 0.0;
+        missing |= keep && c < 0;
+        cell[ne] = c;
+        w[ne] = wk;
+        ne += keep ? 1 : 0;
+      }
+      if (!missing) {
+        out.home[p] = home;
+        e += std::size_t(ne);
+      } else {
+        one.clear();
+        sphere_weights_impl(g, VoidageMethod::divided, store.x[p], store.radius[p], one);
+        out.home[p] = one.home[0];
+        out.n_folded += one.n_folded;
+        std::copy(one.cell.begin(), one.cell.end(), out.cell.begin() + std::ptrdiff_t(e));
+        std::copy(one.w.begin(), one.w.end(), out.w.begin() + std::ptrdiff_t(e));
+        e += one.cell.size();
+      }
+      out.offset[p + 1] = std::uint32_t(e);
+    }
+  }
+  out.cell.resize(e);
+  out.w.resize(e);
+}
+
 }  // namespace
+
+bool set_vector_weights(bool enabled) {
+  weights_have_avx2 = enabled && cpu_has_avx2;
+  return weights_have_avx2;
+}
 
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out) {
   const std::size_t n = store.n_owned;
@@ -342,6 +581,7 @@ void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMeth
     for (std::size_t p = 0; p < n; ++p) sphere_weights_impl(axes, method, store.x[p], store.radius[p], out);
     return;
   }
+  if (method == VoidageMethod::divided && axes.n[axes.drop_pref] == 1) return compute_weights_quasi2d(store, axes, out);
   // Rows written in place; the arrays grow when fewer than a whole row's worst case is left
   // (not cleared first: resizing from the previous step's size fills only the difference).
   constexpr std::size_t row_max = std::size_t(max_span) * max_span * max_span;

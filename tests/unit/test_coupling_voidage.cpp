@@ -281,3 +281,42 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
     }
   }
 }
+
+TEST(CouplingVoidage, VectorAndScalarBlocksAgree) {
+  // The quasi-2D block path: its AVX2 clone and its scalar clone must give the same table,
+  // bit for bit (the same IEEE operations, no FMA), on a whole bed and a rank's half of it,
+  // with block tails (n not a multiple of 4 or of the block), spheres on edges and at walls.
+  const CellGrid g{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}};
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0), ur(0.1e-3, 1.5e-3);
+  for (bool half : {false, true}) {
+    std::vector<Vec3> x;
+    std::vector<double> r;
+    const double lx = half ? 5 * 0.00325 : 0.065;  // a half rank holds the cells with i < 5
+    for (int p = 0; p < 1237; ++p) {
+      Vec3 c{u(rng) * lx, u(rng) * 0.0081, u(rng) * 0.026};
+      if (p % 7 == 0) c.z = std::round(c.z / 0.00325) * 0.00325;
+      if (p % 11 == 0) c.x = p % 2 ? lx - 1e-4 : 1e-4;
+      x.push_back(c);
+      r.push_back(ur(rng));
+    }
+    const ParticleStore s = make_store(x, r);
+    std::vector<int> lg;
+    const CellMap map = test_map({g, {false, false, false}, half}, lg);
+    ParticleWeights vec, sca;
+    const bool have = set_vector_weights(true);
+    compute_weights(s, map, VoidageMethod::divided, vec);
+    set_vector_weights(false);
+    compute_weights(s, map, VoidageMethod::divided, sca);
+    set_vector_weights(true);
+    if (!have) GTEST_SKIP() << "this CPU has no AVX2: only the scalar clone runs";
+    EXPECT_EQ(vec.home, sca.home);
+    EXPECT_EQ(vec.offset, sca.offset);
+    EXPECT_EQ(vec.cell, sca.cell);
+    EXPECT_EQ(vec.w, sca.w);
+    EXPECT_EQ(vec.n_folded, sca.n_folded);
+    if (half) {
+      EXPECT_GT(vec.n_folded, 0u);
+    }
+  }
+}

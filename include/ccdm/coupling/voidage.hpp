@@ -46,7 +46,12 @@ void sphere_weights(const CellMap& map, VoidageMethod method, const Vec3& x, dou
 // closed-form shortcuts): the reference the fast paths of sphere_weights must equal bit for bit.
 void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, ParticleWeights& out);
 
-// Weights of the owned particles of `store`.
+// Weights of the owned particles of `store`. On a non-periodic grid with one cell through an
+// axis (a quasi-2D bed) the divided rows of blocks of spheres are computed in vector loops (an
+// AVX2 clone when the CPU has it, else the scalar one: the same doubles either way).
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
+
+// Tests: allow (true, the default) or forbid the AVX2 clone; returns whether it is now used.
+bool set_vector_weights(bool enabled);
 
 }  // namespace ccdm::coupling
