@@ -43,6 +43,9 @@ target_compile_definitions(ccdm_hdf5 INTERFACE ${HDF5_C_DEFINITIONS})
 # ---- common compile settings ----
 add_library(ccdm_options INTERFACE)
 target_compile_options(ccdm_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+# errno is never read after a math call: without this a std::sqrt is a branch (the errno path)
+# and keeps loops with square roots from vectorizing. The results are the same IEEE doubles.
+target_compile_options(ccdm_options INTERFACE -fno-math-errno)
 if(CCDM_WERROR)
   target_compile_options(ccdm_options INTERFACE -Werror)
 endif()

@@ -37,7 +37,7 @@ constexpr std::size_t kBlock = 256;
 constexpr std::size_t kBlockStride = kBlock + 8;
 struct DragBlock {
   double d[kBlockStride], eps[kBlockStride], w[kBlockStride], d_mean[kBlockStride], k[kBlockStride];
-  double t0[kBlockStride], t1[kBlockStride], t2[kBlockStride];  // scratch of the batched Di Felice
+  double t0[kBlockStride], t1[kBlockStride], t2[kBlockStride], pos[kBlockStride];  // scratch of Di Felice
 };
 
 // Generic law: one scalar call per particle (the same DragInput as before the batching).
@@ -59,6 +59,7 @@ void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b
   for (std::size_t i = 0; i < nb; ++i) {
     const double re_s = rho_g * b.d[i] * b.eps[i] * b.w[i] / mu;
     b.t0[i] = re_s > 0.0 ? re_s : 1.0;  // chi = 3.7 at re_s = 0 (selected below)
+    b.pos[i] = re_s > 0.0 ? 1.0 : 0.0;
   }
   detail::batch_log(b.t0, b.t0, nb);   // ln re_s
   detail::batch_log(b.eps, b.t1, nb);  // ln eps
@@ -68,8 +69,7 @@ void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b
   }
   detail::batch_exp(b.t2, b.t2, nb);
   for (std::size_t i = 0; i < nb; ++i) {
-    const double re_s = rho_g * b.d[i] * b.eps[i] * b.w[i] / mu;
-    const double chi = re_s > 0.0 ? 3.7 - 0.65 * b.t2[i] : 3.7;
+    const double chi = 3.7 - 0.65 * b.t2[i] * b.pos[i];  // 3.7 - 0 (exactly 3.7) at re_s = 0
     b.t0[i] = (2.0 - chi) * b.t1[i];
   }
   detail::batch_exp(b.t0, b.t0, nb);  // eps^(2 - chi)
