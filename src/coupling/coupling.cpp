@@ -38,6 +38,8 @@ constexpr std::size_t kBlockStride = kBlock + 8;
 struct DragBlock {
   double d[kBlockStride], eps[kBlockStride], w[kBlockStride], d_mean[kBlockStride], k[kBlockStride];
   double t0[kBlockStride], t1[kBlockStride], t2[kBlockStride], pos[kBlockStride];  // scratch of Di Felice
+  double rx[kBlockStride], ry[kBlockStride], rz[kBlockStride];                     // u - v at the particle
+  double vp[kBlockStride];                                                         // particle volume
 };
 
 // Generic law: one scalar call per particle (the same DragInput as before the batching).
@@ -52,8 +54,9 @@ void drag_block(const Law& law, bool model_b, DragBlock& b, std::size_t nb) {
 
 // Di Felice, batched: DiFelice::k_printed term by term (the same expressions), with its two
 // logs and two exps of the block through detail::batch_log / batch_exp (libmvec: round-off).
-template <>
-void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+// The arithmetic loops vectorize; an AVX2 clone (no FMA: the same doubles) when the CPU has it.
+__attribute__((always_inline)) inline void di_felice_block(const DiFelice& law, bool model_b, DragBlock& b,
+                                                           std::size_t nb) {
   constexpr double inv_ln10 = 0.43429448190325182765;
   const double rho_g = law.rho_g, mu = law.mu;
   for (std::size_t i = 0; i < nb; ++i) {
@@ -81,6 +84,49 @@ void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b
     b.k[i] = model_b ? (original ? k / eps : k) : (original ? k : eps * k);
   }
 }
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void di_felice_block_avx2(const DiFelice& law, bool model_b, DragBlock& b,
+                                                          std::size_t nb) {
+  di_felice_block(law, model_b, b, nb);
+}
+const bool block_avx2 = detail::batch_math_is_vector();
+#else
+void di_felice_block_avx2(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  di_felice_block(law, model_b, b, nb);
+}
+constexpr bool block_avx2 = false;
+#endif
+void di_felice_block_base(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  di_felice_block(law, model_b, b, nb);
+}
+template <>
+void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  if (block_avx2)
+    di_felice_block_avx2(law, model_b, b, nb);
+  else
+    di_felice_block_base(law, model_b, b, nb);
+}
+
+// The relative speed |u - v| and the volume of the block's particles (vectorized; norm() and
+// sphere_volume() term by term).
+__attribute__((always_inline)) inline void speed_volume_block(DragBlock& b, std::size_t nb) {
+  for (std::size_t i = 0; i < nb; ++i) {
+    b.w[i] = std::sqrt(b.rx[i] * b.rx[i] + b.ry[i] * b.ry[i] + b.rz[i] * b.rz[i]);
+    b.vp[i] = pi * b.d[i] * b.d[i] * b.d[i] / 6.0;
+  }
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void speed_volume_avx2(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
+#else
+void speed_volume_avx2(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
+#endif
+void speed_volume_base(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
+void speed_volume(DragBlock& b, std::size_t nb) {
+  if (block_avx2)
+    speed_volume_avx2(b, nb);
+  else
+    speed_volume_base(b, nb);
+}
 template <>
 void drag_block<DiFelice, true>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
   drag_block<DiFelice, false>(law, model_b, b, nb);  // Di Felice has no polydisperse term
@@ -104,9 +150,10 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
   const double* ww = W.w.data();
   double* kk = c.k.data();
   double* ee = c.eps_p.data();
+  double* vpp = c.vp.data();
   Vec3* vv = c.v.data();
   const double eps_min = P.eps_min;
-  DragBlock b;  // 16 KB on the stack, uninitialised
+  DragBlock b;  // ~27 KB on the stack, uninitialised
   for (std::size_t p0 = 0; p0 < n; p0 += kBlock) {
     const std::size_t nb = std::min(kBlock, n - p0);
     for (std::size_t i = 0; i < nb; ++i) {
@@ -136,21 +183,26 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
       }
       eps = std::clamp(eps, eps_min, 1.0);
       const Vec3 vel = store.v[p];
+      const Vec3 rel = u - vel;
       b.d[i] = d;
       b.eps[i] = eps;
-      b.w[i] = norm(u - vel);
+      b.rx[i] = rel.x;
+      b.ry[i] = rel.y;
+      b.rz[i] = rel.z;
       if constexpr (HasDMean) b.d_mean[i] = dm > 0.0 ? dm : 0.0;
       ee[p] = eps;
       vv[p] = vel;
     }
+    speed_volume(b, nb);
     drag_block<Law, HasDMean>(law, model_b, b, nb);
     for (std::size_t i = 0; i < nb; ++i) {
       const std::size_t p = p0 + i;
       const double d = b.d[i];
-      const double vp = sphere_volume(d);
+      const double vp = b.vp[i];
       const double k = b.k[i];
       const Vec3 vel = vv[p];
       kk[p] = k;
+      vpp[p] = vp;
       for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
         MomentAcc& a = acc[wcell[e]];
         const double w = ww[e];
@@ -239,6 +291,7 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
   const std::size_t nc = map.n_local;
   c.k.resize(n);  // every entry is written by the sweep
   c.eps_p.resize(n);
+  c.vp.resize(n);
   c.v.resize(n);
   // Missing previous fields: eps = 1, u = 0 (scratch arrays kept in c).
   const double* eps_f = prev.eps;
@@ -343,7 +396,7 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
   Vec3 sum_drag{}, sum_total{};
   for (std::size_t p = 0; p < n; ++p) {
     const double d = diameter(store, p);
-    const double vp = sphere_volume(d);
+    const double vp = c.vp[p];  // sphere_volume(d), from the deposit
     const Vec3 vel = c.v[p];
     const double kp = c.k[p];
     const Vec3 buoy = (-rho_g * vp) * gravity;
@@ -393,7 +446,8 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
   const CouplingParams& P = c.params;
   const ParticleWeights& W = c.weights;
   const std::size_t n = store.n_owned;
-  CCDM_CHECK(W.size() == n && c.k.size() == n, "coupling: particles changed between deposit and particle_forces");
+  CCDM_CHECK(W.size() == n && c.k.size() == n && c.vp.size() == n,
+             "coupling: particles changed between deposit and particle_forces");
   const double dv = map.grid.cell_volume();
   out.drag.assign(map.n_local, Vec3{});
   out.total.assign(map.n_local, Vec3{});

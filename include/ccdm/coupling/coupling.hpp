@@ -139,6 +139,7 @@ struct Coupling {
   ParticleWeights weights;
   std::vector<double> k;      // per owned particle, model A or B form as the formulation
   std::vector<double> eps_p;  // voidage used for k_i
+  std::vector<double> vp;     // particle volume (sphere_volume of the diameter)
   std::vector<Vec3> v;        // particle velocity used for k_i v_i (frozen for the step)
   // Scratch of deposit (kept to avoid allocations per step; no meaning outside deposit).
   std::vector<double> scratch_moments, scratch_ones;
