@@ -374,7 +374,7 @@ namespace {
 
 // One sweep over the owned particles, the formulation / scheme / interpolation options fixed at
 // compile time (the same expressions as the generic loop, so bit-identical results).
-template <bool Tri, bool ModelA, bool Surface, bool Scheme2>
+template <bool Tri, bool ModelA, bool Surface, bool Scheme2, bool CellDrag>
 void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
                           const Vec3* u, const Vec3* grad_p, CellForces& out, ForceReport& rep) {
   const CouplingParams& P = c.params;
@@ -423,7 +423,7 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
       } else {
         dc = Tri ? w * drag_tri : (w * kp) * (u[cell] - vel);
       }
-      out_drag[cell] += dc;
+      if constexpr (CellDrag) out_drag[cell] += dc;
       out_total[cell] += dc + pc + w * buoy;
       press += pc;
       drag += dc;
@@ -442,14 +442,17 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
 }  // namespace
 
 ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
-                            const Vec3* u, const Vec3* grad_p, CellForces& out) {
+                            const Vec3* u, const Vec3* grad_p, CellForces& out, bool cell_drag) {
   const CouplingParams& P = c.params;
   const ParticleWeights& W = c.weights;
   const std::size_t n = store.n_owned;
   CCDM_CHECK(W.size() == n && c.k.size() == n && c.vp.size() == n,
              "coupling: particles changed between deposit and particle_forces");
   const double dv = map.grid.cell_volume();
-  out.drag.assign(map.n_local, Vec3{});
+  if (cell_drag)
+    out.drag.assign(map.n_local, Vec3{});
+  else
+    out.drag.clear();
   out.total.assign(map.n_local, Vec3{});
   ForceReport rep;
   const bool tri = P.interpolation == Interpolation::trilinear;
@@ -458,10 +461,16 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
   const bool scheme2 = P.scheme == 2;
   // The one dispatch of the sweep: 2 x 3 x 2 instantiations.
   auto run = [&]<bool Tri, bool ModelA, bool Surface>() {
+    auto go = [&]<bool Scheme2>() {
+      if (cell_drag)
+        particle_forces_impl<Tri, ModelA, Surface, Scheme2, true>(c, store, map, fields, u, grad_p, out, rep);
+      else
+        particle_forces_impl<Tri, ModelA, Surface, Scheme2, false>(c, store, map, fields, u, grad_p, out, rep);
+    };
     if (scheme2)
-      particle_forces_impl<Tri, ModelA, Surface, true>(c, store, map, fields, u, grad_p, out, rep);
+      go.template operator()<true>();
     else
-      particle_forces_impl<Tri, ModelA, Surface, false>(c, store, map, fields, u, grad_p, out, rep);
+      go.template operator()<false>();
   };
   auto by_form = [&]<bool Tri>() {
     if (model_a)

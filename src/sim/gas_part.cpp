@@ -116,7 +116,7 @@ void Driver::repartition_gas(const std::vector<int>& old_owner) {
     halo_->update_ghosts(*prev_dst[k]);
   }
   forces_.total.assign(nl, Vec3{});  // owners hold the sums, ghosts nothing (write_gas_fields sums again)
-  forces_.drag.assign(nl, Vec3{});
+  forces_.drag.clear();              // not kept by the driver (particle_forces with cell_drag = false)
   for (std::size_t c = 0; c < no; ++c) forces_.total[c] = {extra[4][c], extra[5][c], extra[6][c]};
   fields_.eps.clear();  // the per-cell coupling fields are recomputed from the particles when next needed
 }
@@ -193,7 +193,7 @@ void Driver::couple(const Phase& phase) {
     ScopedTimer t(timers_.coupling);
     CpuTimer cpu(cpu_compute_);
     last_report_ = coupling::particle_forces(*coupling_, store_, map_, fields_, gas_->cell_velocity().data(),
-                                             gas_->pressure_gradient().data(), forces_);
+                                             gas_->pressure_gradient().data(), forces_, /*cell_drag=*/false);
     eps_prev_ = fields_.eps;
     dmean_prev_ = fields_.d_mean;
   }

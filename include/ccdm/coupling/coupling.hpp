@@ -159,8 +159,10 @@ void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, co
 
 // (ii) cells -> particles after the gas solve: writes store.fluid_force[0, n_owned), fills
 // `out` (local cells; owners sum ghosts for output) and returns the momentum diagnostic.
+// cell_drag = false leaves out.drag empty (the driver outputs only out.total; one cell update
+// per entry fewer).
 ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
-                            const Vec3* u, const Vec3* grad_p, CellForces& out);
+                            const Vec3* u, const Vec3* grad_p, CellForces& out, bool cell_drag = true);
 
 // The CFD grid of a case (domain box, gas.cells) and its periodic axes, for building a CellMap.
 inline CellGrid gas_grid(const Case& c) {
