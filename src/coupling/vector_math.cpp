@@ -24,7 +24,10 @@ __attribute__((target("avx2"))) void exp_avx2(const double* x, double* y, std::s
   for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_exp(_mm256_loadu_pd(x + i)));
   for (; i < n; ++i) y[i] = std::exp(x[i]);
 }
-const bool have_avx2 = __builtin_cpu_supports("avx2");
+const bool have_avx2 = [] {
+  __builtin_cpu_init();  // safe before libgcc's own constructor has run
+  return bool(__builtin_cpu_supports("avx2"));
+}();
 #else
 constexpr bool have_avx2 = false;
 #endif
