@@ -265,6 +265,19 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
 
 namespace {
 
+// Particle p through the general path (sphere_weights_impl into the scratch table `one`), its
+// row copied to entry e of `out` (which has room for it); returns the entry after the row.
+std::size_t general_row(const Axes& g, VoidageMethod method, const ParticleStore& store, std::size_t p,
+                        ParticleWeights& one, ParticleWeights& out, std::size_t e) {
+  one.clear();
+  sphere_weights_impl(g, method, store.x[p], store.radius[p], one);
+  out.home[p] = one.home[0];
+  out.n_folded += one.n_folded;
+  std::copy(one.cell.begin(), one.cell.end(), out.cell.begin() + std::ptrdiff_t(e));
+  std::copy(one.w.begin(), one.w.end(), out.w.begin() + std::ptrdiff_t(e));
+  return e + one.cell.size();
+}
+
 // The row of one sphere written straight into the CSR arrays (no push_back) for the spheres
 // that are most of a bed: a non-periodic grid, at most two cells along every axis, at most two
 // cut axes, every cell of the row local (else -1: the general path, sphere_weights_impl).
@@ -552,13 +565,7 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
         out.home[p] = home;
         e += std::size_t(ne);
       } else {
-        one.clear();
-        sphere_weights_impl(g, VoidageMethod::divided, store.x[p], store.radius[p], one);
-        out.home[p] = one.home[0];
-        out.n_folded += one.n_folded;
-        std::copy(one.cell.begin(), one.cell.end(), out.cell.begin() + std::ptrdiff_t(e));
-        std::copy(one.w.begin(), one.w.end(), out.w.begin() + std::ptrdiff_t(e));
-        e += one.cell.size();
+        e = general_row(g, VoidageMethod::divided, store, p, one, out, e);
       }
       out.offset[p + 1] = std::uint32_t(e);
     }
@@ -609,13 +616,7 @@ void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMeth
       out.home[p] = home;
       e += std::size_t(k);
     } else {
-      one.clear();
-      sphere_weights_impl(axes, method, store.x[p], store.radius[p], one);
-      out.home[p] = one.home[0];
-      out.n_folded += one.n_folded;
-      std::copy(one.cell.begin(), one.cell.end(), out.cell.begin() + std::ptrdiff_t(e));
-      std::copy(one.w.begin(), one.w.end(), out.w.begin() + std::ptrdiff_t(e));
-      e += one.cell.size();
+      e = general_row(axes, method, store, p, one, out, e);
     }
     out.offset[p + 1] = std::uint32_t(e);
   }

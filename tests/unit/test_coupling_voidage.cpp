@@ -28,6 +28,18 @@ ParticleStore make_store(const std::vector<Vec3>& x, const std::vector<double>& 
   return s;
 }
 
+// Every weight positive, every row summing to 1 to round-off.
+void expect_rows_normalised(const ParticleWeights& w) {
+  for (std::size_t p = 0; p < w.size(); ++p) {
+    double sum = 0.0;
+    for (auto e = w.offset[p]; e < w.offset[p + 1]; ++e) {
+      EXPECT_GT(w.w[e], 0.0);
+      sum += w.w[e];
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-15);
+  }
+}
+
 std::vector<double> deposit_volume(const ParticleStore& s, const CellMap& map, const ParticleWeights& w) {
   std::vector<double> v(map.n_local, 0.0);
   for (std::size_t p = 0; p < w.size(); ++p)
@@ -83,14 +95,7 @@ TEST(CouplingVoidage, TotalVolumeConserved) {
     double sum = 0.0;
     for (double v : deposit_volume(s, map, w)) sum += v;
     EXPECT_NEAR(sum, vtot, 1e-14 * vtot);
-    for (std::size_t p = 0; p < w.size(); ++p) {
-      double ws = 0.0;
-      for (auto e = w.offset[p]; e < w.offset[p + 1]; ++e) {
-        EXPECT_GT(w.w[e], 0.0);
-        ws += w.w[e];
-      }
-      EXPECT_NEAR(ws, 1.0, 1e-15);
-    }
+    expect_rows_normalised(w);
   }
 }
 
@@ -262,14 +267,7 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
         for (std::size_t p = 0; p < x.size(); ++p) sphere_weights(map, m, x[p], r[p], ref);
         ASSERT_EQ(batch.size(), ref.size());
         EXPECT_LE(max_row_difference(batch, ref), 2e-15);
-        for (std::size_t p = 0; p < batch.size(); ++p) {
-          double sum = 0.0;
-          for (auto e = batch.offset[p]; e < batch.offset[p + 1]; ++e) {
-            EXPECT_GT(batch.w[e], 0.0);
-            sum += batch.w[e];
-          }
-          EXPECT_NEAR(sum, 1.0, 1e-15);
-        }
+        expect_rows_normalised(batch);
         if (m == VoidageMethod::centroid) {  // one cell of weight 1: bit for bit
           EXPECT_EQ(batch.cell, ref.cell);
           EXPECT_EQ(batch.offset, ref.offset);
