@@ -7,6 +7,13 @@
 #include <numbers>
 #include <vector>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define CCDM_WEDGE_LIBMVEC 1
+extern "C" __m256d _ZGVdN4v_acos(__m256d);  // glibc libmvec (2.35+), AVX2 variants
+extern "C" __m256d _ZGVdN4v_atan(__m256d);
+#endif
+
 namespace ccdm::coupling {
 namespace {
 
@@ -123,6 +130,67 @@ double sphere_wedge_volume(double R, double a, double b) {
 }
 
 double sphere_wedge_fraction(double ta, double tb) { return (3.0 / (4.0 * pi)) * wedge_unit(-ta, -tb); }
+
+namespace {
+#ifdef CCDM_WEDGE_LIBMVEC
+// Four wedge fractions at a time: wedge_unit's closed form and reflections as lane selects,
+// acos / atan through libmvec (its own ~4 ulp: round-off against the scalar libm).
+__attribute__((target("avx2"))) void wedge_fractions_avx2(const double* ta, const double* tb, double* out,
+                                                          std::size_t n) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), mone = _mm256_set1_pd(-1.0);
+  const __m256d two = _mm256_set1_pd(2.0), third = _mm256_set1_pd(3.0), two3 = _mm256_set1_pd(2.0 / 3.0);
+  const __m256d half_pi = _mm256_set1_pd(0.5 * pi), pi_v = _mm256_set1_pd(pi);
+  const __m256d sign = _mm256_set1_pd(-0.0), scale = _mm256_set1_pd(3.0 / (4.0 * pi));
+  auto clamp1 = [&](__m256d v) __attribute__((target("avx2"))) { return _mm256_min_pd(_mm256_max_pd(v, mone), one); };
+  // vol{unit ball, x > v} for |v| <= 1
+  auto cap = [&](__m256d v) __attribute__((target("avx2"))) {
+    const __m256d m = _mm256_sub_pd(one, v);
+    return _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(pi_v, m), m), _mm256_add_pd(two, v)), third);
+  };
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d p = _mm256_xor_pd(_mm256_loadu_pd(ta + i), sign);  // vol{x < ta, y < tb} = W(-ta, -tb)
+    const __m256d q = _mm256_xor_pd(_mm256_loadu_pd(tb + i), sign);
+    const __m256d ap = _mm256_andnot_pd(sign, p), aq = _mm256_andnot_pd(sign, q);
+    const __m256d pp = _mm256_mul_pd(ap, ap), qq = _mm256_mul_pd(aq, aq);
+    const __m256d q2 = _mm256_sub_pd(_mm256_sub_pd(one, pp), qq);
+    const __m256d valid = _mm256_cmp_pd(q2, zero, _CMP_GT_OQ);
+    const __m256d sq = _mm256_sqrt_pd(_mm256_blendv_pd(one, q2, valid));
+    const __m256d sp1 = _mm256_sqrt_pd(_mm256_max_pd(_mm256_sub_pd(one, pp), _mm256_set1_pd(1e-300)));
+    const __m256d sq1 = _mm256_sqrt_pd(_mm256_max_pd(_mm256_sub_pd(one, qq), _mm256_set1_pd(1e-300)));
+    const __m256d ca = _ZGVdN4v_acos(clamp1(_mm256_div_pd(aq, sp1)));
+    const __m256d cb = _ZGVdN4v_acos(clamp1(_mm256_div_pd(ap, sq1)));
+    const __m256d at = _ZGVdN4v_atan(_mm256_div_pd(_mm256_mul_pd(ap, aq), sq));
+    __m256d w = _mm256_add_pd(_mm256_mul_pd(two3, _mm256_sub_pd(half_pi, at)),
+                              _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(two3, ap), aq), sq));
+    w = _mm256_sub_pd(w, _mm256_mul_pd(_mm256_sub_pd(ap, _mm256_div_pd(_mm256_mul_pd(pp, ap), third)), ca));
+    w = _mm256_sub_pd(w, _mm256_mul_pd(_mm256_sub_pd(aq, _mm256_div_pd(_mm256_mul_pd(qq, aq), third)), cb));
+    w = _mm256_and_pd(w, valid);  // 0 where the corner misses the ball
+    // the reflections of wedge_unit
+    const __m256d pn = _mm256_cmp_pd(p, zero, _CMP_LT_OQ), qn = _mm256_cmp_pd(q, zero, _CMP_LT_OQ);
+    const __m256d r_p = _mm256_sub_pd(cap(q), w);                           // p < 0 <= q
+    const __m256d r_q = _mm256_sub_pd(cap(p), w);                           // q < 0 <= p
+    const __m256d r_pq = _mm256_sub_pd(cap(q), _mm256_sub_pd(cap(ap), w));  // both < 0
+    __m256d r = _mm256_blendv_pd(w, r_q, qn);
+    r = _mm256_blendv_pd(r, r_p, pn);
+    r = _mm256_blendv_pd(r, r_pq, _mm256_and_pd(pn, qn));
+    _mm256_storeu_pd(out + i, _mm256_mul_pd(scale, r));
+  }
+  for (; i < n; ++i) out[i] = sphere_wedge_fraction(ta[i], tb[i]);
+}
+const bool wedge_avx2 = [] {
+  __builtin_cpu_init();
+  return bool(__builtin_cpu_supports("avx2"));
+}();
+#endif
+}  // namespace
+
+void sphere_wedge_fractions(const double* ta, const double* tb, double* out, std::size_t n) {
+#ifdef CCDM_WEDGE_LIBMVEC
+  if (wedge_avx2) return wedge_fractions_avx2(ta, tb, out, n);
+#endif
+  for (std::size_t i = 0; i < n; ++i) out[i] = sphere_wedge_fraction(ta[i], tb[i]);
+}
 
 double sphere_corner_volume_quadrature(double R, double a, double b, double c, int n_gauss) {
   std::array<double, 3> t{a, b, c};

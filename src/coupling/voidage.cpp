@@ -352,8 +352,9 @@ inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r
 // along the same two axes at most, so the arithmetic of fast_row runs over a block of spheres
 // as straight-line loops (indices as doubles; no calls, no branches) that the compiler
 // vectorizes, in an AVX2 clone when the CPU has it (the same IEEE operations without FMA, so
-// the same doubles as the scalar clone and as fast_row). Then the wedge of the spheres cut
-// twice (scalar) and the CSR rows (scalar compaction). A sphere the block cannot take (more
+// the same doubles as the scalar clone and as fast_row). Then the wedges of the spheres cut
+// twice (sphere_wedge_fractions: four at a time with AVX2, libmvec's acos / atan, equal to the
+// scalar form to round-off) and the CSR rows (scalar compaction). A sphere the block cannot take (more
 // than two cells along an axis, a cell off the rank) goes through sphere_weights_impl.
 constexpr std::size_t kWBlock = 256;
 
@@ -518,6 +519,7 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
   ParticleWeights one;  // a sphere of the general path
   WeightBlock b;        // ~60 KB on the stack, uninitialised
   std::uint16_t twice[kWBlock];
+  double w2a[kWBlock], w2b[kWBlock], w2g[kWBlock];  // their cuts and wedges
   std::size_t e = 0;
   out.offset[0] = 0;
   for (std::size_t p0 = 0; p0 < n; p0 += kWBlock) {
@@ -538,7 +540,12 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
       twice[n2] = std::uint16_t(i);
       n2 += (b.ha[i] > b.la[i]) & (b.hb[i] > b.lb[i]);
     }
-    for (std::size_t k = 0; k < n2; ++k) b.g[twice[k]] = sphere_wedge_fraction(b.ta[twice[k]], b.tb[twice[k]]);
+    for (std::size_t k = 0; k < n2; ++k) {
+      w2a[k] = b.ta[twice[k]];
+      w2b[k] = b.tb[twice[k]];
+    }
+    sphere_wedge_fractions(w2a, w2b, w2g, n2);  // four at a time with AVX2
+    for (std::size_t k = 0; k < n2; ++k) b.g[twice[k]] = w2g[k];
     block_rows(b, nb, double(sa), double(sb));
     for (std::size_t i = 0; i < nb; ++i) {
       const std::size_t p = p0 + i;

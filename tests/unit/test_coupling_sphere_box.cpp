@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
+#include <vector>
 
 using namespace ccdm;
 using namespace ccdm::coupling;
@@ -87,4 +90,37 @@ TEST(CouplingSphereBox, ProductOfCapFractionsIsNotExact) {
   const double exact = sphere_corner_volume(R, a, b, inf) / ball(R);
   EXPECT_GT(std::abs(exact - fa * fa), 1e-3);
   EXPECT_NEAR(exact, brute_box(R, {-2, -2, -2}, {a, b, 2}) / ball(R), 2e-5);
+}
+
+TEST(SphereBox, WedgeFractionsBatchEqualsScalar) {
+  // sphere_wedge_fractions (four at a time with AVX2 through libmvec's acos / atan) against
+  // sphere_wedge_fraction: random cuts over [-1, 1]^2 (every sign quadrant, corners that miss
+  // the ball), the axes and corners of the square, and a tail that is not a multiple of 4.
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> ta, tb;
+  for (int i = 0; i < 20003; ++i) {
+    ta.push_back(u(rng));
+    tb.push_back(u(rng));
+  }
+  for (double a : {-1.0, -0.5, 0.0, 0.5, 1.0})
+    for (double b : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+      ta.push_back(a);
+      tb.push_back(b);
+    }
+  std::vector<double> out(ta.size());
+  sphere_wedge_fractions(ta.data(), tb.data(), out.data(), ta.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < ta.size(); ++i) {
+    const double ref = sphere_wedge_fraction(ta[i], tb[i]);
+    EXPECT_NEAR(out[i], ref, 1e-15) << ta[i] << " " << tb[i];
+    worst = std::max(worst, std::abs(out[i] - ref));
+  }
+  // and the fractions are those of the volume form: vol{x < a R, y < b R} / (4/3 pi R^3)
+  const double R = 1.3e-3;
+  for (std::size_t i = 0; i < 200; ++i)
+    EXPECT_NEAR(out[i], sphere_wedge_volume(R, ta[i] * R, tb[i] * R) / (4.0 / 3.0 * pi * R * R * R), 2e-15);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", worst);
+  RecordProperty("worst_difference", buf);
 }

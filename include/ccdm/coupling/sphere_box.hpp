@@ -26,6 +26,7 @@
 // Note the product of the three 1D cap fractions is NOT the volume of a sphere in a box (it
 // is exact only when at most one axis is cut).
 #pragma once
+#include <cstddef>
 #include <limits>
 
 #include "ccdm/core/vec3.hpp"
@@ -51,6 +52,9 @@ double sphere_wedge_volume(double R, double a, double b);
 // vol{unit ball, x < ta, y < tb} / (4/3 pi) for |ta|, |tb| <= 1: the wedge as a fraction of
 // the ball (the closed form W above, by reflection), for the divided weights' fast rows.
 double sphere_wedge_fraction(double ta, double tb);
+// The same for n pairs; with AVX2 four at a time through libmvec's acos / atan (equal to the
+// scalar form to round-off, ~1e-16).
+void sphere_wedge_fractions(const double* ta, const double* tb, double* out, std::size_t n);
 
 // sphere_corner_volume(R, a, +inf, b) (or any placement of the infinite bound), without the
 // three-cut branch: closed forms only, bit-identical to sphere_corner_volume. Inline: the

@@ -48,7 +48,9 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
 
 // Weights of the owned particles of `store`. On a non-periodic grid with one cell through an
 // axis (a quasi-2D bed) the divided rows of blocks of spheres are computed in vector loops (an
-// AVX2 clone when the CPU has it, else the scalar one: the same doubles either way).
+// AVX2 clone when the CPU has it, else the scalar one: the same doubles either way; the
+// wedges of spheres cut along both axes go through sphere_wedge_fractions, whose AVX2 form
+// agrees with the scalar one to round-off).
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
 
 // Tests: allow (true, the default) or forbid the AVX2 clone; returns whether it is now used.
