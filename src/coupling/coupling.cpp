@@ -89,11 +89,7 @@ __attribute__((target("avx2"))) void di_felice_block_avx2(const DiFelice& law, b
                                                           std::size_t nb) {
   di_felice_block(law, model_b, b, nb);
 }
-// Its own CPU query: a namespace-scope bool of another file may not be initialised yet here.
-const bool block_avx2 = [] {
-  __builtin_cpu_init();
-  return bool(__builtin_cpu_supports("avx2"));
-}();
+const bool block_avx2 = detail::batch_math_is_vector();  // safe at static initialisation
 #else
 void di_felice_block_avx2(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
   di_felice_block(law, model_b, b, nb);

@@ -1,6 +1,8 @@
 // Exact sphere / axis-aligned-cut volumes (see include/ccdm/coupling/sphere_box.hpp).
 #include "ccdm/coupling/sphere_box.hpp"
 
+#include "vector_math.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -178,10 +180,7 @@ __attribute__((target("avx2"))) void wedge_fractions_avx2(const double* ta, cons
   }
   for (; i < n; ++i) out[i] = sphere_wedge_fraction(ta[i], tb[i]);
 }
-const bool wedge_avx2 = [] {
-  __builtin_cpu_init();
-  return bool(__builtin_cpu_supports("avx2"));
-}();
+const bool wedge_avx2 = detail::batch_math_is_vector();
 #endif
 }  // namespace
 

@@ -24,28 +24,33 @@ __attribute__((target("avx2"))) void exp_avx2(const double* x, double* y, std::s
   for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_exp(_mm256_loadu_pd(x + i)));
   for (; i < n; ++i) y[i] = std::exp(x[i]);
 }
-const bool have_avx2 = [] {
-  __builtin_cpu_init();  // safe before libgcc's own constructor has run
-  return bool(__builtin_cpu_supports("avx2"));
-}();
+// The CPU query on first use (a function-local static): safe from other files' static
+// initialisers, which may run before this file's.
+bool query_avx2() {
+  static const bool v = [] {
+    __builtin_cpu_init();
+    return bool(__builtin_cpu_supports("avx2"));
+  }();
+  return v;
+}
 #else
-constexpr bool have_avx2 = false;
+bool query_avx2() { return false; }
 #endif
 
 }  // namespace
 
-bool batch_math_is_vector() { return have_avx2; }
+bool batch_math_is_vector() { return query_avx2(); }
 
 void batch_log(const double* x, double* y, std::size_t n) {
 #ifdef CCDM_HAVE_LIBMVEC
-  if (have_avx2) return log_avx2(x, y, n);
+  if (query_avx2()) return log_avx2(x, y, n);
 #endif
   for (std::size_t i = 0; i < n; ++i) y[i] = std::log(x[i]);
 }
 
 void batch_exp(const double* x, double* y, std::size_t n) {
 #ifdef CCDM_HAVE_LIBMVEC
-  if (have_avx2) return exp_avx2(x, y, n);
+  if (query_avx2()) return exp_avx2(x, y, n);
 #endif
   for (std::size_t i = 0; i < n; ++i) y[i] = std::exp(x[i]);
 }

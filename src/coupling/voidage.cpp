@@ -13,6 +13,7 @@
 
 #include "ccdm/core/error.hpp"
 #include "ccdm/coupling/sphere_box.hpp"
+#include "vector_math.hpp"
 
 namespace ccdm::coupling {
 namespace {
@@ -479,10 +480,7 @@ __attribute__((target("avx2"))) void block_cuts_avx2(const BlockAxes& A, WeightB
   }
   block_cuts_scalar(A, b, i, nb);
 }
-const bool cpu_has_avx2 = [] {
-  __builtin_cpu_init();  // safe before libgcc's own constructor has run
-  return bool(__builtin_cpu_supports("avx2"));
-}();
+const bool cpu_has_avx2 = detail::batch_math_is_vector();
 bool weights_have_avx2 = cpu_has_avx2;
 #else
 void block_cuts_avx2(const BlockAxes& A, WeightBlock& b, std::size_t nb) { block_cuts_scalar(A, b, 0, nb); }
