@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "ccdm/core/error.hpp"
 #include "vector_math.hpp"
@@ -20,11 +21,24 @@ double law_k(const Law& law, const DragInput& in, bool model_b) {
   return model_b ? law.k_b(in) : law.k_a(in);
 }
 
-// Per-cell moment accumulator (one contiguous record per cell: a particle's few cells touch
-// 2 cache lines instead of 7 arrays); copied into CellMoments after the sweep.
-struct MomentAcc {
-  double solid_volume, count, sum_d2, sum_d3, sum_k;
-  Vec3 sum_kv, sum_vv;
+// Four doubles as one value (GCC vector extension): lane-wise +, * are the scalar operations
+// of each lane, so the sums below are the scalar code's doubles, in fewer instructions (two
+// SSE2 operations per V4 in the base build, one AVX operation in the AVX2 clone).
+typedef double V4 __attribute__((vector_size(32)));
+
+// Per-cell moment accumulator, one 64-byte record (one cache line) per cell:
+//   a = {solid_volume, count, sum_k, sum_kv.x},  b = {sum_kv.y, sum_kv.z, sum_d2, sum_d3};
+// sum_vv (schemes 1, 2 only) in a second array of {x, y, z, 0}. Copied into CellMoments after
+// the sweep.
+struct alignas(64) MomentAcc {
+  V4 a, b;
+};
+struct alignas(32) MomentVV {
+  V4 v;
+};
+// The previous field at a cell, {eps, u.x, u.y, u.z}: one load per weight entry.
+struct alignas(32) PrevCell {
+  V4 e;
 };
 
 // Particles per block of the deposit sweep: gather (interpolation), drag coefficients of the
@@ -139,8 +153,10 @@ inline constexpr bool uses_d_mean = std::is_same_v<Law, Beetstra>;
 // D23: sum_d2 / sum_d3 wanted (A-surface, schemes 1/2, d_mean laws); VV: sum_vv wanted
 // (schemes 1/2). Moments a scene does not need stay 0.
 template <class Law, bool Tri, bool HasDMean, bool D23, bool VV>
-void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
-                  const PreviousField& prev, const double* eps_f, const Vec3* u_f, MomentAcc* acc) {
+__attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling& c, const ParticleStore& store,
+                                                        const CellMap& map, const PreviousField& prev,
+                                                        const double* eps_f, const Vec3* u_f, const PrevCell* pf,
+                                                        MomentAcc* acc, MomentVV* acc_vv) {
   const CouplingParams& P = c.params;
   const std::size_t n = store.n_owned;
   const bool model_b = c.model_b();
@@ -165,18 +181,12 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
         eps = interpolate_trilinear(map, eps_f, store.x[p], W.home[p]);
         u = interpolate_trilinear(map, u_f, store.x[p], W.home[p]);
       } else {
+        // eps = sum_c eps_c w_ic, u = sum_c u_c w_ic, the four sums lane by lane
         const std::uint32_t e0 = off[p], e1 = off[p + 1];
-        if (e1 == e0 + 1) {  // one cell (weight 1): the cell values themselves
-          eps = eps_f[wcell[e0]] * ww[e0];
-          u = u_f[wcell[e0]] * ww[e0];
-        } else {
-          eps = 0.0;
-          u = Vec3{};
-          for (std::uint32_t e = e0; e < e1; ++e) {
-            eps += eps_f[wcell[e]] * ww[e];
-            u += u_f[wcell[e]] * ww[e];
-          }
-        }
+        V4 g = pf[wcell[e0]].e * ww[e0];  // one cell (weight 1): the cell values themselves
+        for (std::uint32_t e = e0 + 1; e < e1; ++e) g += pf[wcell[e]].e * ww[e];
+        eps = g[0];
+        u = Vec3{g[1], g[2], g[3]};
       }
       if constexpr (HasDMean) {
         for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) dm += prev.d_mean[wcell[e]] * ww[e];
@@ -203,21 +213,56 @@ void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const
       const Vec3 vel = vv[p];
       kk[p] = k;
       vpp[p] = vp;
+      // Per entry, the scalar sums' terms: solid_volume += w vp, count += w, sum_k += w k,
+      // sum_kv += (w k) v, sum_d2 += (w d) d, sum_d3 += ((w d) d) d, sum_vv += (w vp) v.
+      const V4 fa = {vp, 1.0, k, vel.x};
       for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
         MomentAcc& a = acc[wcell[e]];
         const double w = ww[e];
-        a.solid_volume += w * vp;
-        a.count += w;
+        const double wk = w * k;
+        a.a += V4{w, w, w, wk} * fa;
         if constexpr (D23) {
-          a.sum_d2 += w * d * d;
-          a.sum_d3 += w * d * d * d;
+          const double wd2 = w * d * d;
+          a.b += V4{wk * vel.y, wk * vel.z, wd2, wd2 * d};
+        } else {
+          a.b += V4{wk * vel.y, wk * vel.z, 0.0, 0.0};
         }
-        a.sum_k += w * k;
-        a.sum_kv += (w * k) * vel;
-        if constexpr (VV) a.sum_vv += (w * vp) * vel;
+        if constexpr (VV) {
+          const double wv = w * vp;
+          acc_vv[wcell[e]].v += V4{wv * vel.x, wv * vel.y, wv * vel.z, 0.0};
+        }
       }
     }
   }
+}
+
+// The sweep in a base and an AVX2 clone (no FMA: the same doubles), chosen once per call.
+template <class Law, bool Tri, bool HasDMean, bool D23, bool VV>
+void deposit_base(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
+                  const PreviousField& prev, const double* eps_f, const Vec3* u_f, const PrevCell* pf, MomentAcc* acc,
+                  MomentVV* acc_vv) {
+  deposit_body<Law, Tri, HasDMean, D23, VV>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+template <class Law, bool Tri, bool HasDMean, bool D23, bool VV>
+__attribute__((target("avx2"))) void deposit_avx2(const Law& law, Coupling& c, const ParticleStore& store,
+                                                  const CellMap& map, const PreviousField& prev, const double* eps_f,
+                                                  const Vec3* u_f, const PrevCell* pf, MomentAcc* acc,
+                                                  MomentVV* acc_vv) {
+  deposit_body<Law, Tri, HasDMean, D23, VV>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
+}
+#endif
+template <class Law, bool Tri, bool HasDMean, bool D23, bool VV>
+void deposit_impl(const Law& law, Coupling& c, const ParticleStore& store, const CellMap& map,
+                  const PreviousField& prev, const double* eps_f, const Vec3* u_f, const PrevCell* pf, MomentAcc* acc,
+                  MomentVV* acc_vv) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (block_avx2) {
+    deposit_avx2<Law, Tri, HasDMean, D23, VV>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
+    return;
+  }
+#endif
+  deposit_base<Law, Tri, HasDMean, D23, VV>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
 }
 
 template <class Law>
@@ -238,6 +283,8 @@ void cell_fields_impl(const Law& law, const Coupling& c, const CellMoments& m, c
     out.solid_volume[i] = m.solid_volume[i];
     out.count[i] = m.count[i];
     out.sum_d2[i] = m.sum_d2[i];
+    out.sum_k[i] = m.sum_k[i];
+    out.sum_kv[i] = m.sum_kv[i];
     if (P.scheme == 3) {
       out.beta[i] = m.sum_k[i] / dv;
       out.u_s[i] = m.sum_k[i] > 0.0 ? m.sum_kv[i] / m.sum_k[i] : Vec3{};
@@ -304,9 +351,17 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
     c.scratch_zeros.assign(nc, Vec3{});
     u_f = c.scratch_zeros.data();
   }
-  static_assert(sizeof(MomentAcc) == 11 * sizeof(double));
-  c.scratch_moments.assign(nc * 11, 0.0);
-  auto* acc = reinterpret_cast<MomentAcc*>(c.scratch_moments.data());
+  // Scratch records, 64-byte aligned inside c.scratch_moments: nc MomentAcc (8 doubles),
+  // nc MomentVV and nc PrevCell (4 doubles each).
+  static_assert(sizeof(MomentAcc) == 8 * sizeof(double) && sizeof(MomentVV) == 4 * sizeof(double) &&
+                sizeof(PrevCell) == 4 * sizeof(double));
+  c.scratch_moments.assign(nc * 16 + 8, 0.0);
+  double* base = c.scratch_moments.data();
+  base += (64 - reinterpret_cast<std::uintptr_t>(base) % 64) % 64 / sizeof(double);
+  auto* acc = reinterpret_cast<MomentAcc*>(base);
+  auto* acc_vv = reinterpret_cast<MomentVV*>(base + nc * 8);
+  auto* pf = reinterpret_cast<PrevCell*>(base + nc * 12);
+  for (std::size_t i = 0; i < nc; ++i) pf[i].e = V4{eps_f[i], u_f[i].x, u_f[i].y, u_f[i].z};
   const bool tri = c.params.interpolation == Interpolation::trilinear;
   const bool d23 =
       c.params.formulation == Formulation::A_surface || c.params.scheme != 3 || std::holds_alternative<Beetstra>(c.law);
@@ -318,11 +373,11 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
         const bool has_dm = uses_d_mean<L> && prev.d_mean != nullptr;
         auto run = [&]<bool Tri, bool HasDm>() {
           if (d23 && vv)
-            deposit_impl<L, Tri, HasDm, true, true>(law, c, store, map, prev, eps_f, u_f, acc);
+            deposit_impl<L, Tri, HasDm, true, true>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
           else if (d23)
-            deposit_impl<L, Tri, HasDm, true, false>(law, c, store, map, prev, eps_f, u_f, acc);
+            deposit_impl<L, Tri, HasDm, true, false>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
           else
-            deposit_impl<L, Tri, HasDm, false, false>(law, c, store, map, prev, eps_f, u_f, acc);
+            deposit_impl<L, Tri, HasDm, false, false>(law, c, store, map, prev, eps_f, u_f, pf, acc, acc_vv);
         };
         if (tri) {
           if (has_dm)
@@ -346,13 +401,13 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
   out.sum_vv.resize(nc);
   for (std::size_t i = 0; i < nc; ++i) {
     const MomentAcc& a = acc[i];
-    out.solid_volume[i] = a.solid_volume;
-    out.count[i] = a.count;
-    out.sum_d2[i] = a.sum_d2;
-    out.sum_d3[i] = a.sum_d3;
-    out.sum_k[i] = a.sum_k;
-    out.sum_kv[i] = a.sum_kv;
-    out.sum_vv[i] = a.sum_vv;
+    out.solid_volume[i] = a.a[0];
+    out.count[i] = a.a[1];
+    out.sum_k[i] = a.a[2];
+    out.sum_kv[i] = Vec3{a.a[3], a.b[0], a.b[1]};
+    out.sum_d2[i] = a.b[2];
+    out.sum_d3[i] = a.b[3];
+    out.sum_vv[i] = Vec3{acc_vv[i].v[0], acc_vv[i].v[1], acc_vv[i].v[2]};
   }
 }
 
@@ -366,6 +421,8 @@ void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, co
   out.solid_volume.assign(n, 0.0);
   out.count.assign(n, 0.0);
   out.sum_d2.assign(n, 0.0);
+  out.sum_k.assign(n, 0.0);
+  out.sum_kv.assign(n, Vec3{});
   out.n_clipped = out.n_clipped_owned = 0;
   std::visit([&](const auto& law) { cell_fields_impl(law, c, m, map, u_prev, out); }, c.law);
 }
@@ -423,8 +480,10 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
       } else {
         dc = Tri ? w * drag_tri : (w * kp) * (u[cell] - vel);
       }
-      if constexpr (CellDrag) out_drag[cell] += dc;
-      out_total[cell] += dc + pc + w * buoy;
+      if constexpr (Tri) {  // per-particle values: only the entries know each cell's share
+        if constexpr (CellDrag) out_drag[cell] += dc;
+        out_total[cell] += dc + pc + w * buoy;
+      }
       press += pc;
       drag += dc;
     }
@@ -437,6 +496,39 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
   }
   rep.particle_drag += sum_drag;
   rep.particle_total += sum_total;
+}
+
+// With cell values (Interpolation::cell) every term of a particle's force from cell c is the
+// weight w_ic times a cell quantity times a per-particle factor, so the sum over a cell's
+// particles is a moment the deposit has already summed (over all ranks, ghosts included):
+//   buoyancy   sum_i w_ic (-rho_g V_i g)                        = -rho_g V_s,c g
+//   pressure   A: sum_i w_ic (-V_i grad p_c)                    = -V_s,c grad p_c
+//              A-surface: sum_i w_ic (-V_s,c d_i^2 / S_c) grad p_c = -V_s,c grad p_c (S_c > 0)
+//   drag       schemes 1, 3: sum_i w_ic k_i (u_c - v_i)          = K_c u_c - (K v)_c
+//              scheme 2: sum_i w_ic beta_c dV (u_c - u_s,c) / N_c  = beta_c dV (u_c - u_s,c)
+// The owned cells get the whole cell's force from these (the ghosts 0: the owners' sums are
+// complete), with no update per weight entry in the particle sweep. Equal to the sum of the
+// per-entry terms to round-off.
+void cell_totals(const Coupling& c, const CellMap& map, const CellFields& fields, const Vec3* u, const Vec3* grad_p,
+                 CellForces& out, bool cell_drag) {
+  const CouplingParams& P = c.params;
+  const double dv = map.grid.cell_volume();
+  const bool model_a = P.formulation == Formulation::A;
+  const bool surface = P.formulation == Formulation::A_surface;
+  for (std::size_t i = 0; i < map.n_owned; ++i) {
+    const double sv = fields.solid_volume[i];
+    const Vec3 buoy = (-P.rho_g * sv) * P.gravity;
+    Vec3 press{};
+    if (model_a || (surface && fields.sum_d2[i] > 0.0)) press = -sv * grad_p[i];
+    Vec3 drag{};
+    if (P.scheme == 2) {
+      if (fields.count[i] > 0.0) drag = (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
+    } else {
+      drag = fields.sum_k[i] * u[i] - fields.sum_kv[i];
+    }
+    out.total[i] = buoy + press + drag;
+    if (cell_drag) out.drag[i] = drag;
+  }
 }
 
 }  // namespace
@@ -484,6 +576,7 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
     by_form.template operator()<true>();
   else
     by_form.template operator()<false>();
+  if (!tri) cell_totals(c, map, fields, u, grad_p, out, cell_drag);
   for (std::size_t i = 0; i < map.n_owned; ++i) rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
   return rep;
 }

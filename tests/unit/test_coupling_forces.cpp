@@ -158,6 +158,33 @@ TEST(CouplingForces, MomentumConservationBySchemes) {
   }
 }
 
+TEST(CouplingForces, CellTotalsEqualTheParticlesForces) {
+  // With cell values the per-cell totals come from the cell moments, not from the particle
+  // sweep: over the grid they must add up to the particles' own forces (buoyancy, pressure,
+  // drag) for every formulation and scheme; with trilinear the sweep's own shares do.
+  for (Formulation form : {Formulation::B, Formulation::A, Formulation::A_surface})
+    for (int scheme : {1, 2, 3})
+      for (Interpolation in : {Interpolation::cell, Interpolation::trilinear}) {
+        CouplingParams P;
+        P.formulation = form;
+        P.scheme = scheme;
+        P.interpolation = in;
+        RandomState s(21);
+        CellFields f;
+        CellForces cf;
+        const auto rep = run_step(P, s, f, cf);
+        Vec3 tot{}, drag{};
+        for (const Vec3& t : cf.total) tot += t;
+        for (const Vec3& t : cf.drag) drag += t;
+        Vec3 per_particle{};
+        for (std::size_t p = 0; p < s.store.n_owned; ++p) per_particle += s.store.fluid_force[p];
+        EXPECT_LT(norm(tot - per_particle), 1e-12 * norm(per_particle)) << int(form) << " " << scheme << int(in);
+        EXPECT_LT(norm(per_particle - rep.particle_total), 1e-12 * norm(per_particle));
+        EXPECT_LT(norm(drag - rep.particle_drag), 1e-12 * norm(rep.particle_drag) + 1e-300)
+            << int(form) << " " << scheme << int(in);
+      }
+}
+
 TEST(CouplingForces, PressureRules) {
   // The cell totals of the pressure force are the same for A (volume) and A-surface, and
   // equal -(sum V_p) grad p per cell; B has none. Buoyancy is -rho_g V g for every particle.

@@ -102,8 +102,10 @@ struct CellFields {
   std::vector<Vec3> u_s;                            // particle velocity the gas is dragged towards, m/s
   std::vector<double> d_mean;                       // Sauter mean diameter (0 in empty cells), m
   std::vector<double> solid_volume, count, sum_d2;  // copies of the summed moments
-  std::size_t n_clipped = 0;                        // local cells whose voidage was clipped
-  std::size_t n_clipped_owned = 0;                  // of which owned (sum this over ranks for the log)
+  std::vector<double> sum_k;                        // (the cell totals of particle_forces)
+  std::vector<Vec3> sum_kv;
+  std::size_t n_clipped = 0;        // local cells whose voidage was clipped
+  std::size_t n_clipped_owned = 0;  // of which owned (sum this over ranks for the log)
 };
 
 // The previous gas field at the local cells (nullptr eps: eps = 1; nullptr u: u = 0;
@@ -159,6 +161,9 @@ void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, co
 
 // (ii) cells -> particles after the gas solve: writes store.fluid_force[0, n_owned), fills
 // `out` (local cells; owners sum ghosts for output) and returns the momentum diagnostic.
+// With Interpolation::cell the owned cells of `out` hold the whole cell's force, from the
+// halo-summed moments in `fields`, and the ghosts 0; with trilinear each rank's particles'
+// shares (ghosts included) as before. Either way the owners' sums after a ghost reduction.
 // cell_drag = false leaves out.drag empty (the driver outputs only out.total; one cell update
 // per entry fewer).
 ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields,
