@@ -498,6 +498,99 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
   rep.particle_total += sum_total;
 }
 
+// The sweep with cell values (Interpolation::cell): particle_forces_impl's expressions with the
+// cell vectors as 4-double lanes {x, y, z, 0} (U4: u, G4: grad p, S4: u - u_s), the same
+// doubles; the per-cell totals are cell_totals'.
+template <bool ModelA, bool Surface, bool Scheme2>
+__attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, ParticleStore& store,
+                                                           const CellFields& fields, const V4* U4, const V4* G4,
+                                                           const V4* S4, double dv, ForceReport& rep) {
+  const CouplingParams& P = c.params;
+  const ParticleWeights& W = c.weights;
+  const std::size_t n = store.n_owned;
+  const std::uint32_t* off = W.offset.data();
+  const int* wcell = W.cell.data();
+  const double* ww = W.w.data();
+  const double* f_sv = fields.solid_volume.data();
+  const double* f_d2 = fields.sum_d2.data();
+  const double* f_count = fields.count.data();
+  const double* f_beta = fields.beta.data();
+  const double rho_g = P.rho_g;
+  const Vec3 gravity = P.gravity;
+  Vec3 sum_drag{}, sum_total{};
+  for (std::size_t p = 0; p < n; ++p) {
+    const double d = diameter(store, p);
+    const double vp = c.vp[p];
+    const Vec3 vel = c.v[p];
+    const double kp = c.k[p];
+    const Vec3 buoy = (-rho_g * vp) * gravity;
+    const V4 vel4 = {vel.x, vel.y, vel.z, 0.0};
+    V4 press4 = {0.0, 0.0, 0.0, 0.0}, drag4 = {0.0, 0.0, 0.0, 0.0};
+    for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
+      const int cell = wcell[e];
+      const double w = ww[e];
+      if constexpr (Surface) {
+        if (f_d2[cell] > 0.0) press4 += (-w * f_sv[cell] * d * d / f_d2[cell]) * G4[cell];
+      } else if constexpr (ModelA) {
+        press4 += (-w * vp) * G4[cell];
+      }
+      if constexpr (Scheme2) {
+        if (f_count[cell] > 0.0) drag4 += (w * f_beta[cell] * dv / f_count[cell]) * S4[cell];
+      } else {
+        drag4 += (w * kp) * (U4[cell] - vel4);
+      }
+    }
+    const Vec3 press{press4[0], press4[1], press4[2]}, drag{drag4[0], drag4[1], drag4[2]};
+    const Vec3 f = buoy + press + drag;
+    store.fluid_force[p] = f;
+    sum_drag += drag;
+    sum_total += f;
+  }
+  rep.particle_drag += sum_drag;
+  rep.particle_total += sum_total;
+}
+template <bool ModelA, bool Surface, bool Scheme2>
+void cell_sweep_base(const Coupling& c, ParticleStore& store, const CellFields& fields, const V4* U4, const V4* G4,
+                     const V4* S4, double dv, ForceReport& rep) {
+  cell_sweep_body<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+template <bool ModelA, bool Surface, bool Scheme2>
+__attribute__((target("avx2"))) void cell_sweep_avx2(const Coupling& c, ParticleStore& store, const CellFields& fields,
+                                                     const V4* U4, const V4* G4, const V4* S4, double dv,
+                                                     ForceReport& rep) {
+  cell_sweep_body<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+}
+#endif
+template <bool ModelA, bool Surface, bool Scheme2>
+void cell_sweep(const Coupling& c, ParticleStore& store, const CellMap& map, const CellFields& fields, const Vec3* u,
+                const Vec3* grad_p, ForceReport& rep) {
+  const std::size_t nl = map.n_local;
+  // U4, G4, S4 side by side in one 32-byte-aligned scratch array
+  c.scratch_forces.assign(nl * 12 + 4, 0.0);
+  double* base = c.scratch_forces.data();
+  base += (32 - reinterpret_cast<std::uintptr_t>(base) % 32) % 32 / sizeof(double);
+  V4* U4 = reinterpret_cast<V4*>(base);
+  V4* G4 = U4 + nl;
+  V4* S4 = G4 + nl;
+  for (std::size_t i = 0; i < nl; ++i) U4[i] = V4{u[i].x, u[i].y, u[i].z, 0.0};
+  if constexpr (ModelA || Surface)
+    for (std::size_t i = 0; i < nl; ++i) G4[i] = V4{grad_p[i].x, grad_p[i].y, grad_p[i].z, 0.0};
+  if constexpr (Scheme2)
+    for (std::size_t i = 0; i < nl; ++i) {
+      const Vec3 s = u[i] - fields.u_s[i];
+      S4[i] = V4{s.x, s.y, s.z, 0.0};
+    }
+  const double dv = map.grid.cell_volume();
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (block_avx2) {
+    cell_sweep_avx2<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+    return;
+  }
+#endif
+  cell_sweep_base<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+}
+
 // With cell values (Interpolation::cell) every term of a particle's force from cell c is the
 // weight w_ic times a cell quantity times a per-particle factor, so the sum over a cell's
 // particles is a moment the deposit has already summed (over all ranks, ghosts included):
@@ -554,7 +647,9 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
   // The one dispatch of the sweep: 2 x 3 x 2 instantiations.
   auto run = [&]<bool Tri, bool ModelA, bool Surface>() {
     auto go = [&]<bool Scheme2>() {
-      if (cell_drag)
+      if constexpr (!Tri)
+        cell_sweep<ModelA, Surface, Scheme2>(c, store, map, fields, u, grad_p, rep);
+      else if (cell_drag)
         particle_forces_impl<Tri, ModelA, Surface, Scheme2, true>(c, store, map, fields, u, grad_p, out, rep);
       else
         particle_forces_impl<Tri, ModelA, Surface, Scheme2, false>(c, store, map, fields, u, grad_p, out, rep);

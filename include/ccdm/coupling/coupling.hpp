@@ -146,6 +146,7 @@ struct Coupling {
   // Scratch of deposit (kept to avoid allocations per step; no meaning outside deposit).
   std::vector<double> scratch_moments, scratch_ones;
   std::vector<Vec3> scratch_zeros;
+  mutable std::vector<double> scratch_forces;  // of particle_forces
 
   Coupling(const CouplingParams& p, const DragLawVariant& l) : params(p), law(l) {}
   explicit Coupling(const Case& c);
