@@ -480,10 +480,81 @@ __attribute__((target("avx2"))) void block_cuts_avx2(const BlockAxes& A, WeightB
   }
   block_cuts_scalar(A, b, i, nb);
 }
+
+// The rows' compaction, four spheres at a time: the kept entries (w > 0) of each sphere's four
+// candidates moved to the front with a permutation looked up by the keep mask, the cells'
+// local indices converted (and gathered from local_of_global) in vector registers. Writes the
+// rows of spheres [i, nb) of the block from entry e onwards, as the scalar loop would, and
+// stops at the first sphere that needs the general path (a candidate or its home off this
+// rank, or a span beyond two cells) or when fewer than four are left; returns where it
+// stopped. Needs 4 free entries per sphere beyond e (the vector stores write 4).
+struct CompactLut {
+  alignas(32) std::int32_t d[16][8];  // _mm256_permutevar8x32_ps: the kept doubles first
+  alignas(16) std::int8_t c[16][16];  // _mm_shuffle_epi8: the kept int32 cells first
+  constexpr CompactLut() : d{}, c{} {
+    for (int m = 0; m < 16; ++m) {
+      int s = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (!(m >> k & 1)) continue;
+        d[m][2 * s] = 2 * k;
+        d[m][2 * s + 1] = 2 * k + 1;
+        for (int byte = 0; byte < 4; ++byte) c[m][4 * s + byte] = std::int8_t(4 * k + byte);
+        ++s;
+      }
+      for (; s < 4; ++s)
+        for (int byte = 0; byte < 4; ++byte) c[m][4 * s + byte] = std::int8_t(byte);
+    }
+  }
+};
+constexpr CompactLut kCompactLut{};
+
+__attribute__((target("avx2"))) std::size_t compact_rows_avx2(const WeightBlock& b, std::size_t i, std::size_t nb,
+                                                              const int* l_of_g, int* cell, double* w, int* home_out,
+                                                              std::uint32_t* offset_out, std::size_t& e) {
+  const __m256d zero = _mm256_setzero_pd();
+  for (; i + 4 <= nb; i += 4) {
+    __m256d r[4];
+    __m128i c[4];
+    for (int k = 0; k < 4; ++k) {
+      r[k] = _mm256_loadu_pd(b.w[k] + i);
+      c[k] = _mm256_cvttpd_epi32(_mm256_loadu_pd(b.gi[k] + i));
+      if (l_of_g) c[k] = _mm_i32gather_epi32(l_of_g, c[k], 4);
+    }
+    // transpose: P[j] = the four candidates' weights of sphere i + j, Q[j] their cells
+    const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
+    const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
+    const __m256d P[4] = {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20),
+                          _mm256_permute2f128_pd(t0, t2, 0x31), _mm256_permute2f128_pd(t1, t3, 0x31)};
+    const __m128i u0 = _mm_unpacklo_epi32(c[0], c[1]), u1 = _mm_unpackhi_epi32(c[0], c[1]);
+    const __m128i u2 = _mm_unpacklo_epi32(c[2], c[3]), u3 = _mm_unpackhi_epi32(c[2], c[3]);
+    const __m128i Q[4] = {_mm_unpacklo_epi64(u0, u2), _mm_unpackhi_epi64(u0, u2), _mm_unpacklo_epi64(u1, u3),
+                          _mm_unpackhi_epi64(u1, u3)};
+    for (int j = 0; j < 4; ++j) {
+      const int m = _mm256_movemask_pd(_mm256_cmp_pd(P[j], zero, _CMP_GT_OQ));  // keep: w > 0
+      const int neg = _mm_movemask_ps(_mm_castsi128_ps(Q[j]));                  // cell < 0: not local
+      const std::int64_t hg = std::int64_t(b.home[i + j]);
+      const int home = l_of_g ? l_of_g[hg] : int(hg);
+      if (home < 0 || b.over[i + j] > 0.0 || (neg & m)) return i + std::size_t(j);
+      const __m256 idx = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompactLut.d[m])));
+      _mm256_storeu_pd(w + e,
+                       _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(P[j]), _mm256_castps_si256(idx))));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(cell + e),
+                       _mm_shuffle_epi8(Q[j], _mm_load_si128(reinterpret_cast<const __m128i*>(kCompactLut.c[m]))));
+      e += std::size_t(__builtin_popcount(unsigned(m)));
+      home_out[i + j] = home;
+      offset_out[i + j] = std::uint32_t(e);
+    }
+  }
+  return i;
+}
 const bool cpu_has_avx2 = detail::batch_math_is_vector();
 bool weights_have_avx2 = cpu_has_avx2;
 #else
 void block_cuts_avx2(const BlockAxes& A, WeightBlock& b, std::size_t nb) { block_cuts_scalar(A, b, 0, nb); }
+std::size_t compact_rows_avx2(const WeightBlock&, std::size_t i, std::size_t, const int*, int*, double*, int*,
+                              std::uint32_t*, std::size_t&) {
+  return i;
+}
 constexpr bool cpu_has_avx2 = false;
 bool weights_have_avx2 = false;
 #endif
@@ -546,6 +617,17 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
     for (std::size_t k = 0; k < n2; ++k) b.g[twice[k]] = w2g[k];
     block_rows(b, nb, double(sa), double(sb));
     for (std::size_t i = 0; i < nb; ++i) {
+      if (weights_have_avx2) {  // as many spheres as it can, four at a time
+        if (e + 4 * (nb - i) + row_max > cap) {
+          cap = std::max(2 * cap, e + 4 * (nb - i) + row_max);
+          out.cell.resize(cap);
+          out.w.resize(cap);
+        }
+        i = compact_rows_avx2(b, i, nb, l_of_g, out.cell.data(), out.w.data(), out.home.data() + p0,
+                              out.offset.data() + p0 + 1, e);
+        if (i == nb) break;
+      }
+      // one sphere: the last few of the block, or one the vector loop stopped at
       const std::size_t p = p0 + i;
       if (e + row_max > cap) {
         cap = 2 * cap;
