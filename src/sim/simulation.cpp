@@ -212,9 +212,40 @@ void Driver::restore(const std::string& path, bool continue_phases) {
       std::make_unique<parallel::ParticleExchange>(std::move(part), c_.domain.lo, c_.domain.hi, periodic_, comm_);
   if (!(continue_phases && info.same_layout) && size_ > 1) {
     // Another rank count, or a new case from a packing: balance the particles per rank.
+    const std::vector<int> read_owner = exchange_->partition().owner;
     dem::init_particle_properties(store_, c_);
     const auto w = parallel::particle_cell_weights(grid_, store_, 1.0, comm_);
     parallel::repartition(*exchange_, store_, history, w);
+    if (!gas_fields.empty()) {
+      // The gas fields were read for the cells of the partition they were read with: move
+      // them to the new owners (cell-major, ascending global index on both sides).
+      int width = 0;
+      for (const auto& f : gas_fields) width += f.components;
+      const std::size_t n_read = owned_cells.size();
+      std::vector<double> packed(n_read * std::size_t(width));
+      int col = 0;
+      for (const auto& f : gas_fields) {
+        CCDM_CHECK(f.values.size() == n_read * std::size_t(f.components),
+                   "restore: gas field " + f.name + " does not match the cells read");
+        for (std::size_t i = 0; i < n_read; ++i)
+          for (int k = 0; k < f.components; ++k)
+            packed[i * std::size_t(width) + std::size_t(col + k)] =
+                f.values[i * std::size_t(f.components) + std::size_t(k)];
+        col += f.components;
+      }
+      const std::vector<double> moved =
+          parallel::redistribute_cells(read_owner, exchange_->partition().owner, packed, width, comm_);
+      const std::size_t n_new = moved.size() / std::size_t(std::max(width, 1));
+      col = 0;
+      for (auto& f : gas_fields) {
+        f.values.assign(n_new * std::size_t(f.components), 0.0);
+        for (std::size_t i = 0; i < n_new; ++i)
+          for (int k = 0; k < f.components; ++k)
+            f.values[i * std::size_t(f.components) + std::size_t(k)] =
+                moved[i * std::size_t(width) + std::size_t(col + k)];
+        col += f.components;
+      }
+    }
   }
   if (continue_phases) {
     phase_ = state.phase_index;

@@ -29,6 +29,13 @@ ccdm_add_stability_test(NAME restart_gas_np2 SCRIPT test_restart.py LABELS verif
 ccdm_add_stability_test(NAME restart_dem_np2_to_np1 SCRIPT test_restart.py LABELS verification
                         TIMEOUT 120 PROCESSORS 2
                         ARGS --ranks 2 --restart-ranks 1 --ckpt-time 0.0145 --set phases.0.duration=0.0155 --tol 1e-9)
+# The gas state read on another rank count: a 1-rank checkpoint in the fluidization continued on
+# 2 and 4 ranks (the fields read for the reading partition, then moved to the rebalanced one).
+foreach(np 2 4)
+  ccdm_add_stability_test(NAME restart_gas_np1_to_np${np} SCRIPT test_restart.py LABELS verification
+                          TIMEOUT 180 PROCESSORS ${np}
+                          ARGS --ranks 1 --restart-ranks ${np} --case gas_small.yaml --ckpt-time 0.021 --tol 1e-9)
+endforeach()
 
 # 2. Determinism: the same case twice on the same rank count, every snapshot bit-identical.
 ccdm_add_stability_test(NAME determinism_dem_np1 SCRIPT test_determinism.py LABELS verification
