@@ -355,17 +355,18 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
   // nc MomentVV and nc PrevCell (4 doubles each).
   static_assert(sizeof(MomentAcc) == 8 * sizeof(double) && sizeof(MomentVV) == 4 * sizeof(double) &&
                 sizeof(PrevCell) == 4 * sizeof(double));
-  c.scratch_moments.assign(nc * 16 + 8, 0.0);
+  c.scratch_moments.resize(nc * 16 + 8);
   double* base = c.scratch_moments.data();
   base += (64 - reinterpret_cast<std::uintptr_t>(base) % 64) % 64 / sizeof(double);
-  auto* acc = reinterpret_cast<MomentAcc*>(base);
-  auto* acc_vv = reinterpret_cast<MomentVV*>(base + nc * 8);
-  auto* pf = reinterpret_cast<PrevCell*>(base + nc * 12);
-  for (std::size_t i = 0; i < nc; ++i) pf[i].e = V4{eps_f[i], u_f[i].x, u_f[i].y, u_f[i].z};
   const bool tri = c.params.interpolation == Interpolation::trilinear;
   const bool d23 =
       c.params.formulation == Formulation::A_surface || c.params.scheme != 3 || std::holds_alternative<Beetstra>(c.law);
   const bool vv = c.params.scheme != 3;
+  std::fill_n(base, nc * (vv ? 12 : 8), 0.0);  // the accumulators (sum_vv only when summed)
+  auto* acc = reinterpret_cast<MomentAcc*>(base);
+  auto* acc_vv = reinterpret_cast<MomentVV*>(base + nc * 8);
+  auto* pf = reinterpret_cast<PrevCell*>(base + nc * 12);
+  for (std::size_t i = 0; i < nc; ++i) pf[i].e = V4{eps_f[i], u_f[i].x, u_f[i].y, u_f[i].z};
   std::visit(
       [&](const auto& law) {
         using L = std::decay_t<decltype(law)>;
@@ -407,7 +408,7 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
     out.sum_kv[i] = Vec3{a.a[3], a.b[0], a.b[1]};
     out.sum_d2[i] = a.b[2];
     out.sum_d3[i] = a.b[3];
-    out.sum_vv[i] = Vec3{acc_vv[i].v[0], acc_vv[i].v[1], acc_vv[i].v[2]};
+    out.sum_vv[i] = vv ? Vec3{acc_vv[i].v[0], acc_vv[i].v[1], acc_vv[i].v[2]} : Vec3{};
   }
 }
 
