@@ -672,7 +672,11 @@ ForceReport particle_forces(const Coupling& c, ParticleStore& store, const CellM
     by_form.template operator()<true>();
   else
     by_form.template operator()<false>();
-  if (!tri) cell_totals(c, map, fields, u, grad_p, out, cell_drag);
+  if (!tri) {
+    CCDM_CHECK(fields.sum_k.size() >= map.n_owned && fields.sum_kv.size() >= map.n_owned,
+               "coupling: particle_forces needs the cell fields of cell_fields (sum_k, sum_kv)");
+    cell_totals(c, map, fields, u, grad_p, out, cell_drag);
+  }
   for (std::size_t i = 0; i < map.n_owned; ++i) rep.gas_drag += (fields.beta[i] * dv) * (u[i] - fields.u_s[i]);
   return rep;
 }
