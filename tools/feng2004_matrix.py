@@ -403,6 +403,26 @@ def packing_of(a):
 # Running
 
 
+def session_members(sid):
+    """The processes of session `sid` other than its leader (Linux /proc; [] elsewhere)."""
+    pids = []
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return pids
+    for d in entries:
+        if not d.isdigit() or int(d) == sid:
+            continue
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                st = f.read()
+            if int(st[st.rindex(")") + 2:].split()[3]) == sid:  # state ppid pgrp session ...
+                pids.append(int(d))
+        except (OSError, ValueError, IndexError):
+            pass
+    return pids
+
+
 class Runner:
     """Up to --jobs runs side by side; SIGTERM to all of them at --time-limit or on a signal."""
 
@@ -424,10 +444,14 @@ class Runner:
         self.stopping = True
         for name, (p, *_rest) in self.running.items():
             if p.poll() is None:
-                try:
-                    p.send_signal(signal.SIGTERM)
-                except OSError:
-                    pass
+                # to every process of the run's session on this machine (the ranks the launcher
+                # started here first, then the launcher): Open MPI's mpiexec puts each rank in a
+                # process group of its own and forwards a SIGTERM to them only after about 2 s
+                for pid in session_members(p.pid) + [p.pid]:
+                    try:
+                        os.kill(pid, signal.SIGTERM)
+                    except OSError:
+                        pass
 
     def launch(self, plan):
         """Start one run; returns False when there is nothing to start."""
