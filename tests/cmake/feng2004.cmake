@@ -31,3 +31,13 @@ add_test(NAME verification_feng2004_stored_packing
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(verification_feng2004_stored_packing PROPERTIES LABELS verification TIMEOUT 300
                      ENVIRONMENT "${CCDM_TEST_ENV}")
+
+# tools/fluidization_curve.py on a small Feng & Yu mixture under both Di Felice readings
+# (tests/feng2004/test_fluidization_curve.py): a plateau near the bed weight, and U_mf of the
+# paper's reading 1.4-2.2 x that of the original one (two runs of ~30 s each).
+add_test(NAME verification_fluidization_curve
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/feng2004/test_fluidization_curve.py --ccdm $<TARGET_FILE:ccdm>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/fluidization_curve
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(verification_fluidization_curve PROPERTIES LABELS verification TIMEOUT 300
+                     ENVIRONMENT "${CCDM_TEST_ENV}")
