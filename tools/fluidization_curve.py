@@ -11,7 +11,8 @@ fluidization velocity read off it, for each Di Felice reading (or any --set vari
 Each variant is one ccdm run of the case: its own settle phase (gas off, --settle s, the
 case's random packing), then one phase whose inlet velocity rises linearly from 0 to --u-max
 over --ramp s (the phase key inlet_ramp), and with --down a second one back to 0.05 m/s over
---ramp s. A variant is a Di Felice form (`original`, `feng2004`: gas.di_felice_form) or
+--ramp s. --u-start U0 first brings the inlet to U0 (0.05 s) and rises from there; --settle 0
+drops the settle phase (for a case started from a packing: --set 'insertion={method: file, ...}'). A variant is a Di Felice form (`original`, `feng2004`: gas.di_felice_form) or
 NAME:KEY=VALUE[,KEY=VALUE] (for example `ergun:gas.drag=ergun-wen-yu`).
 
 From timeseries.csv (pressure_drop: bottom cell layer minus top cell layer) and the inlet
@@ -20,8 +21,8 @@ velocity of each row (from the ramp), smoothed over --smooth m/s of velocity, it
     of the resolved case in run.json);
   - the plateau: the median of the smoothed pressure drop over the last quarter of the rise;
   - U_mf by intersection, the usual reading of a fluidization curve: the packed-bed branch
-    fitted as a U + b U^2 (the Ergun form) over FIT_LO..FIT_HI m/s, where every bed here is
-    packed, and intersected with the plateau; on the rise and, with --down, on the way down
+    fitted as a U + b U^2 (the Ergun form) over --fit LO HI m/s (default 0.1-0.6, where every
+    bed here is packed), and intersected with the plateau; on the rise and, with --down, on the way down
     (the defluidization curve: the bed as the gas left it, the usual measurement);
   - U_mf by crossing: the first velocity at which the smoothed pressure drop on the rise
     reaches 97 % of the plateau;
@@ -48,7 +49,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 TARGETS = os.path.join(ROOT, "tests", "data", "reference", "targets.json")
 LOW_U = 0.05  # the end of the way down (an inlet velocity > 0)
-FIT_LO, FIT_HI = 0.1, 0.6  # m/s: the packed-bed branch fitted for the intersection
 
 
 def parse_variant(v):
@@ -58,9 +58,14 @@ def parse_variant(v):
     return v, ["gas.di_felice_form=" + v]
 
 
+START_S = 0.05  # with --u-start: the phase that brings the inlet to it (ramped over 0.02 s)
+
+
 def phases(a):
-    ph = [{"name": "settle", "duration": a.settle, "gas": "off"},
-          {"name": "rise", "duration": a.ramp, "inlet_velocity": a.u_max, "inlet_ramp": a.ramp}]
+    ph = [{"name": "settle", "duration": a.settle, "gas": "off"}] if a.settle > 0 else []
+    if a.u_start > 0:
+        ph.append({"name": "start", "duration": START_S, "inlet_velocity": a.u_start, "inlet_ramp": 0.02})
+    ph.append({"name": "rise", "duration": a.ramp, "inlet_velocity": a.u_max, "inlet_ramp": a.ramp})
     if a.down:
         ph.append({"name": "fall", "duration": a.ramp, "inlet_velocity": LOW_U, "inlet_ramp": a.ramp})
     return "phases=" + json.dumps(ph).replace('"', "")
@@ -114,9 +119,9 @@ def smooth(u, p, width):
     return out
 
 
-def intersect(u, p, plateau):
-    """Least-squares a U + b U^2 over FIT_LO <= U <= FIT_HI; the U > 0 where it equals the plateau."""
-    m = (u >= FIT_LO) & (u <= FIT_HI)
+def intersect(u, p, plateau, fit):
+    """Least-squares a U + b U^2 over fit[0] <= U <= fit[1]; the U > 0 where it equals the plateau."""
+    m = (u >= fit[0]) & (u <= fit[1])
     if m.sum() < 10:
         return None, None
     A = np.stack([u[m], u[m] ** 2], axis=1)
@@ -145,14 +150,14 @@ def analyse(a, name, out):
     t, dp, ph = np.array(t), np.array(dp), np.array(ph)
     res = {"variant": name, "weight_over_area_Pa": wa, "run_wall_seconds": rj.get("wall_seconds")}
     branches = {}
-    t_rise0 = a.settle
+    t_rise0 = a.settle + (START_S if a.u_start > 0 else 0.0)
     for br in ("rise", "fall"):
         m = ph == br
         if not m.any():
             continue
         tb = t[m]
         if br == "rise":
-            u = a.u_max * np.minimum(1.0, (tb - t_rise0) / a.ramp)
+            u = a.u_start + (a.u_max - a.u_start) * np.minimum(1.0, (tb - t_rise0) / a.ramp)
         else:
             u = a.u_max + (LOW_U - a.u_max) * np.minimum(1.0, (tb - t_rise0 - a.ramp) / a.ramp)
         order = np.argsort(u)
@@ -164,7 +169,7 @@ def analyse(a, name, out):
     res["plateau_over_weight"] = plateau / wa
     above = np.nonzero(ps >= 0.97 * plateau)[0]
     res["umf_rise_crossing"] = float(u[above[0]]) if len(above) else None
-    res["umf_rise"], res["packed_fit_rise"] = intersect(u, ps, plateau)
+    res["umf_rise"], res["packed_fit_rise"] = intersect(u, ps, plateau, a.fit)
     res["dp_over_weight_at"] = {}
     for uq in (1.2, 1.3, 1.4, 1.6):
         if uq <= a.u_max:
@@ -172,7 +177,7 @@ def analyse(a, name, out):
             res["dp_over_weight_at"]["%.1f" % uq] = float(ps[k] / wa)
     if "fall" in branches:
         uf, pf, pfs = branches["fall"]
-        res["umf_fall"], res["packed_fit_fall"] = intersect(uf, pfs, plateau)
+        res["umf_fall"], res["packed_fit_fall"] = intersect(uf, pfs, plateau, a.fit)
     return res, branches
 
 
@@ -208,7 +213,7 @@ def plot(a, results, curves):
     ax.set_xlabel("superficial gas velocity U (m/s)")
     ax.set_ylabel("pressure drop / (W/A)")
     ax.set_ylim(0, 1.6)
-    ax.set_xlim(0, a.u_max)
+    ax.set_xlim(a.u_start, a.u_max)
     ax.set_title("fluidization curve: %s" % os.path.basename(a.case), fontsize=10)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
@@ -223,7 +228,10 @@ def main():
     ap.add_argument("--variants", nargs="+", default=["original", "feng2004"])
     ap.add_argument("--u-max", type=float, default=1.6)
     ap.add_argument("--ramp", type=float, default=1.6, help="seconds of each ramp")
-    ap.add_argument("--settle", type=float, default=0.15)
+    ap.add_argument("--settle", type=float, default=0.15, help="settle seconds (0: none)")
+    ap.add_argument("--u-start", type=float, default=0.0, help="velocity the rise starts from")
+    ap.add_argument("--fit", type=float, nargs=2, default=[0.1, 0.6], metavar=("LO", "HI"),
+                    help="velocity range of the packed-bed fit (m/s)")
     ap.add_argument("--down", action="store_true", help="also lower the velocity again")
     ap.add_argument("--smooth", type=float, default=0.05, help="smoothing window in m/s")
     ap.add_argument("--csv-every", type=int, default=5, help="write every Nth timeseries row to the CSV")
@@ -251,7 +259,8 @@ def main():
                 for i in range(0, len(u), a.csv_every):
                     w.writerow([res["variant"], name, "%.5f" % u[i], "%.3f" % p[i], "%.3f" % ps[i],
                                 "%.5f" % (ps[i] / res["weight_over_area_Pa"])])
-    summary = {"case": os.path.relpath(a.case, ROOT), "u_max": a.u_max, "ramp_s": a.ramp, "settle_s": a.settle,
+    summary = {"case": os.path.relpath(a.case, ROOT), "u_start": a.u_start, "u_max": a.u_max, "ramp_s": a.ramp,
+               "settle_s": a.settle, "fit_m_per_s": a.fit,
                "smooth_m_per_s": a.smooth, "results": results,
                "command": " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:])}
     with open(os.path.join(a.out, "fluidization_curve.json"), "w") as f:
