@@ -19,7 +19,8 @@ From timeseries.csv (pressure_drop: bottom cell layer minus top cell layer) and 
 velocity of each row (from the ramp), smoothed over --smooth m/s of velocity, it reports:
   - W/A, the bed's buoyant weight over the cross-section (the counts, diameters and densities
     of the resolved case in run.json);
-  - the plateau: the median of the smoothed pressure drop over the last quarter of the rise;
+  - the plateau: the median of the smoothed pressure drop over the last quarter of the rise
+    (in velocity);
   - U_mf by intersection, the usual reading of a fluidization curve: the packed-bed branch
     fitted as a U + b U^2 (the Ergun form) over --fit LO HI m/s (default 0.1-0.6, where every
     bed here is packed), and intersected with the plateau; on the rise and, with --down, on the way down
@@ -163,7 +164,7 @@ def analyse(a, name, out):
         order = np.argsort(u)
         branches[br] = (u, dp[m], smooth(u[order], dp[m][order], a.smooth)[np.argsort(order)])
     u, p, ps = branches["rise"]
-    last = u >= 0.75 * a.u_max
+    last = u >= a.u_start + 0.75 * (a.u_max - a.u_start)
     plateau = float(np.median(ps[last]))
     res["plateau_Pa"] = plateau
     res["plateau_over_weight"] = plateau / wa
