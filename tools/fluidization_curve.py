@@ -207,8 +207,9 @@ def plot(a, results, curves):
         mix = json.load(open(TARGETS))["umf"]
         for key, lab in (("mixture_cheung_DiFelice_C2", "Cheung U_mf, original (C2)"),
                          ("mixture_cheung_DiFelice_C1", "Cheung U_mf, feng2004 (C1)")):
-            ax.axvline(mix[key], color="0.5", lw=0.8, ls="-.")
-            ax.text(mix[key], 0.05, " " + lab, rotation=90, fontsize=7, color="0.4", va="bottom")
+            if a.u_start <= mix[key] <= a.u_max:
+                ax.axvline(mix[key], color="0.5", lw=0.8, ls="-.")
+                ax.text(mix[key], 0.05, " " + lab, rotation=90, fontsize=7, color="0.4", va="bottom")
     except (OSError, KeyError):
         pass
     ax.set_xlabel("superficial gas velocity U (m/s)")
