@@ -4,7 +4,8 @@ velocity is raised slowly from 0 (and, with --down, lowered again), and the mini
 fluidization velocity read off it, for each Di Felice reading (or any --set variants).
 
     tools/fluidization_curve.py [--case cases/feng2004/reduced.yaml] [--variants original feng2004]
-                                [--u-max 1.6] [--ramp 1.6] [--settle 0.15] [--down]
+                                [--u-start 0] [--u-max 1.6] [--ramp 1.6] [--settle 0.15] [--down]
+                                [--fit 0.1 0.6] [--smooth 0.05] [--csv-every 5]
                                 [--ranks 1] [--ccdm EXE] [--work DIR] [--out DIR]
                                 [--set KEY=VALUE]... [--plot-only]
 
@@ -12,8 +13,10 @@ Each variant is one ccdm run of the case: its own settle phase (gas off, --settl
 case's random packing), then one phase whose inlet velocity rises linearly from 0 to --u-max
 over --ramp s (the phase key inlet_ramp), and with --down a second one back to 0.05 m/s over
 --ramp s. --u-start U0 first brings the inlet to U0 (0.05 s) and rises from there; --settle 0
-drops the settle phase (for a case started from a packing: --set 'insertion={method: file, ...}'). A variant is a Di Felice form (`original`, `feng2004`: gas.di_felice_form) or
-NAME:KEY=VALUE[,KEY=VALUE] (for example `ergun:gas.drag=ergun-wen-yu`).
+drops the settle phase (for a case started from a packing: --set 'insertion={method: file, ...}').
+A variant is a Di Felice form (`original`, `feng2004`: gas.di_felice_form) or
+NAME:KEY=VALUE[,KEY=VALUE] (for example `ergun:gas.drag=ergun-wen-yu`; commas inside brackets
+belong to the value).
 
 From timeseries.csv (pressure_drop: bottom cell layer minus top cell layer) and the inlet
 velocity of each row (from the ramp), smoothed over --smooth m/s of velocity, it reports:
@@ -31,8 +34,8 @@ velocity of each row (from the ramp), smoothed over --smooth m/s of velocity, it
 and writes DIR/fluidization_curve.csv (U, pressure drop, smoothed, per variant and branch; every
 --csv-every-th timeseries row),
 DIR/fluidization_curve.json (the numbers above) and DIR/fluidization_curve.png (pressure drop
-over W/A against U, with the Cheung mixture U_mf of PHYSICS.md 5.3 for the two Di Felice
-readings when the case is the Feng & Yu mixture). Prints the table.
+over W/A against U, with the Cheung estimates of the Feng & Yu mixture's U_mf under the two Di
+Felice readings, PHYSICS.md 5.3, for reference). Prints the table.
 """
 import argparse
 import csv
@@ -52,10 +55,24 @@ TARGETS = os.path.join(ROOT, "tests", "data", "reference", "targets.json")
 LOW_U = 0.05  # the end of the way down (an inlet velocity > 0)
 
 
+def split_top(text):
+    """Split at the commas outside brackets and braces."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch in "[{"
+        depth -= ch in "]}"
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    return [p for p in parts + [cur] if p]
+
+
 def parse_variant(v):
     if ":" in v:
         name, sets = v.split(":", 1)
-        return name, [s for s in sets.split(",") if s]
+        return name, split_top(sets)
     return v, ["gas.di_felice_form=" + v]
 
 
