@@ -20,8 +20,8 @@ belong to the value).
 
 From timeseries.csv (pressure_drop: bottom cell layer minus top cell layer) and the inlet
 velocity of each row (from the ramp), smoothed over --smooth m/s of velocity, it reports:
-  - W/A, the bed's buoyant weight over the cross-section (the counts, diameters and densities
-    of the resolved case in run.json);
+  - W/A, the bed's buoyant weight over the cross-section (feng2004_figures.Run.weight_per_area:
+    the counts, diameters and densities of the resolved case in run.json);
   - the plateau: the median of the smoothed pressure drop over the last quarter of the rise
     (in velocity);
   - U_mf by intersection, the usual reading of a fluidization curve: the packed-bed branch
@@ -47,7 +47,9 @@ import sys
 import time
 
 import numpy as np
-import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import feng2004_figures  # noqa: E402  (Run: a run folder's case, timeseries and W/A)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -108,18 +110,6 @@ def run_variant(a, name, sets):
     return out
 
 
-def weight_over_area(case):
-    mats = case["materials"]
-    rho_g = case["gas"]["density"]
-    g = abs(case["domain"]["gravity"][2])
-    w = 0.0
-    for s in case["species"]:
-        rho_p = mats[s["material"]]["density"]
-        w += s["count"] * math.pi / 6 * s["diameter"] ** 3 * (rho_p - rho_g) * g
-    lo, hi = case["domain"]["lo"], case["domain"]["hi"]
-    return w / ((hi[0] - lo[0]) * (hi[1] - lo[1]))
-
-
 def smooth(u, p, width):
     """Mean of p over a window of +-width/2 in u (u monotone)."""
     out = np.empty_like(p)
@@ -155,18 +145,14 @@ def intersect(u, p, plateau, fit):
 
 
 def analyse(a, name, out):
-    rj = json.load(open(os.path.join(out, "run.json")))
-    case = yaml.safe_load(rj["case"]) if isinstance(rj["case"], str) else rj["case"]
-    wa = weight_over_area(case)
-    t, ph, dp = [], [], []
-    with open(os.path.join(out, "timeseries.csv")) as f:
-        for row in csv.DictReader(f):
-            if row["phase"] in ("rise", "fall") and row["pressure_drop"] not in ("", None):
-                t.append(float(row["time"]))
-                ph.append(row["phase"])
-                dp.append(float(row["pressure_drop"]))
-    t, dp, ph = np.array(t), np.array(dp), np.array(ph)
-    res = {"variant": name, "weight_over_area_Pa": wa, "run_wall_seconds": rj.get("wall_seconds")}
+    run = feng2004_figures.Run(out)  # the resolved case, the timeseries, W/A
+    if run.ts is None:
+        sys.exit("fluidization_curve: %s: no timeseries.csv in %s" % (name, out))
+    wa = run.weight_per_area()
+    phase = np.array(run.ts["phase"])
+    keep = np.isin(phase, ("rise", "fall")) & np.isfinite(run.ts["pressure_drop"])
+    t, dp, ph = run.ts["time"][keep], run.ts["pressure_drop"][keep], phase[keep]
+    res = {"variant": name, "weight_over_area_Pa": wa, "run_wall_seconds": run.info.get("wall_seconds")}
     branches = {}
     t_rise0 = a.settle + (START_S if a.u_start > 0 else 0.0)
     for br in ("rise", "fall"):
@@ -190,7 +176,7 @@ def analyse(a, name, out):
     res["umf_rise"], res["packed_fit_rise"] = intersect(u, ps, plateau, a.fit)
     res["dp_over_weight_at"] = {}
     for uq in (1.2, 1.3, 1.4, 1.6):
-        if uq <= a.u_max:
+        if a.u_start <= uq <= a.u_max:
             k = int(np.argmin(np.abs(u - uq)))
             res["dp_over_weight_at"]["%.1f" % uq] = float(ps[k] / wa)
     if "fall" in branches:
