@@ -57,6 +57,15 @@ struct GasSolver::Impl {
   std::array<bool, 3> active{};
   bool model_a = false;
   std::array<std::vector<int>, 6> nb;  // direction d = 2 a + (0 lo, 1 hi)
+  // Interior faces of the momentum predictor: the owned high a-face of cell c whose cells c and
+  // N, the low neighbour M and, along each other active axis (j = 0, 1 in increasing order),
+  // the neighbours of c and N on both sides are all local cells, so no boundary branch applies.
+  struct FaceStencil {
+    int c, N, M;
+    int cp[2], cm[2], np[2], nm[2];  // +b / -b neighbours of c and of N along other axis j
+  };
+  std::array<std::vector<FaceStencil>, 3> fast_faces;
+  std::array<std::vector<int>, 3> slow_faces;  // the other owned cells (their high a-face)
 
   // inputs
   std::vector<double> eps, beta;
@@ -97,14 +106,6 @@ struct GasSolver::Impl {
   bool no_ghosts() const { return halo.size() == 1 && nl == no; }
   double theta(double e) const { return model_a ? e : 1.0; }
 
-  // eps on the high a-face of cell c from the cell array e; u_sign: sign of the velocity there
-  // (outlet backflow takes eps = 1).
-  double face_eps(const std::vector<double>& e, int c, int a, double u_sign) const {
-    const int N = nbr(2 * a + 1, c);
-    if (N >= 0) return 0.5 * (e[std::size_t(c)] + e[std::size_t(N)]);
-    if (N == kOutlet) return u_sign < 0 ? 1.0 : e[std::size_t(c)];
-    return e[std::size_t(c)];
-  }
   // Velocity on the low a-face of cell c (wall 0; inlet U / eps_c along z).
   double u_lo(int c, int a, double uin, const std::vector<double>& e) const {
     const int M = nbr(2 * a, c);
@@ -192,6 +193,33 @@ void GasSolver::Impl::setup() {
         }
         nb[std::size_t(2 * a + s)][std::size_t(c)] = code;
       }
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    fast_faces[std::size_t(a)].clear();
+    slow_faces[std::size_t(a)].clear();
+    if (!active[std::size_t(a)]) continue;
+    for (int c = 0; c < no; ++c) {
+      FaceStencil f{};
+      f.c = c;
+      f.N = nbr(2 * a + 1, c);
+      f.M = nbr(2 * a, c);
+      bool interior = f.N >= 0 && f.M >= 0;
+      for (int b = 0, j = 0; b < 3 && interior; ++b) {
+        if (b == a) continue;
+        if (active[std::size_t(b)]) {
+          f.cp[j] = nbr(2 * b + 1, c);
+          f.cm[j] = nbr(2 * b, c);
+          f.np[j] = nbr(2 * b + 1, f.N);
+          f.nm[j] = nbr(2 * b, f.N);
+          interior = f.cp[j] >= 0 && f.cm[j] >= 0 && f.np[j] >= 0 && f.nm[j] >= 0;
+        }
+        ++j;
+      }
+      if (interior)
+        fast_faces[std::size_t(a)].push_back(f);
+      else
+        slow_faces[std::size_t(a)].push_back(c);
     }
   }
   eps.assign(std::size_t(nl), 1.0);
@@ -385,7 +413,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     mu_ab[std::size_t(b)] = mu / (ha * h[std::size_t(b)]);
   }
   const bool no_slip = prm.walls == GasWalls::no_slip;
-  for (int c = 0; c < no; ++c) {
+  // Faces next to a wall, the inlet, the outlet or the halo's edge: every case handled.
+  for (const int c : slow_faces[std::size_t(a)]) {
     double kloc[6] = {0, 0, 0, 0, 0, 0};
     double* kn = lagged ? kloc : &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
     if (!lagged) std::fill(kn, kn + 6, 0.0);
@@ -537,6 +566,151 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       ustar[std::size_t(c)][a] = r * inv_diag;
     }
   }
+
+  // Interior faces: the same terms in the same order as above with every neighbour a cell, so
+  // the boundary branches drop out and the neighbours come from one stencil record per face
+  // (the results are bitwise those of the loop above). B0 / B1: the other axes are active.
+  const auto interior = [&]<bool B0, bool B1>() {
+    // the step's constants as locals: through the closure's references they would be reloaded
+    // after every store to the output arrays (which could alias them)
+    const double k_rho_dt = rho_dt, k_conv = conv, k_mu = mu, k_mu_aa = mu_aa, k_inv_ha = inv_ha, k_Ga = Ga;
+    const std::array<double, 3> k_mu_bb = mu_bb, k_mu_ab = mu_ab;
+    const bool k_model_a = model_a, viscous = mu > 0;
+    const auto th = [k_model_a](double x) { return k_model_a ? x : 1.0; };
+    const double* e = eps.data();
+    const double* bt = beta.data();
+    const double* dv = divu.data();
+    const Vec3* U = uf.data();
+    const Vec3* F = flux.data();
+    const Vec3* US = us.data();
+    const Vec3* S = src.data();
+    const Vec3* FE = feps.data();
+    Vec3* D = dcoef.data();
+    Vec3* UST = ustar.data();
+    for (const FaceStencil& f : fast_faces[std::size_t(a)]) {
+      const int c = f.c, N = f.N, M = f.M;
+      double kloc[6] = {0, 0, 0, 0, 0, 0};
+      double* kn = lagged ? kloc : &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
+      if (!lagged) std::fill(kn, kn + 6, 0.0);
+      const double uo = U[c][a];
+      const double ef = FE[c][a];
+      const double ec = e[c], eN = e[N];
+      const double bf = 0.5 * (bt[c] + bt[N]);
+      const double usf = 0.5 * (US[c][a] + US[N][a]);
+      const double sf = 0.5 * (S[c][a] + S[N][a]);
+      double diag = k_rho_dt * ef + bf;
+      double r = k_rho_dt * ef * uo + bf * usf + sf + th(ef) * k_Ga;
+      {  // convection, back face
+        const double q = F[M][a] + F[c][a];
+        if (q > 0) {
+          const double k = k_conv * q;
+          diag += k;
+          kn[2 * a] += k;
+        }
+      }
+      {  // front face
+        const double q = F[c][a] + F[N][a];
+        if (q < 0) {
+          const double k = -k_conv * q;
+          diag += k;
+          kn[2 * a + 1] += k;
+        }
+      }
+      for_other_axes<a>([&](auto b_) {
+        constexpr int b = decltype(b_)::value;
+        constexpr int j = b < a ? b : b - 1;
+        if constexpr (j == 0 ? B0 : B1) {
+          {  // +b edge
+            const double q = F[c][b] + F[N][b];
+            if (q < 0) {
+              const double k = -k_conv * q;
+              diag += k;
+              kn[2 * b + 1] += k;
+            }
+          }
+          {  // -b edge
+            const double q = F[f.cm[j]][b] + F[f.nm[j]][b];
+            if (q > 0) {
+              const double k = k_conv * q;
+              diag += k;
+              kn[2 * b] += k;
+            }
+          }
+        }
+      });
+      if (viscous) {
+        const double kc = ec * k_mu_aa;
+        diag += kc;
+        kn[2 * a] += kc;
+        const double dudx_c = (uo - U[M][a]) * k_inv_ha;
+        const double tau_c = ec * k_mu * (dudx_c - (2.0 / 3.0) * dv[c]);
+        const double uNN = U[N][a];
+        const double kN = eN * k_mu_aa;
+        diag += kN;
+        kn[2 * a + 1] += kN;
+        const double tau_N = eN * k_mu * ((uNN - uo) * k_inv_ha - (2.0 / 3.0) * dv[N]);
+        r += (tau_N - tau_c) * k_inv_ha;
+        for_other_axes<a>([&](auto b_) {
+          constexpr int b = decltype(b_)::value;
+          constexpr int j = b < a ? b : b - 1;
+          if constexpr (j == 0 ? B0 : B1) {
+            {  // s = 0: the -b edge
+              const int Q = f.cm[j], QN = f.nm[j];
+              const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
+              const double k = ee * k_mu_bb[std::size_t(b)];
+              diag += k;
+              kn[2 * b] += k;
+              r -= ee * k_mu_ab[std::size_t(b)] * (U[QN][b] - U[Q][b]);
+            }
+            {  // s = 1: the +b edge
+              const int Q = f.cp[j], QN = f.np[j];
+              const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
+              const double k = ee * k_mu_bb[std::size_t(b)];
+              diag += k;
+              kn[2 * b + 1] += k;
+              r += ee * k_mu_ab[std::size_t(b)] * (U[N][b] - U[c][b]);
+            }
+          }
+        });
+      }
+      const double inv_diag = 1.0 / diag;
+      D[c][a] = th(ef) * inv_diag;
+      if (!lagged) {
+        adiag[std::size_t(c)][a] = diag;
+        rfix[std::size_t(c)][a] = r;
+      } else {  // the neighbours in the order d = 0..5, as above (k_d = 0 adds nothing)
+        for_other_axes<a>([&](auto b_) {
+          constexpr int b = decltype(b_)::value;
+          constexpr int j = b < a ? b : b - 1;
+          if constexpr (b < a && (j == 0 ? B0 : B1)) {
+            r += kn[2 * b] * U[f.cm[j]][a];
+            r += kn[2 * b + 1] * U[f.cp[j]][a];
+          }
+        });
+        r += kn[2 * a] * U[M][a];
+        r += kn[2 * a + 1] * U[N][a];
+        for_other_axes<a>([&](auto b_) {
+          constexpr int b = decltype(b_)::value;
+          constexpr int j = b < a ? b : b - 1;
+          if constexpr (b > a && (j == 0 ? B0 : B1)) {
+            r += kn[2 * b] * U[f.cm[j]][a];
+            r += kn[2 * b + 1] * U[f.cp[j]][a];
+          }
+        });
+        UST[c][a] = r * inv_diag;
+      }
+    }
+  };
+  constexpr int b0 = a == 0 ? 1 : 0, b1 = a == 2 ? 1 : 2;  // the other axes, increasing
+  const bool act0 = active[std::size_t(b0)], act1 = active[std::size_t(b1)];
+  if (act0 && act1)
+    interior.template operator()<true, true>();
+  else if (act0)
+    interior.template operator()<true, false>();
+  else if (act1)
+    interior.template operator()<false, true>();
+  else
+    interior.template operator()<false, false>();
 }
 
 // Momentum predictor on every owned high face: u** (velocity without the new pressure gradient)
@@ -616,56 +790,103 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 // matrix value changed (collective).
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // Each face once (its two cells read the same numbers): the coefficient ef A d / h and the
-  // volume flux ef A u** of the high faces of every local cell.
+  // volume flux ef A u** of the high faces of every local cell (active axes only: no other
+  // entry is read).
   fcoef.resize(std::size_t(nl));
   fq.resize(std::size_t(nl));
-  for (int c = 0; c < nl; ++c)
-    for (int a = 0; a < 3; ++a) {
-      const double efA = feps[std::size_t(c)][a] * area[std::size_t(a)];
-      fcoef[std::size_t(c)][std::size_t(a)] = efA * dcoef[std::size_t(c)][a] / h[std::size_t(a)];
-      fq[std::size_t(c)][std::size_t(a)] = efA * ustar[std::size_t(c)][a];
-    }
   std::fill(rows.val.begin(), rows.val.end(), 0.0);
   double gross2 = 0;
-  for (int c = 0; c < no; ++c) {
-    const int r0 = rows.ptr[std::size_t(c)], r1 = rows.ptr[std::size_t(c) + 1];
-    (void)r1;
-    auto add = [&](int d, double v) { rows.val[std::size_t(slot[std::size_t(c) * 6 + std::size_t(d)])] -= v; };
-    double b = -vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
-    double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
-    double dsum = 0;
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      const double Aa = area[std::size_t(a)];
-      const int N = nbr(2 * a + 1, c);
-      if (N >= 0 || N == kOutlet) {
-        const double cf = fcoef[std::size_t(c)][std::size_t(a)];
-        const double q = fq[std::size_t(c)][std::size_t(a)];
-        b -= q;
-        gross += std::abs(q);
-        if (N >= 0) {
+  // The axes' activity compile-time (X, Y, Z), the arrays as local pointers.
+  const auto assemble = [&]<bool X, bool Y, bool Z>() {
+    constexpr bool act[3] = {X, Y, Z};
+    const Vec3* FE = feps.data();
+    const Vec3* D = dcoef.data();
+    const Vec3* UST = ustar.data();
+    std::array<double, 3>* FC = fcoef.data();
+    std::array<double, 3>* FQ = fq.data();
+    const double A3[3] = {area[0], area[1], area[2]}, H3[3] = {h[0], h[1], h[2]};
+    const double k_vol = vol;
+    for (int c = 0; c < nl; ++c)
+      for (int a = 0; a < 3; ++a) {
+        if (!act[a]) continue;
+        const double efA = FE[c][a] * A3[a];
+        FC[c][std::size_t(a)] = efA * D[c][a] / H3[a];
+        FQ[c][std::size_t(a)] = efA * UST[c][a];
+      }
+    const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
+    const int* SL = slot.data();
+    const int* PTR = rows.ptr.data();
+    const double* E = eps.data();
+    const double* EO = eps_old.data();
+    double* V = rows.val.data();
+    double* RHS = rhs.data();
+    double g2 = 0;
+    for (int c = 0; c < no; ++c) {
+      const int* sl = SL + std::size_t(c) * 6;
+      double b = -k_vol * (E[c] - EO[c]) / dt;
+      double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
+      double dsum = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (!act[a]) continue;
+        const double Aa = A3[a];
+        const int N = NB[2 * a + 1][c];
+        if (N >= 0 || N == kOutlet) {
+          const double cf = FC[c][std::size_t(a)];
+          const double q = FQ[c][std::size_t(a)];
+          b -= q;
+          gross += std::abs(q);
+          if (N >= 0) {
+            dsum += cf;
+            V[sl[2 * a + 1]] -= cf;
+          } else {
+            dsum += 2.0 * cf;
+          }
+        }
+        const int M = NB[2 * a][c];
+        if (M >= 0) {
+          const double cf = FC[M][std::size_t(a)];
+          const double q = FQ[M][std::size_t(a)];
+          b += q;
+          gross += std::abs(q);
           dsum += cf;
-          add(2 * a + 1, cf);
-        } else {
-          dsum += 2.0 * cf;
+          V[sl[2 * a]] -= cf;
+        } else if (M == kInlet) {
+          b += uin_new * Aa;
+          gross += std::abs(uin_new * Aa);
         }
       }
-      const int M = nbr(2 * a, c);
-      if (M >= 0) {
-        const double cf = fcoef[std::size_t(M)][std::size_t(a)];
-        const double q = fq[std::size_t(M)][std::size_t(a)];
-        b += q;
-        gross += std::abs(q);
-        dsum += cf;
-        add(2 * a, cf);
-      } else if (M == kInlet) {
-        b += uin_new * Aa;
-        gross += std::abs(uin_new * Aa);
-      }
+      V[PTR[c]] = dsum;
+      RHS[c] = b;
+      g2 += gross * gross;
     }
-    rows.val[std::size_t(r0)] = dsum;
-    rhs[std::size_t(c)] = b;
-    gross2 += gross * gross;
+    gross2 = g2;
+  };
+  const int mask = (active[0] ? 1 : 0) | (active[1] ? 2 : 0) | (active[2] ? 4 : 0);
+  switch (mask) {
+    case 1:
+      assemble.template operator()<true, false, false>();
+      break;
+    case 2:
+      assemble.template operator()<false, true, false>();
+      break;
+    case 3:
+      assemble.template operator()<true, true, false>();
+      break;
+    case 4:
+      assemble.template operator()<false, false, true>();
+      break;
+    case 5:
+      assemble.template operator()<true, false, true>();
+      break;
+    case 6:
+      assemble.template operator()<false, true, true>();
+      break;
+    case 7:
+      assemble.template operator()<true, true, true>();
+      break;
+    default:
+      assemble.template operator()<false, false, false>();
+      break;
   }
   double b2 = 0;
   for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
@@ -681,77 +902,106 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
 void GasSolver::Impl::correct(double dt, double uin_new) {
   // p^{n+1} on ghosts, then u^{n+1} = u** - d grad p on the owned faces, then their ghosts.
   halo.update_ghosts(p.data(), 1);
-  for (int c = 0; c < no; ++c)
-    for (int a = 0; a < 3; ++a) {
-      const int N = nbr(2 * a + 1, c);
-      if (!active[std::size_t(a)] || N == kWall) {
-        uf[std::size_t(c)][a] = 0;
-        continue;
+  const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
+  const bool act[3] = {active[0], active[1], active[2]};
+  const double IH[3] = {inv_h[0], inv_h[1], inv_h[2]};
+  {
+    const double* P = p.data();
+    const Vec3* UST = ustar.data();
+    const Vec3* D = dcoef.data();
+    Vec3* U = uf.data();
+    for (int c = 0; c < no; ++c)
+      for (int a = 0; a < 3; ++a) {
+        const int N = NB[2 * a + 1][c];
+        if (!act[a] || N == kWall) {
+          U[c][a] = 0;
+          continue;
+        }
+        const double pN = N >= 0 ? P[N] : -P[c];
+        U[c][a] = UST[c][a] - D[c][a] * (pN - P[c]) * IH[a];
       }
-      const double pN = N >= 0 ? p[std::size_t(N)] : -p[std::size_t(c)];
-      uf[std::size_t(c)][a] =
-          ustar[std::size_t(c)][a] - dcoef[std::size_t(c)][a] * (pN - p[std::size_t(c)]) * inv_h[std::size_t(a)];
-    }
+  }
   update_flux(false);
   update_ghost_pair(uf, flux);  // u and flux in one exchange
   // Discrete continuity residual of every owned cell with the new velocities.
+  const double* E = eps.data();
+  const double* EO = eps_old.data();
+  const Vec3* FE = feps.data();
+  const Vec3* U = uf.data();
+  double* MR = mass_res.data();
+  const double A3[3] = {area[0], area[1], area[2]};
+  const double k_vol = vol;
   for (int c = 0; c < no; ++c) {
-    double r = vol * (eps[std::size_t(c)] - eps_old[std::size_t(c)]) / dt;
+    double r = k_vol * (E[c] - EO[c]) / dt;
     for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      const double Aa = area[std::size_t(a)];
-      const int N = nbr(2 * a + 1, c);
-      if (N >= 0 || N == kOutlet) r += feps[std::size_t(c)][a] * Aa * uf[std::size_t(c)][a];
-      const int M = nbr(2 * a, c);
+      if (!act[a]) continue;
+      const double Aa = A3[a];
+      const int N = NB[2 * a + 1][c];
+      if (N >= 0 || N == kOutlet) r += FE[c][a] * Aa * U[c][a];
+      const int M = NB[2 * a][c];
       if (M >= 0)
-        r -= feps[std::size_t(M)][a] * Aa * uf[std::size_t(M)][a];
+        r -= FE[M][a] * Aa * U[M][a];
       else if (M == kInlet)
         r -= uin_new * Aa;
     }
-    mass_res[std::size_t(c)] = r;
+    MR[c] = r;
   }
 }
 
 // Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps), and
 // their ghost copies: the mass fluxes of the next step's convection.
 void GasSolver::Impl::update_flux(bool exchange) {
+  const int* NB[3] = {nb[1].data(), nb[3].data(), nb[5].data()};
+  const bool act[3] = {active[0], active[1], active[2]};
+  const double A3[3] = {area[0], area[1], area[2]};
+  const Vec3* FE = feps.data();
+  const Vec3* U = uf.data();
+  Vec3* FL = flux.data();
   for (int c = 0; c < no; ++c)
     for (int a = 0; a < 3; ++a) {
-      const int N = nbr(2 * a + 1, c);
-      flux[std::size_t(c)][a] = (active[std::size_t(a)] && (N >= 0 || N == kOutlet))
-                                    ? feps[std::size_t(c)][a] * uf[std::size_t(c)][a] * area[std::size_t(a)]
-                                    : 0.0;
+      const int N = NB[a][c];
+      FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[c][a] * U[c][a] * A3[a] : 0.0;
     }
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
 void GasSolver::Impl::outputs(double uin_new) {
   const Vec3 G = prm.driving_pressure_gradient;
+  const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
+  const bool act[3] = {active[0], active[1], active[2]};
+  const double IH[3] = {inv_h[0], inv_h[1], inv_h[2]};
+  const double* P = p.data();
+  const double* E = eps.data();
+  const Vec3* U = uf.data();
+  Vec3* UC = ucell.data();
+  Vec3* GP = gradp.data();
   for (int c = 0; c < no; ++c) {
     Vec3 u{}, g{};
     for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      const int N = nbr(2 * a + 1, c), M = nbr(2 * a, c);
-      const double uh = (N >= 0 || N == kOutlet) ? uf[std::size_t(c)][a] : 0.0;
-      u[a] = 0.5 * (uh + u_lo(c, a, uin_new, eps));
+      if (!act[a]) continue;
+      const int N = NB[2 * a + 1][c], M = NB[2 * a][c];
+      const double uh = (N >= 0 || N == kOutlet) ? U[c][a] : 0.0;
+      // velocity on the low face (wall 0; inlet U / eps_c along z), as u_lo()
+      const double ul = M >= 0 ? U[M][a] : (M == kInlet ? uin_new / E[c] : 0.0);
+      u[a] = 0.5 * (uh + ul);
       // mean of the one-sided differences that exist (the outlet: p = 0 half a cell out)
       double sum = 0;
       int cnt = 0;
       if (N >= 0) {
-        sum += p[std::size_t(N)] - p[std::size_t(c)];
+        sum += P[N] - P[c];
         ++cnt;
       } else if (N == kOutlet) {
-        sum += -2.0 * p[std::size_t(c)];
+        sum += -2.0 * P[c];
         ++cnt;
       }
       if (M >= 0) {
-        sum += p[std::size_t(c)] - p[std::size_t(M)];
+        sum += P[c] - P[M];
         ++cnt;
       }
-      g[a] = sum * (cnt == 2 ? 0.5 * inv_h[std::size_t(a)] : inv_h[std::size_t(a)]);
+      g[a] = sum * (cnt == 2 ? 0.5 * IH[a] : IH[a]);
     }
-    ucell[std::size_t(c)] = u;
-    gradp[std::size_t(c)] = g - G;
+    UC[c] = u;
+    GP[c] = g - G;
   }
   update_ghost_pair(ucell, gradp);
 }
@@ -811,10 +1061,17 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // The face voidage of the step (every equation below uses the same values; the outlet takes
   // the sign of the velocity at the start of the step).
   m.feps.resize(std::size_t(m.nl));
-  for (int c = 0; c < m.nl; ++c)
-    for (int a = 0; a < 3; ++a) {
-      m.feps[std::size_t(c)][a] = m.face_eps(m.eps, c, a, m.uf[std::size_t(c)][a]);
-    }
+  {
+    const int* NB[3] = {m.nb[1].data(), m.nb[3].data(), m.nb[5].data()};
+    const double* E = m.eps.data();
+    const Vec3* U = m.uf.data();
+    Vec3* FE = m.feps.data();
+    for (int c = 0; c < m.nl; ++c)
+      for (int a = 0; a < 3; ++a) {  // the mean of the two cells; outlet backflow takes eps = 1
+        const int N = NB[a][c];
+        FE[c][a] = N >= 0 ? 0.5 * (E[c] + E[N]) : (N == kOutlet && U[c][a] < 0 ? 1.0 : E[c]);
+      }
+  }
   m.predict(dt, uin_new);
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
