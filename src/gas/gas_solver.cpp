@@ -861,33 +861,15 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     }
     gross2 = g2;
   };
-  const int mask = (active[0] ? 1 : 0) | (active[1] ? 2 : 0) | (active[2] ? 4 : 0);
-  switch (mask) {
-    case 1:
-      assemble.template operator()<true, false, false>();
-      break;
-    case 2:
-      assemble.template operator()<false, true, false>();
-      break;
-    case 3:
-      assemble.template operator()<true, true, false>();
-      break;
-    case 4:
-      assemble.template operator()<false, false, true>();
-      break;
-    case 5:
-      assemble.template operator()<true, false, true>();
-      break;
-    case 6:
-      assemble.template operator()<false, true, true>();
-      break;
-    case 7:
-      assemble.template operator()<true, true, true>();
-      break;
-    default:
-      assemble.template operator()<false, false, false>();
-      break;
-  }
+  // z is always active (setup: the inlet axis has more than one cell)
+  if (active[0] && active[1])
+    assemble.template operator()<true, true, true>();
+  else if (active[0])
+    assemble.template operator()<true, false, true>();
+  else if (active[1])
+    assemble.template operator()<false, true, true>();
+  else
+    assemble.template operator()<false, false, true>();
   double b2 = 0;
   for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
   double loc[3] = {prev_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
