@@ -1,6 +1,6 @@
 # Gas layer: staggered finite volumes + PETSc pressure solve. Links the core and the cell halo,
 # never the DEM or the particles (DESIGN.md).
-add_library(ccdm_gas STATIC gas_solver.cpp pressure_solver.cpp petsc_init.cpp)
+add_library(ccdm_gas STATIC gas_solver.cpp pressure_solver.cpp band_cholesky.cpp petsc_init.cpp)
 target_link_libraries(ccdm_gas PUBLIC ccdm_core ccdm_cell_halo PkgConfig::PETSC MPI::MPI_CXX)
 
 # Benchmark: cost per gas step and KSP iterations (tools/bench_gas.cpp).

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "band_cholesky.hpp"
 #include "ccdm/core/error.hpp"
 
 namespace ccdm::gas::detail {
@@ -25,6 +26,105 @@ void petsc_check(PetscErrorCode ierr, const char* what) {
 // cells: direct factor at or below this on one rank (quasi-2D grids: little fill-in), or below
 // kSmallDirect3d for fully 3D grids
 constexpr std::int64_t kSmallDirect = 20000, kSmallDirect3d = 3000;
+// Direct factor as a band (BandCholesky) when the half bandwidth is at most this; wider bands
+// use PETSc's sparse Cholesky (nested-dissection ordering), whose factor (a double and an index
+// per entry, ~3 log2(w) entries per row on a 2D grid) is then the fewer bytes to read than the
+// band's w + 1 floats per row (docs/performance-gas-coupling.md).
+constexpr int kBandMax = 40;
+
+// The default preconditioner of the single-rank direct case, a PCSHELL: the band Cholesky
+// factor of the matrix, or (a band too wide, or the band factor failing) PETSc's own Cholesky
+// in an inner PC, so the shell never does worse than the PC it replaces.
+struct BandPC {
+  BandCholesky band;
+  bool use_band = false;
+  PC inner = nullptr;
+  std::vector<int> ptr, col;  // the matrix pattern (fixed), as int
+  int w = 0;                  // its half bandwidth
+  ~BandPC() {
+    if (inner) PCDestroy(&inner);
+  }
+};
+
+PetscErrorCode band_pc_setup(PC pc) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto& s = *static_cast<BandPC*>(ctx);
+  Mat A = nullptr, P = nullptr;
+  PetscCall(PCGetOperators(pc, &A, &P));
+  try {
+    PetscInt nr = 0;
+    const PetscInt *ia = nullptr, *ja = nullptr;
+    PetscBool done = PETSC_FALSE;
+    PetscCall(MatGetRowIJ(P, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+    bool ok = false;
+    if (done) {
+      if (s.ptr.size() != std::size_t(nr) + 1) {
+        s.ptr.assign(ia, ia + nr + 1);
+        s.col.assign(ja, ja + ia[nr]);
+        s.w = BandCholesky::bandwidth(int(nr), s.ptr.data(), s.col.data());
+      }
+      const int w = s.w;
+      if (w <= kBandMax) {
+        const PetscScalar* a = nullptr;
+        PetscCall(MatSeqAIJGetArrayRead(P, &a));
+        ok = s.band.factor(int(nr), w, s.ptr.data(), s.col.data(), a);
+        PetscCall(MatSeqAIJRestoreArrayRead(P, &a));
+      }
+    }
+    PetscCall(MatRestoreRowIJ(P, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+    s.use_band = ok;
+  } catch (const std::exception& e) {
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "band Cholesky set-up: %s", e.what());
+  }
+  if (s.use_band) {
+    PetscCall(PCShellSetName(pc, "ccdm band Cholesky (natural ordering)"));
+    return 0;
+  }
+  if (!s.inner) {
+    PetscCall(PCCreate(PETSC_COMM_SELF, &s.inner));
+    PetscCall(PCSetType(s.inner, PCCHOLESKY));
+  }
+  PetscCall(PCShellSetName(pc, "ccdm band Cholesky: band too wide or not positive, PETSc Cholesky"));
+  PetscCall(PCSetOperators(s.inner, A, P));
+  PetscCall(PCSetUp(s.inner));
+  PCFailedReason reason = PC_NOERROR;
+  PetscCall(PCGetFailedReason(s.inner, &reason));
+  if (reason != PC_NOERROR) PetscCall(PCSetFailedReason(pc, reason));
+  return 0;
+}
+
+PetscErrorCode band_pc_apply(PC pc, Vec x, Vec y) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto& s = *static_cast<BandPC*>(ctx);
+  if (!s.use_band) return PCApply(s.inner, x, y);
+  const PetscScalar* px = nullptr;
+  PetscScalar* py = nullptr;
+  PetscCall(VecGetArrayRead(x, &px));
+  PetscCall(VecGetArray(y, &py));
+  s.band.solve(px, py);
+  PetscCall(VecRestoreArray(y, &py));
+  PetscCall(VecRestoreArrayRead(x, &px));
+  return 0;
+}
+
+PetscErrorCode band_pc_destroy(PC pc) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  delete static_cast<BandPC*>(ctx);
+  return 0;
+}
+
+// Whether the options database holds any option of the preconditioner (-[prefix]pc_...): the
+// user has chosen or tuned a PETSc preconditioner, which the band shell must not take over.
+bool user_pc_options(const char* prefix) {
+  char* all = nullptr;
+  if (PetscOptionsGetAll(nullptr, &all) != 0 || !all) return false;
+  const std::string opts = std::string(" ") + all, key = std::string(" -") + (prefix ? prefix : "") + "pc_";
+  PetscFree(all);
+  return opts.find(key) != std::string::npos;
+}
 }  // namespace
 
 struct PressureSolver::Impl {
@@ -99,7 +199,16 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
              (halo.n_global() <= kSmallDirect3d ||
               (halo.n_global() <= kSmallDirect &&
                std::min({halo.grid().n[0], halo.grid().n[1], halo.grid().n[2]}) == 1))) {
-    CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
+    if (user_pc_options(cfg.prefix)) {
+      CCDM_PETSC(PCSetType(pc, PCCHOLESKY));
+    } else {
+      CCDM_PETSC(PCSetType(pc, PCSHELL));
+      CCDM_PETSC(PCShellSetContext(pc, new BandPC));
+      CCDM_PETSC(PCShellSetSetUp(pc, band_pc_setup));
+      CCDM_PETSC(PCShellSetApply(pc, band_pc_apply));
+      CCDM_PETSC(PCShellSetDestroy(pc, band_pc_destroy));
+      CCDM_PETSC(PCShellSetName(pc, "ccdm band Cholesky"));
+    }
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));
     // reusing the interpolation makes the preconditioner depend on history; pc_lag = 1 asks for

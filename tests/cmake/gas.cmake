@@ -23,3 +23,7 @@ if(TARGET ccdm_gas)
   ccdm_add_mpi_test(NAME gas_stability_mpi SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/stability/test_gas_packed_bed.cpp
                     LIBS ccdm_gas LABELS "stability;long" RANKS 2)
 endif()
+if(TARGET ccdm_gas)
+  ccdm_add_test(NAME gas_band_cholesky SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_gas_band_cholesky.cpp
+                LIBS ccdm_gas LABELS unit)
+endif()
