@@ -141,6 +141,7 @@ struct PressureSolver::Impl {
   // of AIJ values; later matrices are written there directly. Empty: MatSetValuesCOO.
   std::vector<PetscInt> aij_pos;
   PetscInt aij_nz = 0;
+  bool aij_one_to_one = false;  // each AIJ value receives exactly one entry
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -293,8 +294,12 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     // set-up sees a new matrix.)
     PetscScalar* a = nullptr;
     CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
-    std::fill(a, a + m.aij_nz, PetscScalar(0));
-    for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] += rows.val[e];
+    if (m.aij_one_to_one) {  // every AIJ value is one entry: a plain scatter
+      for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] = rows.val[e];
+    } else {
+      std::fill(a, a + m.aij_nz, PetscScalar(0));
+      for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] += rows.val[e];
+    }
     CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
   } else {
     CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
@@ -318,6 +323,11 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
             pos[std::size_t(p)] = PetscInt(f - ja);
           }
         if (ok) {
+          // one-to-one: as many entries as AIJ values, each value hit once
+          std::vector<char> hit(static_cast<std::size_t>(ia[n]), 0);
+          bool bijective = PetscInt(m.coo_nnz) == ia[n];
+          for (std::size_t e = 0; e < m.coo_nnz && bijective; ++e) bijective = hit[std::size_t(pos[e])]++ == 0;
+          m.aij_one_to_one = bijective;
           m.aij_pos = std::move(pos);
           m.aij_nz = ia[n];
         }
