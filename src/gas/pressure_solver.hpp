@@ -2,7 +2,8 @@
 // One MPIAIJ matrix over the partitioned cells (row = the halo's packed, rank-contiguous index
 // of the partition cell), assembled with a fixed nonzero pattern (values only change), and one
 // KSP. The pressure system: no options prefix, default CG + GAMG (a Cholesky factor on one rank
-// with a small non-singular grid); every option from the options database honoured. The same
+// with a small non-singular grid: BandCholesky through a PCSHELL when the band is narrow, else
+// PETSc's); every option from the options database honoured. The same
 // class solves the optional implicit momentum systems (prefix gas_momentum_, BiCGStab + ILU).
 #pragma once
 #include <cstdint>

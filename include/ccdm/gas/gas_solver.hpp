@@ -33,7 +33,9 @@
 //   gives one SPD system for p^{n+1} (coefficient eps_f A_f theta_f / (a_f h)): one PETSc MPIAIJ
 //   matrix, rows = the partition's cells in the halo's rank-contiguous ("packed") numbering,
 //   nonzero pattern fixed at set-up. Solved with KSP warm started from p^n: default CG + GAMG
-//   (on one rank with a small quasi-2D grid, CG + a sparse Cholesky factor); no options prefix,
+//   (on one rank with a small grid, CG + a Cholesky factor: a band factor stored in float when
+//   the half bandwidth is at most 40, as on the paper's grid, else PETSc's sparse one, which any
+//   -pc_* option also selects); no options prefix,
 //   every option of gas.solver.petsc_options and of the command line honoured (e.g. -pc_type
 //   hypre), unused options reported as an error after the first solve. Converged when the true
 //   residual 2-norm <= rtol * max(||rhs||, ||gross volume flux per cell||). The preconditioner is
