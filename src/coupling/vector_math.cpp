@@ -1,6 +1,8 @@
 // Batched log / exp through libmvec (see vector_math.hpp).
 #include "vector_math.hpp"
 
+#include "ccdm/core/cpu.hpp"
+
 #include <cmath>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -24,15 +26,7 @@ __attribute__((target("avx2"))) void exp_avx2(const double* x, double* y, std::s
   for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_exp(_mm256_loadu_pd(x + i)));
   for (; i < n; ++i) y[i] = std::exp(x[i]);
 }
-// The CPU query on first use (a function-local static): safe from other files' static
-// initialisers, which may run before this file's.
-bool query_avx2() {
-  static const bool v = [] {
-    __builtin_cpu_init();
-    return bool(__builtin_cpu_supports("avx2"));
-  }();
-  return v;
-}
+bool query_avx2() { return cpu_has_avx2(); }
 #else
 bool query_avx2() { return false; }
 #endif

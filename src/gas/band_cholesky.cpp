@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <type_traits>
 
+#include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
 
 // The kernels are compiled twice on x86-64, for the baseline (SSE2) and for AVX2, and the CPU
@@ -32,36 +33,28 @@ std::vector<float>& assign_blocks(std::vector<float>& v, std::size_t nb) {
   v.assign(16 * nb + 4, 0.0f);
   return v;
 }
+// The vectors of type Vec in the buffer at p, from its first sizeof(Vec)-byte boundary (the
+// buffers hold one vector of slack); const in, const out.
+template <class Vec, class D>
+auto aligned_view(D* p) {
+  constexpr std::uintptr_t m = sizeof(Vec) - 1;
+  const auto a = (reinterpret_cast<std::uintptr_t>(p) + m) & ~m;
+  if constexpr (std::is_const_v<D>)
+    return reinterpret_cast<const Vec*>(a);
+  else
+    return reinterpret_cast<Vec*>(a);
+}
 template <class D>
 auto blocks(D* p) {
-  const auto a = (reinterpret_cast<std::uintptr_t>(p) + 15) & ~std::uintptr_t(15);
-  if constexpr (std::is_const_v<D>)
-    return reinterpret_cast<const F4*>(a);
-  else
-    return reinterpret_cast<F4*>(a);
+  return aligned_view<F4>(p);
 }
 template <class D>
 auto groups(D* p) {
-  const auto a = (reinterpret_cast<std::uintptr_t>(p) + 31) & ~std::uintptr_t(31);
-  if constexpr (std::is_const_v<D>)
-    return reinterpret_cast<const V4*>(a);
-  else
-    return reinterpret_cast<V4*>(a);
+  return aligned_view<V4>(p);
 }
 
-#ifdef CCDM_BAND_AVX2
-bool cpu_avx2() {
-  static const bool v = [] {
-    __builtin_cpu_init();
-    return bool(__builtin_cpu_supports("avx2"));
-  }();
-  return v;
-}
-#else
-bool cpu_avx2() { return false; }
-#endif
 bool avx2_enabled = true;
-bool band_avx2() { return avx2_enabled && cpu_avx2(); }
+bool band_avx2() { return avx2_enabled && cpu_has_avx2(); }
 
 // Right-looking band Cholesky of the columns c (see factor); false if a pivot is not positive.
 inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* c, double* dinv) {
@@ -92,7 +85,7 @@ __attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c
 
 struct SolveData {
   int n, ng, nq;
-  V4* y;         // nq zero groups, ng groups, nq zero groups
+  V4* y;          // nq zero groups, ng groups, nq zero groups
   const F4* blk;  // (ng + nq) x nq blocks of 4 columns (see factor)
   const double* dg;
 };
@@ -171,7 +164,6 @@ int BandCholesky::bandwidth(int n, const int* row_ptr, const int* col) {
   return w;
 }
 
-
 bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, const double* val) {
   CCDM_CHECK(n >= 0 && w >= 0, "band Cholesky: bad size");
   // Column j of L at c[j*ld]: L(j + k, j) at offset k (the diagonal at k = 0), k <= w; w columns
@@ -217,7 +209,8 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
       }
     }
   }
-  for (int i = 0; i < 4 * ng; ++i) diag_[std::size_t(i / 4) * 12 + 8 + std::size_t(i % 4)] = i < n ? dinv[std::size_t(i)] : 1.0;
+  for (int i = 0; i < 4 * ng; ++i)
+    diag_[std::size_t(i / 4) * 12 + 8 + std::size_t(i % 4)] = i < n ? dinv[std::size_t(i)] : 1.0;
   n_ = n;
   w_ = w;
   ng_ = ng;

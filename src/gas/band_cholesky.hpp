@@ -47,7 +47,7 @@ class BandCholesky {
   // Per row group g (and q_ zero groups past the last), q_ 4 x 4 blocks: block q holds
   // L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary.
   std::vector<float> blk_;
-  std::vector<double> diag_;            // per row group: l10 l20 l21 l30 l31 l32, -, -, 1/L(i,i) x 4
+  std::vector<double> diag_;  // per row group: l10 l20 l21 l30 l31 l32, -, -, 1/L(i,i) x 4
   // the solves' work vector, groups of 4 doubles from the first 32-byte boundary: q_ zero
   // groups, the ng_ groups of unknowns, q_ zero groups
   mutable std::vector<double> y_;

@@ -45,7 +45,8 @@ Csr five_point(int nx, int nz, std::mt19937& rng) {
   for (int z = 0; z < nz; ++z)
     for (int x = 0; x < nx; ++x) {
       const int i = x + nx * z;
-      const double w = x > 0 ? kx[std::size_t(x + (nx + 1) * z)] : 0, e = x + 1 < nx ? kx[std::size_t(x + 1 + (nx + 1) * z)] : 0;
+      const double w = x > 0 ? kx[std::size_t(x + (nx + 1) * z)] : 0,
+                   e = x + 1 < nx ? kx[std::size_t(x + 1 + (nx + 1) * z)] : 0;
       const double s = z > 0 ? kz[std::size_t(x + nx * z)] : 0;
       const double t = kz[std::size_t(x + nx * (z + 1))];  // z = nz - 1: the Dirichlet face
       if (z > 0) a.add(i - nx, -s);
@@ -111,7 +112,8 @@ TEST(GasBandCholesky, RandomBandMatrixAnyWidth) {
     // symmetric, strictly diagonally dominant: positive definite; both triangles given
     std::vector<double> dense(std::size_t(n * n), 0.0);
     for (int i = 0; i < n; ++i)
-      for (int j = std::max(0, i - w); j < i; ++j) dense[std::size_t(i * n + j)] = dense[std::size_t(j * n + i)] = u(rng);
+      for (int j = std::max(0, i - w); j < i; ++j)
+        dense[std::size_t(i * n + j)] = dense[std::size_t(j * n + i)] = u(rng);
     for (int i = 0; i < n; ++i) {
       double s = 0;
       for (int j = 0; j < n; ++j) s += std::abs(dense[std::size_t(i * n + j)]);
