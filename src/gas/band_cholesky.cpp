@@ -188,10 +188,11 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
 #endif
   if (!ok) return false;
   // The solves' layout: groups of four rows. Row group g's entries in the column groups
-  // g-1 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks, column-major for the forward solve (lane = row)
-  // and row-major for the backward one (lane = column), and the strict lower triangle and the
-  // inverse diagonal of its own 4 x 4 block. Rows past n (the last group's padding) are the
-  // identity.
+  // g-1 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks of floats, one 4-vector per column (lane = row;
+  // the forward solve reads them by column, the backward one takes the same vectors' dot
+  // products), Q zero groups of blocks past the last; in double, the strict lower triangle and
+  // the inverse diagonal of the group's own 4 x 4 block. Rows past n (the last group's padding)
+  // are the identity.
   const int ng = (n + 3) / 4, q_max = (w + 3) / 4;
   F4* blk4 = blocks(assign_blocks(blk_, (std::size_t(ng) + std::size_t(q_max)) * std::size_t(q_max)).data());
   diag_.assign(std::size_t(ng) * 12, 0.0);

@@ -25,8 +25,8 @@ class BandCholesky {
 
   // Factor the n x n matrix given in CSR (rows sorted or not; only entries with j <= i are read,
   // so both triangles or the lower one may be given) within half bandwidth w (entries outside
-  // it are an error). Returns false (and keeps no factor) if a pivot is not positive: the
-  // matrix is not positive definite.
+  // it are an error). Returns false if a pivot is not positive (the matrix is not positive
+  // definite); the object then keeps its previous factor, if any.
   bool factor(int n, int w, const int* row_ptr, const int* col, const double* val);
 
   // x = (L L^T)^-1 b with the float-stored factor (b - A x is ~1e-7 cond(A) ||b||); x may
