@@ -58,12 +58,14 @@ if(CCDM_SANITIZE)
 endif()
 target_include_directories(ccdm_options INTERFACE ${PROJECT_SOURCE_DIR}/include)
 
-# version and git revision, for `ccdm version` and run.json
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE CCDM_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT CCDM_GIT_REVISION)
-  set(CCDM_GIT_REVISION "unknown")
-endif()
+# git revision, for `ccdm version` and run.json: taken at build time (every build checks it, and
+# a changed revision recompiles the two files that print it), with -dirty for local changes
+set(CCDM_GIT_REVISION_HEADER ${PROJECT_BINARY_DIR}/generated/ccdm_git_revision.hpp)
+add_custom_target(ccdm_git_revision
+                  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CCDM_GIT_REVISION_HEADER}
+                          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+                  BYPRODUCTS ${CCDM_GIT_REVISION_HEADER}
+                  COMMENT "git revision")
 
 add_subdirectory(src)
 

@@ -51,9 +51,7 @@
 #ifndef CCDM_VERSION
 #define CCDM_VERSION "unknown"
 #endif
-#ifndef CCDM_GIT_REVISION
-#define CCDM_GIT_REVISION "unknown"
-#endif
+#include "ccdm_git_revision.hpp"  // CCDM_GIT_REVISION, written at build time
 
 namespace ccdm {
 
