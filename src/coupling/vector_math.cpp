@@ -26,25 +26,28 @@ __attribute__((target("avx2"))) void exp_avx2(const double* x, double* y, std::s
   for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, _ZGVdN4v_exp(_mm256_loadu_pd(x + i)));
   for (; i < n; ++i) y[i] = std::exp(x[i]);
 }
-bool query_avx2() { return cpu_has_avx2(); }
-#else
-bool query_avx2() { return false; }
 #endif
 
 }  // namespace
 
-bool batch_math_is_vector() { return query_avx2(); }
+bool batch_math_is_vector() {
+#ifdef CCDM_HAVE_LIBMVEC
+  return cpu_has_avx2();
+#else
+  return false;
+#endif
+}
 
 void batch_log(const double* x, double* y, std::size_t n) {
 #ifdef CCDM_HAVE_LIBMVEC
-  if (query_avx2()) return log_avx2(x, y, n);
+  if (cpu_has_avx2()) return log_avx2(x, y, n);
 #endif
   for (std::size_t i = 0; i < n; ++i) y[i] = std::log(x[i]);
 }
 
 void batch_exp(const double* x, double* y, std::size_t n) {
 #ifdef CCDM_HAVE_LIBMVEC
-  if (query_avx2()) return exp_avx2(x, y, n);
+  if (cpu_has_avx2()) return exp_avx2(x, y, n);
 #endif
   for (std::size_t i = 0; i < n; ++i) y[i] = std::exp(x[i]);
 }

@@ -216,7 +216,6 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   w_ = w;
   ng_ = ng;
   q_ = q_max;
-  stored_ = std::int64_t(n) * (w + 1);
   assign_groups(y_, std::size_t(ng) + 2 * std::size_t(q_max));
   return true;
 }

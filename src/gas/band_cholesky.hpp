@@ -37,13 +37,10 @@ class BandCholesky {
   // AVX2 is used now. Both give the same answer to the bit (no FMA); for tests.
   static bool enable_avx2(bool enabled);
 
-  int size() const { return n_; }
-  int half_bandwidth() const { return w_; }
-  std::int64_t stored_entries() const { return stored_; }  // n (w + 1): the band of L
+  std::int64_t stored_entries() const { return std::int64_t(n_) * (w_ + 1); }  // the band of L
 
  private:
   int n_ = 0, w_ = 0, ng_ = 0, q_ = 0;  // ng_ groups of 4 rows; q_ = ceil(w_/4) column groups
-  std::int64_t stored_ = 0;
   // Per row group g (and q_ zero groups past the last), q_ 4 x 4 blocks: block q holds
   // L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary.
   std::vector<float> blk_;
