@@ -4,14 +4,15 @@
     tools/recommend.py PROBLEM --target pressure_drop=0.02,lacey=0.05 [--results DIR]
                        [--no-physics-change] [--json OUT]
 
-PROBLEM is a problem of tools/workprec.py (bed, packed, fluidized, terminal) or a case file
-whose name maps to one (cases/feng2004/reduced.yaml -> bed, cases/verification/packed_bed.yaml
--> packed, ...). Reads tools/results/workprec/points.csv and prints, among the points whose
+PROBLEM is a problem of tools/workprec.py (bed, fullbed, packed, fluidized, terminal) or a case
+file whose name maps to one (cases/feng2004/reduced.yaml -> bed,
+cases/feng2004/feng2004-B-1.3-di-felice-original.yaml -> fullbed,
+cases/verification/packed_bed.yaml -> packed, ...). Reads tools/results/workprec/points.csv and prints, among the points whose
 relative error on EVERY targeted quantity is within its target, the cheapest (smallest
 median wall time), its --set options, and its speedup over the case's own settings (the
 `base` point, measured in the same invocation of workprec.py). Such a point is on the Pareto
 front of (time, errors). A point that changes the physics (Young's modulus reduction) is
-flagged, and left out with --no-physics-change. Quantities: bed: pressure_drop, lacey,
+flagged, and left out with --no-physics-change. Quantities: bed, fullbed: pressure_drop, lacey,
 bed_height; packed, fluidized: pressure_drop; terminal: slip.
 """
 import argparse
@@ -22,7 +23,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results", "workprec")
-CASE_TO_PROBLEM = {"reduced": "bed", "packed_bed": "packed", "fluidized_bed": "fluidized",
+CASE_TO_PROBLEM = {"reduced": "bed", "feng2004-B-1.3-di-felice-original": "fullbed", "packed_bed": "packed", "fluidized_bed": "fluidized",
                    "terminal_velocity": "terminal"}
 
 

@@ -3,7 +3,9 @@
 trade accuracy for time.
 
     tools/workprec.py run    [--problems bed,packed,fluidized,terminal] [--settings dt,coupling,...]
+                             (fullbed, the paper's bed, only when named: hours of runs)
                              [--repeats 3] [--np 1] [--quick] [--bed-fluidize 0.35] [--spread]
+                             [--fullbed-fluidize 1.0] [--fullbed-reference RUNDIR]
                              [--ccdm EXE] [--work DIR] [--results DIR]
     tools/workprec.py reference [--spread] [--rerun]  the fine reference of the bed (a complete
                                                       run in --work is reused unless --rerun;
@@ -25,6 +27,14 @@ Problems (errors are relative, |value / reference - 1|):
              (count-weighted mean particle height, mean over the same window). With
              --spread a second run of the reference on 2 ranks measures the chaotic spread
              (round-off only). --bed-fluidize 0.85 puts the Lacey index at t = 1 s.
+  fullbed    the paper's bed, cases/feng2004/feng2004-B-1.3-di-felice-original.yaml (25 000
+             particles, model B, Di Felice original, 1.3 m/s): every point fluidizes the shared
+             settled packing (cases/feng2004/feng2004-settled.csv) for --fullbed-fluidize
+             seconds (default 1.0: the Lacey index at 1 s of gas). The quantities of `bed`,
+             against the case's OWN settings (reference_fullbed.json: --fullbed-reference, an
+             existing run folder of those settings, e.g. the matrix's run of this case, or run
+             here); the base point, the own settings run again by the binary under study, is
+             then the realisation spread. A shorter list of points (fullbed_points).
   packed     cases/verification/packed_bed.yaml: time-averaged pressure_drop against the
              drag law at the measured layer voidage (as tests/verification/test_e2e_coupled.py).
   fluidized  cases/verification/fluidized_bed.yaml: time-averaged pressure_drop against the
@@ -79,8 +89,11 @@ import test_e2e_coupled as e2e  # noqa: E402  (analytic checks of the verificati
 
 RESULTS = os.path.join(ROOT, "tools", "results", "workprec")
 BED_CASE = os.path.join(ROOT, "cases", "feng2004", "reduced.yaml")
+FULLBED_CASE = os.path.join(ROOT, "cases", "feng2004", "feng2004-B-1.3-di-felice-original.yaml")
+FULLBED_PACKING = os.path.join(ROOT, "cases", "feng2004", "feng2004-settled.csv")
 VER = os.path.join(ROOT, "cases", "verification")
-METRICS = {"bed": ["pressure_drop", "lacey", "bed_height"], "packed": ["pressure_drop"],
+METRICS = {"bed": ["pressure_drop", "lacey", "bed_height"], "fullbed": ["pressure_drop", "lacey", "bed_height"],
+           "packed": ["pressure_drop"],
            "fluidized": ["pressure_drop"], "terminal": ["slip"]}
 
 
@@ -123,6 +136,8 @@ QUICK = {"dt": ("x1.5", "x2"), "coupling": (2, 5, 10), "cells": (0.5,), "rtol": 
 def points_for(problem, case, quick=False):
     """(setting, label, mods, physics_change) around the case's own settings; quick: a
     shorter list (QUICK) for a loaded machine."""
+    if problem == "fullbed":
+        return fullbed_points(case)
     P = full_points(problem, case)
     if not quick:
         return P
@@ -198,6 +213,31 @@ def full_points(problem, case):
     return P
 
 
+def fullbed_points(case):
+    """The paper's bed: the settings worth a 1 s run of 25 000 particles, dearest first (so
+    that side-by-side jobs end together). Left out, from the reduced bed's study: the grid
+    (coarser cells were 12-63 % off there; finer than 3.25 mm cells are below the 2 mm
+    spheres' size), KSP rtol (1e-3 was no faster) and the skin (cost only, results by
+    round-off)."""
+    dt = float(case["time"]["dt"])
+    e0 = e0_of(case)
+    P = [("base", "own settings", {}, False),
+         ("voidage", "voidage=centroid", {"gas.voidage": "centroid"}, False),
+         ("coupling", "coupling_interval=2", {"gas.coupling_interval": 2}, False),
+         ("dt", "dt=%.3g" % (1.5 * dt), {"time.dt": float("%.3g" % (1.5 * dt))}, False),
+         ("coupling", "coupling_interval=5", {"gas.coupling_interval": 5}, False),
+         ("coupling", "coupling_interval=10", {"gas.coupling_interval": 10}, False),
+         ("dt", "dt=%.3g" % (2.0 * dt), {"time.dt": float("%.3g" % (2.0 * dt))}, False)]
+    for f in (0.1, 0.01):
+        m = youngs_mods(case, e0 * f)
+        P.append(("youngs", "E=%.2g dt=%.3g" % (e0 * f, m["time.dt"]), m, True))
+    for f, c in ((0.05, 4), (0.01, 5)):
+        m = youngs_mods(case, e0 * f)
+        m["gas.coupling_interval"] = c
+        P.append(("combo", "E=%.2g dt=%.3g ci=%d" % (e0 * f, m["time.dt"], c), m, True))
+    return P
+
+
 def sets_text(mods):
     return " ".join("--set %s=%s" % (k, json.dumps(v).replace(" ", "")) for k, v in mods.items())
 
@@ -233,22 +273,32 @@ class Runner:
         return out
 
 
+def bed_metrics(run, case_file, t_end=None):
+    """The bed quantities of a run's fluidization up to t_end (its end when None): the mean
+    pressure drop and mean particle height over the second half, the Lacey index at t_end."""
+    fl = run.phase == "fluidize"
+    if t_end is not None:
+        fl = fl & (run.ts["time"] <= t_end + 1e-9)
+    t = run.ts["time"][fl]
+    if t_end is not None and abs(t.max() - t_end) > 1e-6:
+        raise SystemExit("%s: its fluidization ends at %.6g s, before %.6g s" % (run.out, t.max(), t_end))
+    win = fl & (run.ts["time"] >= t.min() + 0.5 * (t.max() - t.min()) - 1e-12)
+    # species counts of the case file (the resolved case of a checkpoint insertion has none)
+    bed = {s["name"]: s["count"] for s in yaml.safe_load(open(case_file))["species"]}
+    names = [s["name"] for s in run.case["species"]]
+    counts = [bed[n] for n in names]
+    mz = sum(c * run.ts["mean_z_" + n] for c, n in zip(counts, names)) / sum(counts)
+    last = np.where(fl)[0][-1]
+    return {"pressure_drop": float(np.mean(run.ts["pressure_drop"][win])),
+            "lacey": float(run.ts["lacey_index"][last]),
+            "bed_height": float(np.mean(mz[win]))}
+
+
 def run_metrics(problem, out):
     """Measured values of the problem's quantities, and their analytic targets (verification)."""
     run = e2e.Run(out)
-    if problem == "bed":
-        fl = run.phase == "fluidize"
-        t = run.ts["time"][fl]
-        win = fl & (run.ts["time"] >= t.min() + 0.5 * (t.max() - t.min()) - 1e-12)
-        # species counts of the case file (the resolved case of a checkpoint insertion has none)
-        bed = {s["name"]: s["count"] for s in yaml.safe_load(open(BED_CASE))["species"]}
-        names = [s["name"] for s in run.case["species"]]
-        counts = [bed[n] for n in names]
-        mz = sum(c * run.ts["mean_z_" + n] for c, n in zip(counts, names)) / sum(counts)
-        last = np.where(fl)[0][-1]
-        return {"pressure_drop": float(np.mean(run.ts["pressure_drop"][win])),
-                "lacey": float(run.ts["lacey_index"][last]),
-                "bed_height": float(np.mean(mz[win]))}, None
+    if problem in ("bed", "fullbed"):
+        return bed_metrics(run, BED_CASE if problem == "bed" else FULLBED_CASE), None
     if problem == "packed":
         win = run.phase_window("flow", 0.5)
         dp = float(np.mean(run.ts["pressure_drop"][win]))
@@ -297,6 +347,13 @@ def base_case(problem, a, runner):
         fl = [p for p in case["phases"] if "inlet_velocity" in p][0]
         fl = dict(fl, duration=a.bed_fluidize)
         case["phases"] = [fl]
+        case["output"].update({"snapshot_every": 0, "checkpoint_every": 0})
+        return case
+    if problem == "fullbed":
+        case = yaml.safe_load(open(FULLBED_CASE))
+        case["insertion"] = {"method": "file", "file": FULLBED_PACKING}
+        fl = [p for p in case["phases"] if "inlet_velocity" in p][0]
+        case["phases"] = [dict(fl, duration=a.fullbed_fluidize)]
         case["output"].update({"snapshot_every": 0, "checkpoint_every": 0})
         return case
     if problem == "terminal":
@@ -351,6 +408,40 @@ def bed_reference(a, runner, case, force=False, rerun=False):
         ref["chaotic_spread"] = {k: abs(v2[k] / v1[k] - 1) for k in v1}
     with open(path, "w") as fh:
         json.dump(ref, fh, indent=1)
+    return ref
+
+
+def fullbed_reference(a, runner, case):
+    """The paper's bed's reference (reference_fullbed.json): a run at the case's OWN settings
+    from the shared packing, taken from --fullbed-reference (a run folder whose fluidization
+    reaches --fullbed-fluidize, e.g. the matrix's feng2004-B-1.3-di-felice-original) or run
+    here. A finer run (dt/2) costs 800 000 steps of 25 000 particles, and at 1 s this bed has
+    forgotten its round-off (the reduced bed's np1/np2 spread is 1.4-2.4 %): the `base` point,
+    the same settings run again by the binary under study, then measures the realisation
+    spread directly, and an error at or below the base point's is not a property of the
+    setting."""
+    path = os.path.join(a.results, "reference_fullbed.json")
+    if a.fullbed_reference:
+        out = os.path.abspath(a.fullbed_reference)
+        source = "given run folder"
+    else:
+        tag = "fullbed_reference_f%g" % a.fullbed_fluidize
+        out = os.path.join(a.work, tag, "run")
+        rj = os.path.join(out, "run.json")
+        if not (os.path.exists(rj) and json.load(open(rj)).get("status") == "completed"):
+            out = runner.run(case, tag)
+            if out is None:
+                raise SystemExit("fullbed reference run failed")
+        source = "run by workprec.py"
+    run = e2e.Run(out)
+    m = bed_metrics(run, FULLBED_CASE, t_end=a.fullbed_fluidize)
+    keep = ("version", "git_revision", "ranks", "steps", "wall_seconds", "status")
+    ref = {"case": os.path.relpath(FULLBED_CASE, ROOT), "packing": os.path.relpath(FULLBED_PACKING, ROOT),
+           "settings": "own (the case's)", "fluidize_s": a.fullbed_fluidize, "run_folder": out, "source": source,
+           "run_json": {k: run.info[k] for k in keep if k in run.info}, "values": m}
+    with open(path, "w") as fh:
+        json.dump(ref, fh, indent=1)
+    print("fullbed reference (%s): %s" % (out, m), flush=True)
     return ref
 
 
@@ -409,13 +500,17 @@ def cmd_run(a):
                 with lock:
                     results[label] = (vals, target, int(j["steps"]))
             print("%s %-28s rep %d: wall %.1f s" % (problem, label, rep, walls[label][-1]), flush=True)
+            if problem == "fullbed":  # small, and dear to make again: keep the curves
+                for f in ("timeseries.csv", "run.json"):
+                    shutil.copy(os.path.join(out, f), os.path.join(a.work, "%s_rep%d_%s" % (tag, rep, f)))
             shutil.rmtree(os.path.dirname(out), ignore_errors=True)
 
         # --jobs runs side by side: the bed's reference alongside the first round of points.
         # Each round (repeat) cycles through all points, so the load of the machine hits every
         # point alike; a point that failed is not repeated.
         with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
-            ref_job = pool.submit(bed_reference, a, runner, case) if problem == "bed" else None
+            ref_job = pool.submit(bed_reference, a, runner, case) if problem == "bed" else \
+                pool.submit(fullbed_reference, a, runner, case) if problem == "fullbed" else None
             for rep in range(a.repeats):
                 jobs = [pool.submit(one, p, rep) for p in pts if rep == 0 or results.get(p[1]) is not None]
                 for j in jobs:
@@ -509,6 +604,9 @@ def cmd_plot(a):
             if ref and "chaotic_spread" in ref and problem == "bed" and key.startswith("err_"):
                 sp = ref["chaotic_spread"][key[4:]]
                 ax.axhline(max(sp, 1e-6), color="grey", lw=0.8, ls=":", label="chaotic spread (np1 vs np2)")
+            if problem == "fullbed" and base:  # its reference is the own settings: base = the spread
+                ax.axhline(max(float(base[0][key]), 1e-6), color="grey", lw=0.8, ls=":",
+                           label="realisation spread (own settings run again)")
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("wall time [s] (median, %s rank)" % (pr[0]["ranks"] if pr else "?"))
@@ -526,8 +624,9 @@ def cmd_plot(a):
 
 def cmd_list(a):
     for problem in a.problems.split(","):
-        case = yaml.safe_load(open(BED_CASE if problem == "bed" else os.path.join(
-            VER, "terminal_velocity.yaml" if problem == "terminal" else problem + "_bed.yaml")))
+        case = yaml.safe_load(open(BED_CASE if problem == "bed" else FULLBED_CASE if problem == "fullbed" else
+                                   os.path.join(VER, "terminal_velocity.yaml" if problem == "terminal" else
+                                                problem + "_bed.yaml")))
         for s, label, mods, phys in points_for(problem, case, a.quick):
             print("%-10s %-10s %-28s %s%s" % (problem, s, label, sets_text(mods), "  [physics change]" if phys else ""))
     return 0
@@ -547,6 +646,11 @@ def main():
     ap.add_argument("--spread", action="store_true",
                     help="bed reference: also run it on 2 ranks to measure the chaotic spread")
     ap.add_argument("--bed-fluidize", type=float, default=0.35)
+    ap.add_argument("--fullbed-fluidize", type=float, default=1.0,
+                    help="fullbed: seconds of gas from the shared packing (the Lacey index at this time)")
+    ap.add_argument("--fullbed-reference", default="",
+                    help="fullbed: a run folder of the case's own settings from the shared packing whose "
+                         "fluidization reaches --fullbed-fluidize (else that run is made here)")
     ap.add_argument("--rerun", action="store_true",
                     help="reference: run it again even if its run folder in --work is complete")
     ap.add_argument("--ccdm", default=os.path.join(ROOT, "build", "bin", "ccdm"))
