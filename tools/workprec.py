@@ -217,13 +217,12 @@ def fullbed_points(case):
     """The paper's bed: the settings worth a 1 s run of 25 000 particles, dearest first (so
     that side-by-side jobs end together). Left out, from the reduced bed's study: the grid
     (coarser cells were 12-63 % off there; finer than 3.25 mm cells are below the 2 mm
-    spheres' size), KSP rtol (1e-3 was no faster) and the skin (cost only, results by
-    round-off)."""
+    spheres' size), KSP rtol (1e-3 was no faster), the skin (cost only, results by round-off)
+    and the coupling interval 2 (between 1 and 5; ~45 core-minutes)."""
     dt = float(case["time"]["dt"])
     e0 = e0_of(case)
     P = [("base", "own settings", {}, False),
          ("voidage", "voidage=centroid", {"gas.voidage": "centroid"}, False),
-         ("coupling", "coupling_interval=2", {"gas.coupling_interval": 2}, False),
          ("dt", "dt=%.3g" % (1.5 * dt), {"time.dt": float("%.3g" % (1.5 * dt))}, False),
          ("coupling", "coupling_interval=5", {"gas.coupling_interval": 5}, False),
          ("coupling", "coupling_interval=10", {"gas.coupling_interval": 10}, False),
