@@ -80,8 +80,14 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
   ghost_begin_.assign(n_owned_, 0);
   nbr_.clear();
 
+  // Bins of about half the largest cutoff (2 r_max + skin); particle i's candidates are the
+  // particles of the bins its box [x_i - reach_i, x_i + reach_i], reach_i = r_i + r_max + skin,
+  // overlaps: every j closer than r_i + r_j + skin is there (coord is monotone). For a 1 mm
+  // sphere among 2 mm ones that box is ~1/3 of the 27 full-size bins around it. Bins are
+  // numbered x fastest, so the bins of one (y, z) row of the box are one contiguous range of
+  // bin_items_. Candidates j <= i are skipped (owned pairs once; ghosts have j >= n_owned > i).
   const double r_max = max_radius(s, n);
-  const BinGrid g = make_grid(s.x, n, 2.0 * r_max + skin_);
+  const BinGrid g = make_grid(s.x, n, 0.5 * (2.0 * r_max + skin_));
   const std::size_t nc = g.count();
   bin_of_.resize(n);
   bin_start_.assign(nc + 1, 0);
@@ -96,23 +102,33 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
     for (std::size_t i = 0; i < n; ++i) bin_items_[fill[bin_of_[i]]++] = std::uint32_t(i);
   }
 
+  const Vec3* __restrict x = s.x.data();
+  const double* __restrict rad = s.radius.data();
+  const std::uint32_t* __restrict items = bin_items_.data();
+  const std::uint32_t* __restrict start = bin_start_.data();
   for (std::size_t i = 0; i < n_owned_; ++i) {
-    const Vec3 xi = s.x[i];
-    const double ri = s.radius[i] + skin_;
-    const int cx = g.coord(xi, 0), cy = g.coord(xi, 1), cz = g.coord(xi, 2);
+    const Vec3 xi = x[i];
+    const double ri = rad[i] + skin_;
+    const double reach = ri + r_max;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = g.coord(Vec3{xi.x - reach, xi.y - reach, xi.z - reach}, a);
+      hi[a] = g.coord(Vec3{xi.x + reach, xi.y + reach, xi.z + reach}, a);
+    }
     const std::size_t row_begin = nbr_.size();
-    for (int kz = std::max(0, cz - 1); kz <= std::min(g.n[2] - 1, cz + 1); ++kz)
-      for (int ky = std::max(0, cy - 1); ky <= std::min(g.n[1] - 1, cy + 1); ++ky)
-        for (int kx = std::max(0, cx - 1); kx <= std::min(g.n[0] - 1, cx + 1); ++kx) {
-          const std::size_t c = std::size_t(kx + g.n[0] * (ky + g.n[1] * kz));
-          for (std::uint32_t q = bin_start_[c]; q < bin_start_[c + 1]; ++q) {
-            const std::uint32_t j = bin_items_[q];
-            if (j <= i && j < n_owned_) continue;  // owned pairs once (j > i); never self
-            const Vec3 d = s.x[j] - xi;
-            const double cut = ri + s.radius[j];
-            if (norm2(d) < cut * cut) nbr_.push_back(j);
-          }
+    const std::uint32_t self = std::uint32_t(i);
+    for (int kz = lo[2]; kz <= hi[2]; ++kz)
+      for (int ky = lo[1]; ky <= hi[1]; ++ky) {
+        const std::size_t row = std::size_t(g.n[0]) * (std::size_t(ky) + std::size_t(g.n[1]) * std::size_t(kz));
+        const std::uint32_t q1 = start[row + std::size_t(hi[0]) + 1];
+        for (std::uint32_t q = start[row + std::size_t(lo[0])]; q < q1; ++q) {
+          const std::uint32_t j = items[q];
+          if (j <= self) continue;
+          const Vec3 d = x[j] - xi;
+          const double cut = ri + rad[j];
+          if (norm2(d) < cut * cut) nbr_.push_back(j);
         }
+      }
     std::sort(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end());
     offsets_[i + 1] = std::uint32_t(nbr_.size());
     ghost_begin_[i] = std::uint32_t(

@@ -76,6 +76,56 @@ TEST(DemNeighborList, MatchesBruteForceRatio2And10) {
   }
 }
 
+// The search box of each particle (half-width r_i + r_max + skin over bins of half the largest
+// cutoff) against brute force where it could go wrong: a thin slab (the quasi-2D bed: one
+// axis only a few bins wide), a sparse cloud (the bin cap enlarges the bins), a lattice whose
+// spacing is the cutoff (distances and bin edges tied), and particles on the bounding box.
+TEST(DemNeighborList, MatchesBruteForceSlabSparseAndLattice) {
+  const double skin = 0.0001;
+  {
+    SCOPED_TRACE("thin slab");
+    ParticleStore s = random_cloud(4000, 3500, 0.0005, 2.0, 7);
+    for (std::size_t i = 0; i < s.size(); ++i) s.x[i].y *= 0.004 / 0.015;  // 4 mm deep
+    NeighborList nl(skin, false);
+    nl.build(s);
+    const PairSet b = brute_pairs(s, skin);
+    EXPECT_GT(b.size(), 5000u);
+    EXPECT_EQ(list_pairs(nl), b);
+  }
+  {
+    SCOPED_TRACE("sparse cloud");
+    ParticleStore s = random_cloud(300, 250, 0.0005, 3.0, 9);
+    for (std::size_t i = 0; i < s.size(); ++i) s.x[i] *= 0.2;  // 3 mm box, then a far outlier
+    s.x[0] = Vec3{0.5, 0.5, 0.5};
+    NeighborList nl(skin, false);
+    nl.build(s);
+    const PairSet b = brute_pairs(s, skin);
+    EXPECT_GT(b.size(), 100u);
+    EXPECT_EQ(list_pairs(nl), b);
+  }
+  {
+    SCOPED_TRACE("lattice at the cutoff spacing");
+    const double r = 0.0005, a = 2 * r + skin;
+    ParticleStore s;
+    const int m = 12;
+    s.resize(std::size_t(m * m * m));
+    s.n_owned = s.size() - 200;
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const std::size_t q = std::size_t(i + m * (j + m * k));
+          s.id[q] = std::int64_t(q);
+          s.radius[q] = (q % 5 == 0) ? 2 * r : r;
+          s.x[q] = Vec3{i * a, j * a, k * a} * (q % 3 == 0 ? 0.999 : 1.0);
+        }
+    NeighborList nl(skin, false);
+    nl.build(s);
+    const PairSet b = brute_pairs(s, skin);
+    EXPECT_GT(b.size(), 1000u);
+    EXPECT_EQ(list_pairs(nl), b);
+  }
+}
+
 TEST(DemNeighborList, RebuildCriterionIsHalfSkin) {
   ParticleStore s = random_cloud(200, 200, 0.0005, 2, 1);
   NeighborList nl(0.0002, false);

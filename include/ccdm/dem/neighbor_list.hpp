@@ -1,8 +1,9 @@
 // NeighborList: cell bins + Verlet half list with a skin, and the per-pair tangential
 // contact history.
 //
-// Bins have an edge >= 2 r_max + skin, so all candidates of a particle are in its 27 bins
-// (correct for any size ratio; fast when the ratio is small, e.g. 2). The list holds every
+// Bins have an edge >= (2 r_max + skin) / 2; a particle's candidates are the particles of the
+// bins its box of half-width r_i + r_max + skin overlaps (correct for any size ratio; a small
+// sphere among large ones searches a smaller box than a large one). The list holds every
 // pair closer than R_i + R_j + skin: owned-owned pairs once (j > i), and owned-ghost pairs
 // once from the owned side (ghost-ghost never). Each row is sorted by index, so owned
 // neighbours come before ghost ones (split point kept per row). The list stays valid while
