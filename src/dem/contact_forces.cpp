@@ -55,6 +55,10 @@ const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, cons
   return wr;
 }
 
+// fl(dn / d) > M implies dn > M d exactly, and fl(M d) is within half an ulp of M d, so
+// dn > fl(fl(M d) * (1 - 1e-15)) holds for every pair whose ratio can exceed M.
+constexpr double kRatioFilter = 1.0 - 1e-15;
+
 template <class Model, bool Friction, bool Rolling>
 ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const Walls& walls, double dt) {
   const std::size_t no = s.n_owned;
@@ -139,12 +143,17 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
       }
     }
     ++n_contacts;
-    const double ratio = cs.dn / (2.0 * std::min(r[a], r[b]));
-    if (ratio > max_ratio) {
-      max_ratio = ratio;
-      max_a = a;
-      max_b = b;
-      max_wall = false;
+    // The largest overlap ratio; the division only for a pair that may beat it (the filter
+    // passes every pair whose rounded ratio exceeds max_ratio, so the result is the same).
+    const double dmin = 2.0 * std::min(r[a], r[b]);
+    if (cs.dn > max_ratio * dmin * kRatioFilter) {
+      const double ratio = cs.dn / dmin;
+      if (ratio > max_ratio) {
+        max_ratio = ratio;
+        max_a = a;
+        max_b = b;
+        max_wall = false;
+      }
     }
   };
 
@@ -175,11 +184,13 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     if constexpr (Friction) t[i] += r[i] * cross(cs.n, cf.ft);
     if constexpr (Rolling) t[i] += cf.mr;
     ++n_wall;
-    const double ratio = dn / (2.0 * r[i]);
-    if (ratio > max_wall_ratio) {
-      max_wall_ratio = ratio;
-      max_wall_i = i;
-      max_wall_face = face;
+    if (dn > max_wall_ratio * (2.0 * r[i]) * kRatioFilter) {
+      const double ratio = dn / (2.0 * r[i]);
+      if (ratio > max_wall_ratio) {
+        max_wall_ratio = ratio;
+        max_wall_i = i;
+        max_wall_face = face;
+      }
     }
   };
 
