@@ -94,7 +94,9 @@ FULLBED_PACKING = os.path.join(ROOT, "cases", "feng2004", "feng2004-settled.csv"
 VER = os.path.join(ROOT, "cases", "verification")
 METRICS = {"bed": ["pressure_drop", "lacey", "bed_height"], "fullbed": ["pressure_drop", "lacey", "bed_height"],
            "packed": ["pressure_drop"],
-           "fluidized": ["pressure_drop"], "terminal": ["slip"]}
+           "fluidized": ["pressure_drop"], "terminal": ["slip"], "restitution": ["restitution"],
+           "poiseuille": ["profile"]}
+RESTITUTION_TARGETS = os.path.join(ROOT, "tests", "data", "reference", "restitution_targets.json")
 
 
 # ------------------------------------------------------------------------------------------
@@ -138,6 +140,8 @@ def points_for(problem, case, quick=False):
     shorter list (QUICK) for a loaded machine."""
     if problem == "fullbed":
         return fullbed_points(case)
+    if problem in ("restitution", "poiseuille"):
+        return small_points(problem, case)
     P = full_points(problem, case)
     if not quick:
         return P
@@ -237,6 +241,34 @@ def fullbed_points(case):
     return P
 
 
+def small_points(problem, case):
+    """The two problems without a bed. restitution (no gas): the DEM step, from half the
+    paper's to 8x it (17.5 down to 2.2 steps per collision), and the Young's modulus reduction
+    with dt scaled by sqrt(E0/E) (e does not depend on E analytically; the collision lasts
+    ~E^-2/5, so it gets fewer steps: 11 at E/100).
+    poiseuille (no particles): the step (= the gas step), the grid across and along the
+    channel (x 1/2, 2, 4), the KSP tolerance."""
+    dt = float(case["time"]["dt"])
+    P = [("base", "own settings", {}, False)]
+    if problem == "restitution":
+        for f in (0.5, 1.5, 2.0, 4.0, 8.0):
+            P.append(("dt", "dt=%.3g" % (dt * f), {"time.dt": float("%.3g" % (dt * f))}, False))
+        e0 = e0_of(case)
+        for f in (0.1, 0.01):
+            m = youngs_mods(case, e0 * f)
+            P.append(("youngs", "E=%.2g dt=%.3g" % (e0 * f, m["time.dt"]), m, True))
+        return P
+    for f in (0.5, 2.0, 5.0, 10.0):
+        P.append(("dt", "dt=%.3g" % (dt * f), {"time.dt": float("%.3g" % (dt * f))}, False))
+    cells = list(case["gas"]["cells"])
+    for f in (0.5, 2.0, 4.0):
+        cc = [max(1, int(round(cells[0] * f))), cells[1], max(1, int(round(cells[2] * f)))]
+        P.append(("cells", "cells=%s" % "x".join(map(str, cc)), {"gas.cells": cc}, False))
+    for r in (1e-6, 1e-4, 1e-3):
+        P.append(("rtol", "rtol=%g" % r, {"gas.solver.rtol": r}, False))
+    return P
+
+
 def sets_text(mods):
     return " ".join("--set %s=%s" % (k, json.dumps(v).replace(" ", "")) for k, v in mods.items())
 
@@ -306,6 +338,32 @@ def run_metrics(problem, out):
     if problem == "fluidized":
         dp, expect, _ = e2e.fluidized_check(run, "workprec")
         return {"pressure_drop": dp}, {"pressure_drop": expect}
+    if problem == "restitution":
+        # e per head-on pair (ids 2k, 2k+1 in the file's order, closing at 1 m/s along z)
+        p = run.last("particles")
+        order = np.argsort(p["id"][:])
+        v = p["velocity"][:][order]
+        e = (v[1::2, 2] - v[0::2, 2]) / 1.0
+        tg = json.load(open(RESTITUTION_TARGETS))["yu_cn0.2_1mm_pair_v1"]["YU6"]["e_overlap"]
+        return {"restitution": float(np.mean(e))}, {"restitution": float(tg)}
+    if problem == "poiseuille":
+        # u_z at the cell centres, averaged over the rows between 50 and 80 mm, against the
+        # parabola 1.5 U (1 - (2x/W - 1)^2) at the same centres; relative L2 error. As a value
+        # / reference pair: value = 1 + error, reference = 1, so |value / reference - 1| = error.
+        f = run.last("fields")
+        u = f["gas_velocity"][:]
+        sp, org = f.attrs["spacing"], f.attrs["origin"]
+        nz, nx = u.shape[0], u.shape[2]
+        zc = org[2] + (np.arange(nz) + 0.5) * sp[2]
+        xc = org[0] + (np.arange(nx) + 0.5) * sp[0]
+        lo, hi = run.case["domain"]["lo"], run.case["domain"]["hi"]
+        w = hi[0] - lo[0]
+        big_u = float(run.case["phases"][0]["inlet_velocity"])
+        ua = 1.5 * big_u * (1.0 - (2.0 * (xc - lo[0]) / w - 1.0) ** 2)
+        rows = (zc >= 0.05) & (zc <= 0.08)
+        prof = u[rows, 0, :, 2].mean(axis=0)
+        err = float(np.sqrt(np.sum((prof - ua) ** 2) / np.sum(ua ** 2)))
+        return {"profile": 1.0 + err}, {"profile": 1.0}
     if problem == "terminal":
         s, rho_p = run.species()
         d = s["diameter"]
@@ -354,6 +412,12 @@ def base_case(problem, a, runner):
         fl = [p for p in case["phases"] if "inlet_velocity" in p][0]
         case["phases"] = [dict(fl, duration=a.fullbed_fluidize)]
         case["output"].update({"snapshot_every": 0, "checkpoint_every": 0})
+        return case
+    if problem in ("restitution", "poiseuille"):
+        name = "restitution_pairs" if problem == "restitution" else "poiseuille_channel"
+        case = yaml.safe_load(open(os.path.join(VER, name + ".yaml")))
+        if problem == "restitution":  # the run folder is elsewhere: the packing by its path
+            case["insertion"]["file"] = os.path.join(VER, case["insertion"]["file"])
         return case
     if problem == "terminal":
         case = yaml.safe_load(open(os.path.join(VER, "terminal_velocity.yaml")))
@@ -623,9 +687,10 @@ def cmd_plot(a):
 
 def cmd_list(a):
     for problem in a.problems.split(","):
-        case = yaml.safe_load(open(BED_CASE if problem == "bed" else FULLBED_CASE if problem == "fullbed" else
-                                   os.path.join(VER, "terminal_velocity.yaml" if problem == "terminal" else
-                                                problem + "_bed.yaml")))
+        files = {"bed": BED_CASE, "fullbed": FULLBED_CASE, "terminal": os.path.join(VER, "terminal_velocity.yaml"),
+                 "restitution": os.path.join(VER, "restitution_pairs.yaml"),
+                 "poiseuille": os.path.join(VER, "poiseuille_channel.yaml")}
+        case = yaml.safe_load(open(files.get(problem, os.path.join(VER, problem + "_bed.yaml"))))
         for s, label, mods, phys in points_for(problem, case, a.quick):
             print("%-10s %-10s %-28s %s%s" % (problem, s, label, sets_text(mods), "  [physics change]" if phys else ""))
     return 0
