@@ -2,7 +2,7 @@
 """workprec.py: work-precision study of ccdm: run time against error for the settings that
 trade accuracy for time.
 
-    tools/workprec.py run    [--problems bed,packed,fluidized,terminal] [--settings dt,coupling,...]
+    tools/workprec.py run    [--problems bed,packed,fluidized,terminal,restitution,poiseuille] [--settings dt,...]
                              (fullbed, the paper's bed, only when named: hours of runs)
                              [--repeats 3] [--np 1] [--quick] [--bed-fluidize 0.35] [--spread]
                              [--fullbed-fluidize 1.0] [--fullbed-reference RUNDIR]
@@ -41,8 +41,12 @@ Problems (errors are relative, |value / reference - 1|):
              momentum- and bottom-layer-corrected buoyant weight over the area (as the e2e test).
   terminal   cases/verification/terminal_velocity.yaml (1 mm, Di Felice, model B): slip against
              the terminal velocity at the particle's voidage (as the e2e test).
-  Restitution and Poiseuille flow exist only as unit tests (tests/verification/
-  test_dem_restitution.cpp, test_gas_channel.cpp, no case file), so they are not swept.
+  restitution cases/verification/restitution_pairs.yaml: 400 head-on pairs of 1 mm spheres
+             (no gas, no gravity), contact onsets spread over the phases of a step: the mean
+             restitution coefficient against the analytic 0.5449 (YU6, damping 0.2).
+  poiseuille cases/verification/poiseuille_channel.yaml: the gas alone in a developing
+             channel; the relative L2 error of the developed u_z profile against the
+             parabola (reported as value 1 + error against 1).
 
 Settings (one at a time around the problem's own settings; `combo` points combine some):
   dt        time.dt
@@ -699,7 +703,7 @@ def cmd_list(a):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("cmd", choices=("run", "reference", "front", "plot", "all", "list"))
-    ap.add_argument("--problems", default="bed,packed,fluidized,terminal")
+    ap.add_argument("--problems", default="bed,packed,fluidized,terminal,restitution,poiseuille")
     ap.add_argument("--settings", default="", help="comma list of: dt,coupling,cells,voidage,rtol,skin,youngs,combo")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--np", type=int, default=1)
