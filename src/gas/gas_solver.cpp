@@ -90,7 +90,10 @@ struct GasSolver::Impl {
   std::vector<double> xbuf, rhs, mass_res;
   std::vector<double> pack;
   detail::PressureRows rows;
-  std::vector<double> prev_vals;
+  // build_rows assembles into next_vals and swaps it with rows.val when the values changed
+  // (rows.val always holds the values the solver was last given; no copy per step).
+  std::vector<double> next_vals;
+  bool rows_given = false;
   double rhs_norm = 0;    // 2-norm of the pressure right-hand side
   double gross_norm = 0;  // 2-norm over cells of the gross (absolute) volume flux per cell
   std::unique_ptr<detail::PressureSolver> psolver;
@@ -263,6 +266,7 @@ void GasSolver::Impl::setup() {
     rows.ptr.push_back(int(rows.col.size()));
   }
   rows.val.assign(rows.col.size(), 0.0);
+  rows_given = false;
   detail::LinearSolverConfig pc;
   pc.symmetric = true;
   pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
@@ -794,7 +798,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // entry is read).
   fcoef.resize(std::size_t(nl));
   fq.resize(std::size_t(nl));
-  std::fill(rows.val.begin(), rows.val.end(), 0.0);
+  next_vals.assign(rows.val.size(), 0.0);
   double gross2 = 0;
   // The axes' activity compile-time (X, Y, Z), the arrays as local pointers.
   const auto assemble = [&]<bool X, bool Y, bool Z>() {
@@ -818,7 +822,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const int* PTR = rows.ptr.data();
     const double* E = eps.data();
     const double* EO = eps_old.data();
-    double* V = rows.val.data();
+    double* V = next_vals.data();
     double* RHS = rhs.data();
     double g2 = 0;
     for (int c = 0; c < no; ++c) {
@@ -872,12 +876,15 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     assemble.template operator()<false, false, true>();
   double b2 = 0;
   for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
-  double loc[3] = {prev_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
+  double loc[3] = {!rows_given || next_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
   gross_norm = std::sqrt(glob[1]);
   rhs_norm = std::sqrt(glob[2]);
   const int any = glob[0] > 0 ? 1 : 0;
-  if (any) prev_vals = rows.val;
+  if (any) {
+    rows.val.swap(next_vals);
+    rows_given = true;
+  }
   return any != 0;
 }
 
