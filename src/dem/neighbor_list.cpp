@@ -69,8 +69,18 @@ bool key_less(const ContactHistoryEntry& a, const ContactHistoryEntry& b) {
 
 }  // namespace
 
-void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history) {
+void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history,
+                         bool history_is_extract) {
   const std::size_t n = s.size();
+  // History by index (see the header): the same particles, in the same order, no ghosts.
+  const bool by_index = keep_history_ && history_is_extract && n_builds_ > 0 && n == s.n_owned && n_total_ == n &&
+                        n_owned_ == n && ids_.size() == n && hist_.size() == nbr_.size() &&
+                        std::equal(ids_.begin(), ids_.end(), s.id.begin());
+  if (by_index) {
+    old_offsets_.swap(offsets_);
+    old_nbr_.swap(nbr_);
+    old_hist_.swap(hist_);
+  }
   n_owned_ = s.n_owned;
   n_total_ = n;
   ++n_builds_;
@@ -141,6 +151,18 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
   hist_.clear();
   if (!keep_history_) return;
   hist_.assign(nbr_.size(), Vec3{});
+  if (by_index) {
+    for (std::size_t i = 0; i < n_owned_; ++i) {
+      std::uint32_t ko = old_offsets_[i];
+      const std::uint32_t ko1 = old_offsets_[i + 1];
+      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1] && ko < ko1; ++k) {
+        const std::uint32_t j = nbr_[k];
+        while (ko < ko1 && old_nbr_[ko] < j) ++ko;
+        if (ko < ko1 && old_nbr_[ko] == j) hist_[k] = old_hist_[ko++];
+      }
+    }
+    return;
+  }
   if (history.empty()) return;
   const std::vector<ContactHistoryEntry>* h = &history;
   std::vector<ContactHistoryEntry> sorted;

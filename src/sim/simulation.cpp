@@ -302,6 +302,7 @@ void Driver::setup() {
 // rebuild ghosts and the neighbour list.
 void Driver::rebuild(bool sort) {
   std::vector<ContactHistoryEntry> history;
+  bool history_is_extract = false;  // the list's own history (not a restart's or a rollback's)
   {
     ScopedTimer t(timers_.neighbor);
     CpuTimer cpu(cpu_compute_);
@@ -311,6 +312,7 @@ void Driver::rebuild(bool sort) {
       have_pending_history_ = false;
     } else if (nlist_.builds() > 0) {
       history = nlist_.extract_history();
+      history_is_extract = true;
     }
   }
   const int every = c_.parallel.rebalance_every;
@@ -335,7 +337,7 @@ void Driver::rebuild(bool sort) {
   {
     ScopedTimer t(timers_.neighbor);
     CpuTimer cpu(cpu_compute_);
-    nlist_.build(store_, history);
+    nlist_.build(store_, history, history_is_extract);
   }
   ++n_rebuilds_;
 }

@@ -202,6 +202,55 @@ TEST(DemNeighborList, HistoryPreservedAcrossRebuildAndPermutation) {
   for (std::size_t k = 0; k < h1.size(); ++k) EXPECT_TRUE(h1[k].delta_t == h3[k].delta_t);
 }
 
+// The history carried over by index (history_is_extract, the same particles in the same
+// order, no ghosts) equals the look-up by id, slot for slot, after the particles moved; and
+// the index path is not taken when the order changed or when the history is not the list's.
+TEST(DemNeighborList, HistoryByIndexEqualsLookupById) {
+  Case c = make_case({0.001, 0.002}, 0.3, 0.2, 0.004);
+  c.domain.gravity = {0, 0, -9.81};
+  c.species[0].count = 150;
+  c.species[1].count = 20;
+  const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, 5);
+  Sim sim(c, 2e-4);
+  for (const auto& p : ins) sim.add(p.species, p.x, {0, 0, -0.5});
+  sim.start();
+  int checked = 0;
+  for (int k = 0; k < 6000; ++k) {
+    sim.step();
+    if (k % 500 != 499) continue;
+    const auto h = sim.nl.extract_history();
+    NeighborList by_id = sim.nl, by_index = sim.nl;
+    by_id.build(sim.s, h, false);
+    by_index.build(sim.s, h, true);
+    ASSERT_EQ(by_id.neighbors(), by_index.neighbors());
+    ASSERT_EQ(by_id.history().size(), by_index.history().size());
+    std::size_t nonzero = 0;
+    for (std::size_t q = 0; q < by_id.history().size(); ++q) {
+      EXPECT_TRUE(by_id.history()[q] == by_index.history()[q]) << "slot " << q;
+      nonzero += norm2(by_id.history()[q]) > 0.0;
+    }
+    EXPECT_EQ(nonzero, h.size());
+    checked += nonzero > 20;
+  }
+  EXPECT_GE(checked, 5);
+  // a history that is not the list's own (here: all of it dropped) is used as given
+  NeighborList fresh = sim.nl;
+  fresh.build(sim.s, {}, false);
+  for (const Vec3& d : fresh.history()) EXPECT_TRUE(d == Vec3{});
+  // after a permutation the ids differ: the look-up by id, whatever the flag says
+  const auto h = sim.nl.extract_history();
+  std::vector<std::size_t> perm(sim.s.n_owned);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(3));
+  sim.s.permute(perm);
+  NeighborList a = sim.nl, b = sim.nl;
+  a.build(sim.s, h, true);
+  b.build(sim.s, h, false);
+  ASSERT_EQ(a.history().size(), b.history().size());
+  for (std::size_t q = 0; q < a.history().size(); ++q) EXPECT_TRUE(a.history()[q] == b.history()[q]);
+  EXPECT_EQ(a.extract_history().size(), h.size());
+}
+
 TEST(DemNeighborList, NoHistoryWithoutFriction) {
   Case c = make_case({0.001}, 0.0);
   Sim sim(c, 2e-4);

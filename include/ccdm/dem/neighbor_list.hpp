@@ -42,7 +42,13 @@ class NeighborList {
 
   // Build from the current positions (owned + ghosts); history entries of listed pairs are
   // restored from `history` (keys (id_lo, id_hi); unmatched entries are dropped).
-  void build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history = {});
+  // history_is_extract: `history` is this list's own extract_history() (not a restart's or a
+  // rollback's); then, when the store holds the same particles in the same order as at the
+  // last build and no ghosts (a serial run between re-sorts), each new row takes its history
+  // from the old row by a merge over the sorted neighbour indices instead of a search by id
+  // per pair: the same values, since such a pair's old slot is the entry it was extracted from.
+  void build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history = {},
+             bool history_is_extract = false);
 
   // True when some owned particle moved more than skin/2 since the build, or the number of
   // owned particles changed (local answer; reduce with MPI_LOR across ranks).
@@ -94,6 +100,8 @@ class NeighborList {
   WallRows wall_rows_;
   // scratch kept between builds (no reallocation)
   std::vector<std::uint32_t> bin_start_, bin_items_, bin_of_;
+  std::vector<std::uint32_t> old_offsets_, old_nbr_;  // the previous build (history by index)
+  std::vector<Vec3> old_hist_;
 };
 
 }  // namespace ccdm::dem
