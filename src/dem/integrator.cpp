@@ -7,8 +7,8 @@ namespace {
 // Half kick (v, omega) and, with Drift, the drift of the positions in the same pass over the
 // particles (the same operations per particle as a kick loop followed by a drift loop, so
 // bit-identical results, with half the memory traffic).
-template <bool Drift, bool Fluid>
-void kick(ParticleStore& s, double dt, const Vec3& g) {
+template <bool Drift, bool Fluid, bool Check = false>
+bool kick(ParticleStore& s, double dt, const Vec3& g, const Vec3* __restrict x0 = nullptr, double lim2 = 0.0) {
   const double half_dt = 0.5 * dt;
   const std::size_t n = s.n_owned;
   Vec3* __restrict x = s.x.data();
@@ -19,6 +19,7 @@ void kick(ParticleStore& s, double dt, const Vec3& g) {
   const Vec3* __restrict t = s.torque.data();
   const double* __restrict im = s.inv_mass.data();
   const double* __restrict ii = s.inv_inertia.data();
+  bool moved = false;
   for (std::size_t i = 0; i < n; ++i) {
     const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
     if constexpr (Fluid)
@@ -27,13 +28,20 @@ void kick(ParticleStore& s, double dt, const Vec3& g) {
       v[i] += f[i] * (im[i] * half_dt) + g * gi;
     w[i] += t[i] * (ii[i] * half_dt);
     if constexpr (Drift) x[i] += v[i] * dt;
+    if constexpr (Check) moved |= norm2(x[i] - x0[i]) > lim2;
   }
+  return moved;
 }
 
 }  // namespace
 
 void integrate_first_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {
   fluid_force ? kick<true, true>(s, dt, g) : kick<true, false>(s, dt, g);
+}
+
+bool integrate_first_half_moved(ParticleStore& s, double dt, const Vec3& g, bool fluid_force, const Vec3* x0,
+                                double limit2) {
+  return fluid_force ? kick<true, true, true>(s, dt, g, x0, limit2) : kick<true, false, true>(s, dt, g, x0, limit2);
 }
 
 void integrate_second_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {

@@ -183,8 +183,8 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
 }
 
 bool NeighborList::needs_rebuild(const ParticleStore& s) const {
-  if (s.n_owned != n_owned_ || s.size() != n_total_ || n_builds_ == 0) return true;
-  const double lim2 = 0.25 * skin_ * skin_;
+  if (layout_changed(s)) return true;
+  const double lim2 = rebuild_limit2();
   for (std::size_t i = 0; i < n_owned_; ++i)
     if (norm2(s.x[i] - x0_[i]) > lim2) return true;
   return false;

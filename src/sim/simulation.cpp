@@ -433,15 +433,23 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
 // One DEM step.
 void Driver::step(const Phase& phase, bool gas_on) {
   const Vec3 g = c_.domain.gravity;
+  // The first half kick and drift, with the neighbour list's displacement test in the same
+  // pass (NeighborList::needs_rebuild on the new positions, without a second pass).
+  const bool layout = force_rebuild_ || nlist_.layout_changed(store_);
+  bool moved = false;
   {
     ScopedTimer t(timers_.integrate);
     CpuTimer cpu(cpu_compute_);
-    dem::integrate_first_half(store_, dt_, g, fluid_force_on_);
+    if (layout)
+      dem::integrate_first_half(store_, dt_, g, fluid_force_on_);
+    else
+      moved = dem::integrate_first_half_moved(store_, dt_, g, fluid_force_on_, nlist_.build_positions().data(),
+                                              nlist_.rebuild_limit2());
   }
   bool need = force_rebuild_;
   if (!need) {
     ScopedTimer t(timers_.comm);
-    need = parallel::any(nlist_.needs_rebuild(store_), comm_);
+    need = parallel::any(layout || moved, comm_);
   }
   force_rebuild_ = false;
   if (need) {

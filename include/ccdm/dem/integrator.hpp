@@ -16,6 +16,13 @@ namespace ccdm::dem {
 // fluid_force = false: the caller guarantees store.fluid_force is all zero (no gas coupling
 // on), so it is not read (one array less per pass over the particles; same result).
 void integrate_first_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force = true);
+
+// The same first half, and in the same pass the neighbour list's rebuild test: returns true
+// when some owned particle ends more than sqrt(limit2) from x0[i] (x0: the positions at the
+// list's build, at least n_owned of them; NeighborList::needs_rebuild's test on the new
+// positions, so the caller can skip that second pass).
+bool integrate_first_half_moved(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force, const Vec3* x0,
+                                double limit2);
 void integrate_second_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force = true);
 
 // Kinetic energy (translation + rotation) and momentum of the owned particles (diagnostics,

@@ -53,6 +53,13 @@ class NeighborList {
   // True when some owned particle moved more than skin/2 since the build, or the number of
   // owned particles changed (local answer; reduce with MPI_LOR across ranks).
   bool needs_rebuild(const ParticleStore& s) const;
+  // needs_rebuild in two parts, for a caller that tests the displacements while it moves the
+  // particles (dem::integrate_first_half_moved): the particle count part, and the limit on
+  // |x - x0|^2 (x0 = build_positions()).
+  bool layout_changed(const ParticleStore& s) const {
+    return s.n_owned != n_owned_ || s.size() != n_total_ || n_builds_ == 0;
+  }
+  double rebuild_limit2() const { return 0.25 * skin_ * skin_; }
 
   // All listed pairs with non-zero history, sorted by (id_lo, id_hi), duplicates removed
   // (a pair seen through two periodic images on one rank is listed twice).
