@@ -120,10 +120,11 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
     const Vec3 xi = x[i];
     const double ri = rad[i] + skin_;
     const double reach = ri + r_max;
+    const Vec3 box_lo{xi.x - reach, xi.y - reach, xi.z - reach}, box_hi{xi.x + reach, xi.y + reach, xi.z + reach};
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = g.coord(Vec3{xi.x - reach, xi.y - reach, xi.z - reach}, a);
-      hi[a] = g.coord(Vec3{xi.x + reach, xi.y + reach, xi.z + reach}, a);
+      lo[a] = g.coord(box_lo, a);
+      hi[a] = g.coord(box_hi, a);
     }
     const std::size_t row_begin = nbr_.size();
     const std::uint32_t self = std::uint32_t(i);
