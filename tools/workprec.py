@@ -543,7 +543,6 @@ def write_points(results, rows):
 def cmd_run(a):
     runner = Runner(a)
     os.makedirs(a.results, exist_ok=True)
-    rows = read_points(a.results)
     settings = set(a.settings.split(",")) | {"base"} if a.settings else None
     lock = threading.Lock()
     for problem in a.problems.split(","):
@@ -583,6 +582,9 @@ def cmd_run(a):
                 for j in jobs:
                     j.result()
             ref = ref_job.result() if ref_job else None
+        # points.csv read again now: another invocation (another problem) may have written
+        # it since this one started; only this problem's points are replaced
+        rows = read_points(a.results)
         for setting, label, mods, phys in pts:
             rows = [r for r in rows if not (r["problem"] == problem and r["label"] == label)]
             r = {"problem": problem, "setting": setting, "label": label, "physics_change": int(phys),
