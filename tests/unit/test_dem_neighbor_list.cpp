@@ -82,26 +82,25 @@ TEST(DemNeighborList, MatchesBruteForceRatio2And10) {
 // spacing is the cutoff (distances and bin edges tied), and particles on the bounding box.
 TEST(DemNeighborList, MatchesBruteForceSlabSparseAndLattice) {
   const double skin = 0.0001;
+  const auto expect_brute = [&](const ParticleStore& s, std::size_t min_pairs) {
+    NeighborList nl(skin, false);
+    nl.build(s);
+    const PairSet b = brute_pairs(s, skin);
+    EXPECT_GT(b.size(), min_pairs);
+    EXPECT_EQ(list_pairs(nl), b);
+  };
   {
     SCOPED_TRACE("thin slab");
     ParticleStore s = random_cloud(4000, 3500, 0.0005, 2.0, 7);
     for (std::size_t i = 0; i < s.size(); ++i) s.x[i].y *= 0.004 / 0.015;  // 4 mm deep
-    NeighborList nl(skin, false);
-    nl.build(s);
-    const PairSet b = brute_pairs(s, skin);
-    EXPECT_GT(b.size(), 5000u);
-    EXPECT_EQ(list_pairs(nl), b);
+    expect_brute(s, 5000u);
   }
   {
     SCOPED_TRACE("sparse cloud");
     ParticleStore s = random_cloud(300, 250, 0.0005, 3.0, 9);
     for (std::size_t i = 0; i < s.size(); ++i) s.x[i] *= 0.2;  // 3 mm box, then a far outlier
     s.x[0] = Vec3{0.5, 0.5, 0.5};
-    NeighborList nl(skin, false);
-    nl.build(s);
-    const PairSet b = brute_pairs(s, skin);
-    EXPECT_GT(b.size(), 100u);
-    EXPECT_EQ(list_pairs(nl), b);
+    expect_brute(s, 100u);
   }
   {
     SCOPED_TRACE("lattice at the cutoff spacing");
@@ -118,11 +117,7 @@ TEST(DemNeighborList, MatchesBruteForceSlabSparseAndLattice) {
           s.radius[q] = (q % 5 == 0) ? 2 * r : r;
           s.x[q] = Vec3{i * a, j * a, k * a} * (q % 3 == 0 ? 0.999 : 1.0);
         }
-    NeighborList nl(skin, false);
-    nl.build(s);
-    const PairSet b = brute_pairs(s, skin);
-    EXPECT_GT(b.size(), 1000u);
-    EXPECT_EQ(list_pairs(nl), b);
+    expect_brute(s, 1000u);
   }
 }
 
@@ -150,16 +145,26 @@ TEST(DemNeighborList, RebuildCriterionIsHalfSkin) {
   for (const auto& p : touching) EXPECT_TRUE(listed.count(p)) << p.first << " " << p.second;
 }
 
-TEST(DemNeighborList, HistoryPreservedAcrossRebuildAndPermutation) {
-  // a settling pile with friction: many contacts with non-zero history
+namespace {
+
+// A settling pile with friction (150 + 20 spheres of 1 and 2 mm): many contacts with non-zero
+// history.
+Sim settling_pile(std::uint64_t seed) {
   Case c = make_case({0.001, 0.002}, 0.3, 0.2, 0.004);
   c.domain.gravity = {0, 0, -9.81};
   c.species[0].count = 150;
   c.species[1].count = 20;
-  const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, 3);
+  const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, seed);
   Sim sim(c, 2e-4);
   for (const auto& p : ins) sim.add(p.species, p.x, {0, 0, -0.5});
   sim.start();
+  return sim;
+}
+
+}  // namespace
+
+TEST(DemNeighborList, HistoryPreservedAcrossRebuildAndPermutation) {
+  Sim sim = settling_pile(3);
   for (int k = 0; k < 10000; ++k) sim.step();
   const auto h1 = sim.nl.extract_history();
   ASSERT_GT(h1.size(), 50u);
@@ -206,14 +211,7 @@ TEST(DemNeighborList, HistoryPreservedAcrossRebuildAndPermutation) {
 // order, no ghosts) equals the look-up by id, slot for slot, after the particles moved; and
 // the index path is not taken when the order changed or when the history is not the list's.
 TEST(DemNeighborList, HistoryByIndexEqualsLookupById) {
-  Case c = make_case({0.001, 0.002}, 0.3, 0.2, 0.004);
-  c.domain.gravity = {0, 0, -9.81};
-  c.species[0].count = 150;
-  c.species[1].count = 20;
-  const auto ins = random_insertion(c, c.domain.lo, c.domain.hi, 5);
-  Sim sim(c, 2e-4);
-  for (const auto& p : ins) sim.add(p.species, p.x, {0, 0, -0.5});
-  sim.start();
+  Sim sim = settling_pile(5);
   int checked = 0;
   for (int k = 0; k < 6000; ++k) {
     sim.step();
