@@ -26,6 +26,20 @@ inline void for_other_axes(F&& f) {
   if constexpr (A != 1) f(std::integral_constant<int, 1>{});
   if constexpr (A != 2) f(std::integral_constant<int, 2>{});
 }
+
+// f.template operator()<X, Y>() with X, Y the activity of the x and y axes (z, the inlet axis, is
+// always active), so that the per-cell loops over the axes fold at compile time.
+template <class F>
+inline void with_active_xy(bool x, bool y, F&& f) {
+  if (x && y)
+    f.template operator()<true, true>();
+  else if (x)
+    f.template operator()<true, false>();
+  else if (y)
+    f.template operator()<false, true>();
+  else
+    f.template operator()<false, false>();
+}
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -66,6 +80,10 @@ struct GasSolver::Impl {
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
   std::array<std::vector<int>, 3> slow_faces;  // the other owned cells (their high a-face)
+  // Owned cells whose low and high neighbours along every active axis are local cells (no wall,
+  // inlet or outlet next to them): the per-cell loops of correct(), update_flux() and outputs()
+  // take them without boundary branches, the other owned cells (edge_cells) the general code.
+  std::vector<int> inner_cells, edge_cells;
 
   // inputs
   std::vector<double> eps, beta;
@@ -224,6 +242,14 @@ void GasSolver::Impl::setup() {
       else
         slow_faces[std::size_t(a)].push_back(c);
     }
+  }
+  inner_cells.clear();
+  edge_cells.clear();
+  for (int c = 0; c < no; ++c) {
+    bool inner = true;
+    for (int a = 0; a < 3; ++a)
+      inner = inner && (!active[std::size_t(a)] || (nbr(2 * a, c) >= 0 && nbr(2 * a + 1, c) >= 0));
+    (inner ? inner_cells : edge_cells).push_back(c);
   }
   eps.assign(std::size_t(nl), 1.0);
   beta.assign(std::size_t(nl), 0.0);
@@ -727,7 +753,21 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
   // div u of every local cell once (each face needs it at both of its cells)
   if (mu > 0) {
     divu.resize(std::size_t(nl));
-    for (int c = 0; c < nl; ++c) divu[std::size_t(c)] = div_u(c);
+    // inner cells: div_u's terms with the low face a cell (the same operations); the rest as is
+    std::vector<double>& D = divu;
+    with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
+      constexpr bool on[3] = {X, Y, true};
+      const Vec3* U = uf.data();
+      const double H[3] = {h[0], h[1], h[2]};
+      for (const int c : inner_cells) {
+        double d = 0;
+        for (int a = 0; a < 3; ++a)
+          if (on[a]) d += (U[c][a] - U[nb[std::size_t(2 * a)][std::size_t(c)]][a]) / H[a];
+        D[std::size_t(c)] = d;
+      }
+    });
+    for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
+    for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
   if (prm.implicit_momentum) {
     predict_faces<0, false>(dt, uin_new);
@@ -899,7 +939,12 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     const Vec3* UST = ustar.data();
     const Vec3* D = dcoef.data();
     Vec3* U = uf.data();
-    for (int c = 0; c < no; ++c)
+    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+      constexpr bool on[3] = {X, Y, true};
+      for (const int c : inner_cells)  // every active neighbour a cell
+        for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[NB[2 * a + 1][c]] - P[c]) * IH[a] : 0.0;
+    });
+    for (const int c : edge_cells)
       for (int a = 0; a < 3; ++a) {
         const int N = NB[2 * a + 1][c];
         if (!act[a] || N == kWall) {
@@ -920,7 +965,21 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   double* MR = mass_res.data();
   const double A3[3] = {area[0], area[1], area[2]};
   const double k_vol = vol;
-  for (int c = 0; c < no; ++c) {
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+    constexpr bool on[3] = {X, Y, true};
+    for (const int c : inner_cells) {  // the same terms in the same order as below
+      double r = k_vol * (E[c] - EO[c]) / dt;
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const double Aa = A3[a];
+        const int M = NB[2 * a][c];
+        r += FE[c][a] * Aa * U[c][a];
+        r -= FE[M][a] * Aa * U[M][a];
+      }
+      MR[c] = r;
+    }
+  });
+  for (const int c : edge_cells) {
     double r = k_vol * (E[c] - EO[c]) / dt;
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
@@ -946,7 +1005,12 @@ void GasSolver::Impl::update_flux(bool exchange) {
   const Vec3* FE = feps.data();
   const Vec3* U = uf.data();
   Vec3* FL = flux.data();
-  for (int c = 0; c < no; ++c)
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+    constexpr bool on[3] = {X, Y, true};
+    for (const int c : inner_cells)
+      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+  });
+  for (const int c : edge_cells)
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
       FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[c][a] * U[c][a] * A3[a] : 0.0;
@@ -964,7 +1028,24 @@ void GasSolver::Impl::outputs(double uin_new) {
   const Vec3* U = uf.data();
   Vec3* UC = ucell.data();
   Vec3* GP = gradp.data();
-  for (int c = 0; c < no; ++c) {
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+    constexpr bool on[3] = {X, Y, true};
+    for (const int c : inner_cells) {  // both neighbours cells along every active axis: as below
+      Vec3 u{}, g{};
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const int N = NB[2 * a + 1][c], M = NB[2 * a][c];
+        u[a] = 0.5 * (U[c][a] + U[M][a]);
+        double sum = 0;
+        sum += P[N] - P[c];
+        sum += P[c] - P[M];
+        g[a] = sum * (0.5 * IH[a]);
+      }
+      UC[c] = u;
+      GP[c] = g - G;
+    }
+  });
+  for (const int c : edge_cells) {
     Vec3 u{}, g{};
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
@@ -1094,15 +1175,34 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // NaN guard on the new state and the mass-balance diagnostics, in one reduction; the first
   // bad cell is carried as -(global index) under MPI_MAX.
   double loc[3] = {0, 0, -std::numeric_limits<double>::infinity()};
-  for (int c = 0; c < m.no; ++c) {
-    const Vec3& u = m.uf[std::size_t(c)];
-    if (loc[2] == -std::numeric_limits<double>::infinity() &&
-        (!std::isfinite(m.p[std::size_t(c)]) || !std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z) ||
-         !std::isfinite(m.mass_res[std::size_t(c)])))
-      loc[2] = -double(m.halo.global_of_local(c));
-    loc[0] = std::max(loc[0], std::abs(m.mass_res[std::size_t(c)]));
-    for (int a = 0; a < 3; ++a) {
-      loc[1] = std::max(loc[1], std::abs(u[a]) * m.area[std::size_t(a)]);
+  {
+    // A branch-free pass first (x - x is 0 for every finite x, NaN otherwise; the maxima of
+    // finite values do not depend on the order); a rank with a non-finite value looks again.
+    const double* P = m.p.data();
+    const double* MR = m.mass_res.data();
+    const Vec3* U = m.uf.data();
+    const double A0 = m.area[0], A1 = m.area[1], A2 = m.area[2];
+    double probe = 0, mr = 0, mu = 0;
+    for (int c = 0; c < m.no; ++c) {
+      const Vec3 u = U[c];
+      const double r = MR[c];
+      probe += ((P[c] - P[c]) + (r - r)) + ((u.x - u.x) + (u.y - u.y) + (u.z - u.z));
+      mr = std::max(mr, std::abs(r));
+      mu = std::max(mu, std::max(std::max(std::abs(u.x) * A0, std::abs(u.y) * A1), std::abs(u.z) * A2));
+    }
+    loc[0] = mr;
+    loc[1] = mu;
+    if (!(probe == 0)) {
+      loc[0] = loc[1] = 0;
+      for (int c = 0; c < m.no; ++c) {
+        const Vec3& u = U[c];
+        if (loc[2] == -std::numeric_limits<double>::infinity() &&
+            (!std::isfinite(P[c]) || !std::isfinite(u.x) || !std::isfinite(u.y) || !std::isfinite(u.z) ||
+             !std::isfinite(MR[c])))
+          loc[2] = -double(m.halo.global_of_local(c));
+        loc[0] = std::max(loc[0], std::abs(MR[c]));
+        for (int a = 0; a < 3; ++a) loc[1] = std::max(loc[1], std::abs(u[a]) * m.area[std::size_t(a)]);
+      }
     }
   }
   double glob[3];
