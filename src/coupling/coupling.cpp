@@ -415,15 +415,16 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
 void cell_fields(const Coupling& c, const CellMoments& m, const CellMap& map, const Vec3* u_prev, CellFields& out) {
   const std::size_t n = map.n_local;
   CCDM_CHECK(m.solid_volume.size() == n, "coupling: moments and cell map disagree in size");
-  out.eps.assign(n, 1.0);
-  out.beta.assign(n, 0.0);
-  out.u_s.assign(n, Vec3{});
-  out.d_mean.assign(n, 0.0);
-  out.solid_volume.assign(n, 0.0);
-  out.count.assign(n, 0.0);
-  out.sum_d2.assign(n, 0.0);
-  out.sum_k.assign(n, 0.0);
-  out.sum_kv.assign(n, Vec3{});
+  // every entry of every field is written below (cell_fields_impl)
+  out.eps.resize(n);
+  out.beta.resize(n);
+  out.u_s.resize(n);
+  out.d_mean.resize(n);
+  out.solid_volume.resize(n);
+  out.count.resize(n);
+  out.sum_d2.resize(n);
+  out.sum_k.resize(n);
+  out.sum_kv.resize(n);
   out.n_clipped = out.n_clipped_owned = 0;
   std::visit([&](const auto& law) { cell_fields_impl(law, c, m, map, u_prev, out); }, c.law);
 }

@@ -136,6 +136,11 @@ void Driver::update_cell_fields(bool with_prev) {
   // Halo sums of all moments in one message each way (they are part of the coupling time):
   // pack the fields cell-major into one buffer, sum ghosts into owners, copy back to ghosts.
   const std::size_t nl = map_.n_local;
+  if (halo_->size() == 1 && halo_->n_local() == halo_->n_owned()) {  // no ghost cells: nothing to sum
+    coupling::cell_fields(*coupling_, moments_, map_, with_prev && have_prev_ ? gas_->cell_velocity().data() : nullptr,
+                          fields_);
+    return;
+  }
   int width = 0;
   moments_.for_each_field([&](const char*, double*, int ncomp) { width += ncomp; });
   halo_buffer_.resize(nl * std::size_t(width));
