@@ -7,7 +7,10 @@ namespace {
 // Half kick (v, omega) and, with Drift, the drift of the positions in the same pass over the
 // particles (the same operations per particle as a kick loop followed by a drift loop, so
 // bit-identical results, with half the memory traffic).
-template <bool Drift, bool Fluid, bool Check = false>
+// Twice: the same half kick applied two times before the drift (the second half of the last
+// step, left pending by the driver, and the first half of this one: the same forces, so the
+// same increment, added twice as the two passes would add it).
+template <bool Drift, bool Fluid, bool Check = false, bool Twice = false>
 bool kick(ParticleStore& s, double dt, const Vec3& g, const Vec3* __restrict x0 = nullptr, double lim2 = 0.0) {
   const double half_dt = 0.5 * dt;
   const std::size_t n = s.n_owned;
@@ -22,11 +25,18 @@ bool kick(ParticleStore& s, double dt, const Vec3& g, const Vec3* __restrict x0 
   bool moved = false;
   for (std::size_t i = 0; i < n; ++i) {
     const double gi = im[i] > 0.0 ? half_dt : 0.0;  // fixed particles feel no gravity
+    Vec3 dv;
     if constexpr (Fluid)
-      v[i] += (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
+      dv = (f[i] + ff[i]) * (im[i] * half_dt) + g * gi;
     else
-      v[i] += f[i] * (im[i] * half_dt) + g * gi;
-    w[i] += t[i] * (ii[i] * half_dt);
+      dv = f[i] * (im[i] * half_dt) + g * gi;
+    const Vec3 dw = t[i] * (ii[i] * half_dt);
+    if constexpr (Twice) {
+      v[i] += dv;
+      w[i] += dw;
+    }
+    v[i] += dv;
+    w[i] += dw;
     if constexpr (Drift) x[i] += v[i] * dt;
     if constexpr (Check) moved |= norm2(x[i] - x0[i]) > lim2;
   }
@@ -42,6 +52,16 @@ void integrate_first_half(ParticleStore& s, double dt, const Vec3& g, bool fluid
 bool integrate_first_half_moved(ParticleStore& s, double dt, const Vec3& g, bool fluid_force, const Vec3* x0,
                                 double limit2) {
   return fluid_force ? kick<true, true, true>(s, dt, g, x0, limit2) : kick<true, false, true>(s, dt, g, x0, limit2);
+}
+
+void integrate_pending_and_first_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {
+  fluid_force ? kick<true, true, false, true>(s, dt, g) : kick<true, false, false, true>(s, dt, g);
+}
+
+bool integrate_pending_and_first_half_moved(ParticleStore& s, double dt, const Vec3& g, bool fluid_force,
+                                            const Vec3* x0, double limit2) {
+  return fluid_force ? kick<true, true, true, true>(s, dt, g, x0, limit2)
+                     : kick<true, false, true, true>(s, dt, g, x0, limit2);
 }
 
 void integrate_second_half(ParticleStore& s, double dt, const Vec3& g, bool fluid_force) {

@@ -51,7 +51,10 @@ class Driver {
   void repartition_gas(const std::vector<int>& old_owner);
   void build_gas_on_partition();  // collective: halo_, gas_, local_of_global_, map_ on the current partition
   double particle_imbalance(const std::vector<int>& owner, const std::vector<double>& counts) const;
+  // One step; its second half kick stays pending (kick_pending_) until the next step or
+  // complete_step(), which the run loop calls before anything reads v or omega.
   void step(const Phase& phase, bool gas_on);
+  void complete_step();
   void couple(const Phase& phase);
   void check_health();
   void write_timeseries_row();
@@ -79,6 +82,10 @@ class Driver {
   std::int64_t n_global_ = 0;
   long long n_rebuilds_ = 0;
   bool fluid_force_on_ = false;  // false: every owned fluid_force is zero (the integrator skips it)
+  // The second half kick of the last step is left pending when nothing reads the velocities
+  // before the next step (it is then done in the next step's first-half pass, the same
+  // doubles); complete_step() does it at once.
+  bool kick_pending_ = false;
 
   // partition
   CellGrid grid_;

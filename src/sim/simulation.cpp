@@ -4,6 +4,8 @@
 //   integrate_first_half -> [rebuild: migrate + ghosts + neighbour list | forward ghosts]
 //   -> contact forces -> [every coupling_interval steps, gas on: deposit, halo sums, gas solve,
 //   particle-fluid forces] -> integrate_second_half -> health check -> outputs
+// (the second half kick is done in the next step's first-half pass when no health check or
+// output reads the velocities in between: Driver::complete_step)
 //
 // Exact restarts: a checkpoint holds the state at the end of a step, including the forces of
 // that step (velocity Verlet's next half kick uses them). After writing a checkpoint the run
@@ -440,11 +442,18 @@ void Driver::step(const Phase& phase, bool gas_on) {
   {
     ScopedTimer t(timers_.integrate);
     CpuTimer cpu(cpu_compute_);
-    if (layout)
+    // the last step's second half kick, if pending, in the same pass (the forces are unchanged)
+    if (layout && kick_pending_)
+      dem::integrate_pending_and_first_half(store_, dt_, g, fluid_force_on_);
+    else if (layout)
       dem::integrate_first_half(store_, dt_, g, fluid_force_on_);
+    else if (kick_pending_)
+      moved = dem::integrate_pending_and_first_half_moved(store_, dt_, g, fluid_force_on_,
+                                                          nlist_.build_positions().data(), nlist_.rebuild_limit2());
     else
       moved = dem::integrate_first_half_moved(store_, dt_, g, fluid_force_on_, nlist_.build_positions().data(),
                                               nlist_.rebuild_limit2());
+    kick_pending_ = false;
   }
   bool need = force_rebuild_;
   if (!need) {
@@ -470,15 +479,19 @@ void Driver::step(const Phase& phase, bool gas_on) {
     for (std::size_t i = 0; i < store_.n_owned; ++i) store_.fluid_force[i] = Vec3{};
     fluid_force_on_ = false;
   }
-  {
-    ScopedTimer t(timers_.integrate);
-    CpuTimer cpu(cpu_compute_);
-    dem::integrate_second_half(store_, dt_, g, fluid_force_on_);
-  }
+  kick_pending_ = true;  // the second half kick: complete_step() or the next step's first pass
   ++step_;
   ++phase_step_;
   ++steps_this_run_;
   time_ = double(step_) * dt_;
+}
+
+void Driver::complete_step() {
+  if (!kick_pending_) return;
+  ScopedTimer t(timers_.integrate);
+  CpuTimer cpu(cpu_compute_);
+  dem::integrate_second_half(store_, dt_, c_.domain.gravity, fluid_force_on_);
+  kick_pending_ = false;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -830,6 +843,12 @@ int Driver::run() {
         const bool ckpt_due = (ckpt_every_ > 0 && (step_ + 1) % ckpt_every_ == 0) || last_step || stop_pending_;
         if (ckpt_due) force_rebuild_ = true;
         step(ph, gas_on);
+        // Everything below that reads the velocities (health check, last-good copy, timeseries,
+        // snapshot, checkpoint, the phase's profile and what follows the loop) gets the
+        // completed step; otherwise the second half kick rides on the next step's first pass.
+        if (step_ % health_every_ == 0 || ckpt_due || step_ % ts_every_ == 0 ||
+            (snap_every_ > 0 && step_ % snap_every_ == 0) || phase_step_ >= n)
+          complete_step();
         if (step_ % health_every_ == 0 || ckpt_due) {
           check_health();
           if (step_ % (10 * health_every_) == 0) save_last_good();

@@ -25,6 +25,13 @@ bool integrate_first_half_moved(ParticleStore& store, double dt, const Vec3& gra
                                 double limit2);
 void integrate_second_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force = true);
 
+// The second half of the last step (which the caller left pending: nothing read v or omega
+// since, and the forces are those it would have used) and this step's first half, in one pass:
+// the same doubles as integrate_second_half followed by integrate_first_half(_moved).
+void integrate_pending_and_first_half(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force);
+bool integrate_pending_and_first_half_moved(ParticleStore& store, double dt, const Vec3& gravity, bool fluid_force,
+                                            const Vec3* x0, double limit2);
+
 // Kinetic energy (translation + rotation) and momentum of the owned particles (diagnostics,
 // tests).
 double kinetic_energy(const ParticleStore& store);
