@@ -61,6 +61,63 @@ TEST(DemIntegrator, FixedParticleFeelsNoGravity) {
   EXPECT_TRUE(s.v[0] == Vec3{});
 }
 
+// The driver's pending second half kick, done in the next step's first pass, must give the
+// doubles of the two passes it replaces, with and without the fluid force and the rebuild test.
+TEST(DemIntegrator, PendingKickInTheFirstPassEqualsTwoPasses) {
+  const std::size_t n = 257;
+  ParticleStore a;
+  a.resize(n + 3);
+  a.n_owned = n;  // 3 ghosts: never integrated
+  std::uint64_t r = 12345;
+  auto rnd = [&r] {  // deterministic values in (-1, 1) with full mantissas
+    r = r * 6364136223846793005ull + 1442695040888963407ull;
+    return double(r >> 11) * 0x1.0p-52 - 1.0;
+  };
+  auto rv = [&] { return Vec3{rnd(), rnd(), rnd()}; };
+  std::vector<Vec3> x0(n);
+  for (std::size_t i = 0; i < n + 3; ++i) {
+    a.id[i] = std::int64_t(i);
+    a.x[i] = rv() * 1e-2;
+    a.v[i] = rv();
+    a.omega[i] = rv() * 10.0;
+    a.f[i] = rv() * 1e-3;
+    a.fluid_force[i] = rv() * 1e-4;
+    a.torque[i] = rv() * 1e-7;
+    a.inv_mass[i] = i % 17 == 0 ? 0.0 : 1e3 * (1.5 + rnd());
+    a.inv_inertia[i] = 1e8 * (1.5 + rnd());
+    a.radius[i] = 1e-3;
+    if (i < n) x0[i] = a.x[i] + rv() * 1e-6;
+  }
+  const Vec3 g{0, 0, -9.81};
+  const double dt = 2.5e-6;
+  for (const bool fluid : {false, true})
+    for (const double lim2 : {-1.0, 1e-12, 1.0}) {  // the rebuild test: none / some / all moved
+      ParticleStore b = a, c = a;
+      integrate_second_half(b, dt, g, fluid);
+      bool moved_b = false, moved_c = false;
+      if (lim2 < 0) {
+        integrate_first_half(b, dt, g, fluid);
+        integrate_pending_and_first_half(c, dt, g, fluid);
+      } else {
+        moved_b = integrate_first_half_moved(b, dt, g, fluid, x0.data(), lim2);
+        moved_c = integrate_pending_and_first_half_moved(c, dt, g, fluid, x0.data(), lim2);
+      }
+      EXPECT_EQ(moved_b, moved_c);
+      if (lim2 == 1e-12) {
+        EXPECT_TRUE(moved_c);
+      }
+      if (lim2 == 1.0) {
+        EXPECT_FALSE(moved_c);
+      }
+      for (std::size_t i = 0; i < n + 3; ++i) {
+        ASSERT_TRUE(b.x[i] == c.x[i]) << "x of " << i << " (fluid " << fluid << ")";
+        ASSERT_TRUE(b.v[i] == c.v[i]) << "v of " << i;
+        ASSERT_TRUE(b.omega[i] == c.omega[i]) << "omega of " << i;
+      }
+      EXPECT_FALSE(b.v[1] == a.v[1]);  // something happened (particle 0 is fixed)
+    }
+}
+
 TEST(DemHealth, FindsNonFiniteAndEscapedParticles) {
   ParticleStore s;
   s.resize(4);
