@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "ccdm/core/error.hpp"
 #include "pressure_solver.hpp"
@@ -27,18 +28,23 @@ inline void for_other_axes(F&& f) {
   if constexpr (A != 2) f(std::integral_constant<int, 2>{});
 }
 
-// f.template operator()<X, Y>() with X, Y the activity of the x and y axes (z, the inlet axis, is
-// always active), so that the per-cell loops over the axes fold at compile time.
+// f.template operator()<P, Q>() with the run-time flags p, q as template arguments (two axes'
+// activity), so that the loops over the axes fold at compile time.
 template <class F>
-inline void with_active_xy(bool x, bool y, F&& f) {
-  if (x && y)
+inline void with_flags(bool p, bool q, F&& f) {
+  if (p && q)
     f.template operator()<true, true>();
-  else if (x)
+  else if (p)
     f.template operator()<true, false>();
-  else if (y)
+  else if (q)
     f.template operator()<false, true>();
   else
     f.template operator()<false, false>();
+}
+// The same with the activity of the x and y axes (z, the inlet axis, is always active).
+template <class F>
+inline void with_active_xy(bool x, bool y, F&& f) {
+  with_flags(x, y, std::forward<F>(f));
 }
 }  // namespace
 
@@ -732,15 +738,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     }
   };
   constexpr int b0 = a == 0 ? 1 : 0, b1 = a == 2 ? 1 : 2;  // the other axes, increasing
-  const bool act0 = active[std::size_t(b0)], act1 = active[std::size_t(b1)];
-  if (act0 && act1)
-    interior.template operator()<true, true>();
-  else if (act0)
-    interior.template operator()<true, false>();
-  else if (act1)
-    interior.template operator()<false, true>();
-  else
-    interior.template operator()<false, false>();
+  with_flags(active[std::size_t(b0)], active[std::size_t(b1)], interior);
 }
 
 // Momentum predictor on every owned high face: u** (velocity without the new pressure gradient)
@@ -906,14 +904,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     gross2 = g2;
   };
   // z is always active (setup: the inlet axis has more than one cell)
-  if (active[0] && active[1])
-    assemble.template operator()<true, true, true>();
-  else if (active[0])
-    assemble.template operator()<true, false, true>();
-  else if (active[1])
-    assemble.template operator()<false, true, true>();
-  else
-    assemble.template operator()<false, false, true>();
+  with_active_xy(active[0], active[1], [&]<bool X, bool Y>() { assemble.template operator()<X, Y, true>(); });
   double b2 = 0;
   for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
   double loc[3] = {!rows_given || next_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
