@@ -61,10 +61,9 @@ TEST(DemIntegrator, FixedParticleFeelsNoGravity) {
   EXPECT_TRUE(s.v[0] == Vec3{});
 }
 
-// The driver's pending second half kick, done in the next step's first pass, must give the
-// doubles of the two passes it replaces, with and without the fluid force and the rebuild test.
-TEST(DemIntegrator, PendingKickInTheFirstPassEqualsTwoPasses) {
-  const std::size_t n = 257;
+namespace {
+// 'n' owned particles and 3 ghosts with random state (full mantissas), some fixed (1/m = 0).
+ParticleStore random_particles(std::size_t n, std::vector<Vec3>& x0) {
   ParticleStore a;
   a.resize(n + 3);
   a.n_owned = n;  // 3 ghosts: never integrated
@@ -74,7 +73,7 @@ TEST(DemIntegrator, PendingKickInTheFirstPassEqualsTwoPasses) {
     return double(r >> 11) * 0x1.0p-52 - 1.0;
   };
   auto rv = [&] { return Vec3{rnd(), rnd(), rnd()}; };
-  std::vector<Vec3> x0(n);
+  x0.assign(n, Vec3{});
   for (std::size_t i = 0; i < n + 3; ++i) {
     a.id[i] = std::int64_t(i);
     a.x[i] = rv() * 1e-2;
@@ -88,6 +87,48 @@ TEST(DemIntegrator, PendingKickInTheFirstPassEqualsTwoPasses) {
     a.radius[i] = 1e-3;
     if (i < n) x0[i] = a.x[i] + rv() * 1e-6;
   }
+  return a;
+}
+}  // namespace
+
+// The integrator's loops (AVX2 lanes four particles at a time where the CPU has them, the rest
+// one by one) against the scalar expressions of integrator.hpp, particle by particle, exactly.
+TEST(DemIntegrator, EveryParticleGetsTheScalarExpression) {
+  const Vec3 g{0.3, -0.2, -9.81};
+  const double dt = 2.5e-6, h = 0.5 * dt;
+  for (const std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(259)})
+    for (const bool fluid : {false, true}) {
+      std::vector<Vec3> x0;
+      const ParticleStore a = random_particles(n, x0);
+      ParticleStore b = a, c = a, d = a;
+      integrate_first_half(b, dt, g, fluid);
+      const bool moved = integrate_first_half_moved(c, dt, g, fluid, x0.data(), 4e-12);
+      integrate_second_half(d, dt, g, fluid);
+      bool want_moved = false;
+      for (std::size_t i = 0; i < n + 3; ++i) {
+        Vec3 v = a.v[i], w = a.omega[i], x = a.x[i];
+        if (i < n) {
+          const double gi = a.inv_mass[i] > 0.0 ? h : 0.0;
+          const Vec3 f = fluid ? a.f[i] + a.fluid_force[i] : a.f[i];
+          v += f * (a.inv_mass[i] * h) + g * gi;
+          w += a.torque[i] * (a.inv_inertia[i] * h);
+          x += v * dt;
+          want_moved = want_moved || norm2(x - x0[i]) > 4e-12;
+        }
+        ASSERT_TRUE(d.v[i] == v && d.omega[i] == w && d.x[i] == a.x[i]) << "second half, particle " << i;
+        ASSERT_TRUE(b.v[i] == v && b.omega[i] == w && b.x[i] == x) << "first half, particle " << i;
+        ASSERT_TRUE(c.v[i] == v && c.omega[i] == w && c.x[i] == x) << "first half (moved), particle " << i;
+      }
+      EXPECT_EQ(moved, want_moved) << n;
+    }
+}
+
+// The driver's pending second half kick, done in the next step's first pass, must give the
+// doubles of the two passes it replaces, with and without the fluid force and the rebuild test.
+TEST(DemIntegrator, PendingKickInTheFirstPassEqualsTwoPasses) {
+  const std::size_t n = 257;
+  std::vector<Vec3> x0;
+  const ParticleStore a = random_particles(n, x0);
   const Vec3 g{0, 0, -9.81};
   const double dt = 2.5e-6;
   for (const bool fluid : {false, true})
