@@ -1,6 +1,8 @@
 // Velocity Verlet (see integrator.hpp).
 #include "ccdm/dem/integrator.hpp"
 
+#include "ccdm/core/cpu.hpp"
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define CCDM_KICK_AVX2 1
@@ -20,7 +22,8 @@ namespace {
 // the scalar loop below). Four particles' Vec3 are 12 consecutive doubles, three registers:
 // {x0 y0 z0 x1} {y1 z1 x2 y2} {z2 x3 y3 z3}; a per-particle factor is spread over them by
 // lane permutations (particle of lane k: 0001 / 1122 / 2333), gravity as {gx gy gz gx} ...
-// Returns the number of particles done (a multiple of 4); the caller does the rest.
+// Returns the number of particles done (a multiple of 4); the caller does the rest. Called only
+// when cpu_has_avx2().
 template <bool Drift, bool Fluid, bool Check, bool Twice>
 __attribute__((target("avx2"))) std::size_t kick_avx2(ParticleStore& s, double dt, const Vec3& g,
                                                       const Vec3* __restrict x0, double lim2, bool& moved) {
@@ -111,7 +114,6 @@ __attribute__((target("avx2"))) std::size_t kick_avx2(ParticleStore& s, double d
   moved = mv;
   return n4;
 }
-const bool kick_has_avx2 = __builtin_cpu_supports("avx2");
 #endif
 
 template <bool Drift, bool Fluid, bool Check = false, bool Twice = false>
@@ -121,7 +123,7 @@ bool kick(ParticleStore& s, double dt, const Vec3& g, const Vec3* __restrict x0 
   std::size_t i0 = 0;
   bool moved = false;
 #ifdef CCDM_KICK_AVX2
-  if (kick_has_avx2) i0 = kick_avx2<Drift, Fluid, Check, Twice>(s, dt, g, x0, lim2, moved);
+  if (cpu_has_avx2()) i0 = kick_avx2<Drift, Fluid, Check, Twice>(s, dt, g, x0, lim2, moved);
 #endif
   Vec3* __restrict x = s.x.data();
   Vec3* __restrict v = s.v.data();
