@@ -68,7 +68,7 @@ __attribute__((target("avx2"))) std::size_t kick_avx2(ParticleStore& s, double d
     const __m256d dw2 = _mm256_mul_pd(_mm256_loadu_pd(t + k + 8), b2);
     __m256d v0 = _mm256_loadu_pd(v + k), v1 = _mm256_loadu_pd(v + k + 4), v2 = _mm256_loadu_pd(v + k + 8);
     __m256d w0 = _mm256_loadu_pd(w + k), w1 = _mm256_loadu_pd(w + k + 4), w2 = _mm256_loadu_pd(w + k + 8);
-    if constexpr (Twice) {
+    for (int pass = 0; pass < (Twice ? 2 : 1); ++pass) {  // the pending half first, as the scalar loop
       v0 = _mm256_add_pd(v0, dv0);
       v1 = _mm256_add_pd(v1, dv1);
       v2 = _mm256_add_pd(v2, dv2);
@@ -76,12 +76,6 @@ __attribute__((target("avx2"))) std::size_t kick_avx2(ParticleStore& s, double d
       w1 = _mm256_add_pd(w1, dw1);
       w2 = _mm256_add_pd(w2, dw2);
     }
-    v0 = _mm256_add_pd(v0, dv0);
-    v1 = _mm256_add_pd(v1, dv1);
-    v2 = _mm256_add_pd(v2, dv2);
-    w0 = _mm256_add_pd(w0, dw0);
-    w1 = _mm256_add_pd(w1, dw1);
-    w2 = _mm256_add_pd(w2, dw2);
     _mm256_storeu_pd(v + k, v0);
     _mm256_storeu_pd(v + k + 4, v1);
     _mm256_storeu_pd(v + k + 8, v2);
