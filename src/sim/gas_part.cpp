@@ -135,31 +135,29 @@ void Driver::update_cell_fields(bool with_prev) {
   }
   // Halo sums of all moments in one message each way (they are part of the coupling time):
   // pack the fields cell-major into one buffer, sum ghosts into owners, copy back to ghosts.
-  const std::size_t nl = map_.n_local;
-  if (halo_->size() == 1 && halo_->n_local() == halo_->n_owned()) {  // no ghost cells: nothing to sum
-    coupling::cell_fields(*coupling_, moments_, map_, with_prev && have_prev_ ? gas_->cell_velocity().data() : nullptr,
-                          fields_);
-    return;
+  // Without ghost cells (one rank) there is nothing to sum.
+  if (halo_->size() > 1 || halo_->n_local() != halo_->n_owned()) {
+    const std::size_t nl = map_.n_local;
+    int width = 0;
+    moments_.for_each_field([&](const char*, double*, int ncomp) { width += ncomp; });
+    halo_buffer_.resize(nl * std::size_t(width));
+    int off = 0;
+    moments_.for_each_field([&](const char*, double* data, int ncomp) {
+      for (std::size_t l = 0; l < nl; ++l)
+        for (int k = 0; k < ncomp; ++k)
+          halo_buffer_[l * std::size_t(width) + std::size_t(off + k)] = data[l * std::size_t(ncomp) + std::size_t(k)];
+      off += ncomp;
+    });
+    halo_->reduce_to_owners(halo_buffer_.data(), width);
+    halo_->update_ghosts(halo_buffer_.data(), width);
+    off = 0;
+    moments_.for_each_field([&](const char*, double* data, int ncomp) {
+      for (std::size_t l = 0; l < nl; ++l)
+        for (int k = 0; k < ncomp; ++k)
+          data[l * std::size_t(ncomp) + std::size_t(k)] = halo_buffer_[l * std::size_t(width) + std::size_t(off + k)];
+      off += ncomp;
+    });
   }
-  int width = 0;
-  moments_.for_each_field([&](const char*, double*, int ncomp) { width += ncomp; });
-  halo_buffer_.resize(nl * std::size_t(width));
-  int off = 0;
-  moments_.for_each_field([&](const char*, double* data, int ncomp) {
-    for (std::size_t l = 0; l < nl; ++l)
-      for (int k = 0; k < ncomp; ++k)
-        halo_buffer_[l * std::size_t(width) + std::size_t(off + k)] = data[l * std::size_t(ncomp) + std::size_t(k)];
-    off += ncomp;
-  });
-  halo_->reduce_to_owners(halo_buffer_.data(), width);
-  halo_->update_ghosts(halo_buffer_.data(), width);
-  off = 0;
-  moments_.for_each_field([&](const char*, double* data, int ncomp) {
-    for (std::size_t l = 0; l < nl; ++l)
-      for (int k = 0; k < ncomp; ++k)
-        data[l * std::size_t(ncomp) + std::size_t(k)] = halo_buffer_[l * std::size_t(width) + std::size_t(off + k)];
-    off += ncomp;
-  });
   coupling::cell_fields(*coupling_, moments_, map_, with_prev && have_prev_ ? gas_->cell_velocity().data() : nullptr,
                         fields_);
 }

@@ -843,18 +843,19 @@ int Driver::run() {
         const bool ckpt_due = (ckpt_every_ > 0 && (step_ + 1) % ckpt_every_ == 0) || last_step || stop_pending_;
         if (ckpt_due) force_rebuild_ = true;
         step(ph, gas_on);
+        const bool health_due = step_ % health_every_ == 0 || ckpt_due;
+        const bool ts_due = step_ % ts_every_ == 0;
+        const bool snap_due = snap_every_ > 0 && step_ % snap_every_ == 0;
         // Everything below that reads the velocities (health check, last-good copy, timeseries,
         // snapshot, checkpoint, the phase's profile and what follows the loop) gets the
         // completed step; otherwise the second half kick rides on the next step's first pass.
-        if (step_ % health_every_ == 0 || ckpt_due || step_ % ts_every_ == 0 ||
-            (snap_every_ > 0 && step_ % snap_every_ == 0) || phase_step_ >= n)
-          complete_step();
-        if (step_ % health_every_ == 0 || ckpt_due) {
+        if (health_due || ts_due || snap_due || phase_step_ >= n) complete_step();
+        if (health_due) {
           check_health();
           if (step_ % (10 * health_every_) == 0) save_last_good();
         }
-        if (step_ % ts_every_ == 0) write_timeseries_row();
-        if (snap_every_ > 0 && step_ % snap_every_ == 0) write_snapshot();
+        if (ts_due) write_timeseries_row();
+        if (snap_due) write_snapshot();
         if (ckpt_due && !last_step) {
           const std::string path = io::checkpoint_file_name(out_, step_);
           write_checkpoint(path, false);
