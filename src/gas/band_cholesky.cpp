@@ -87,17 +87,19 @@ struct SolveData {
   int n, ng, nq;
   V4* y;          // nq zero groups, ng groups, nq zero groups
   const F4* blk;  // (ng + nq) x nq blocks of 4 columns (see factor)
-  const double* dg;
+  const F4* tri;  // per group 8 columns: L_gg^-1, then L_gg^-T (see factor)
 };
 
 inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, const double* b, double* x) {
+  using I4 = long long __attribute__((vector_size(32)));
   const int n = sd.n, ng = sd.ng, nq = sd.nq;
   V4* __restrict y = sd.y + nq;
   const F4* __restrict blk = sd.blk;
-  const double* __restrict dg = sd.dg;
+  const F4* __restrict tri = sd.tri;
   // L y = b, four rows at a time: the older column groups' part as 4-wide multiply-adds (four
-  // partial sums, the newest group last: only it waits for the previous rows), then the 4 x 4
-  // triangle. The critical path is the triangle, not a chain of stores and reloads.
+  // partial sums, the newest group last: only it waits for the previous rows), then the group's
+  // own 4 x 4 triangle as a product with its inverse (four independent columns, not a chain
+  // of four dependent rows).
   for (int g = 0; g < ng; ++g) {
     V4 a0{}, a1{}, a2{}, a3{};
     const F4* f = blk + std::size_t(g) * std::size_t(nq) * 4;
@@ -110,19 +112,17 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
       a3 += __builtin_convertvector(c[3], V4) * yq[3];
     }
     const V4 s = (a0 + a1) + (a2 + a3);
-    const double* d = dg + std::size_t(g) * 12;
     const int i = 4 * g;
-    const double z0 = (i < n ? b[i] : 0.0) - s[0], z1 = (i + 1 < n ? b[i + 1] : 0.0) - s[1];
-    const double z2 = (i + 2 < n ? b[i + 2] : 0.0) - s[2], z3 = (i + 3 < n ? b[i + 3] : 0.0) - s[3];
-    const double y0 = z0 * d[8];
-    const double y1 = (z1 - d[0] * y0) * d[9];
-    const double y2 = (z2 - d[1] * y0 - d[2] * y1) * d[10];
-    const double y3 = (z3 - d[3] * y0 - d[4] * y1 - d[5] * y2) * d[11];
-    y[g] = V4{y0, y1, y2, y3};
+    const V4 bz = i + 3 < n ? V4{b[i], b[i + 1], b[i + 2], b[i + 3]}
+                            : V4{i < n ? b[i] : 0.0, i + 1 < n ? b[i + 1] : 0.0, i + 2 < n ? b[i + 2] : 0.0, 0.0};
+    const V4 z = bz - s;
+    const F4* m = tri + std::size_t(g) * 8;
+    y[g] = (__builtin_convertvector(m[0], V4) * z[0] + __builtin_convertvector(m[1], V4) * z[1]) +
+           (__builtin_convertvector(m[2], V4) * z[2] + __builtin_convertvector(m[3], V4) * z[3]);
   }
   // L^T x = y, from the last group up: column u of group g meets the rows of group g + q in
   // block q of row group g + q (the same blocks, read by column): one 4-wide partial sum per
-  // column, summed across at the end; then the 4 x 4 triangle transposed.
+  // column, summed across at the end; then the transposed triangle, again by its inverse.
   for (int g = ng - 1; g >= 0; --g) {
     V4 a0{}, a1{}, a2{}, a3{};
     for (int q = nq; q >= 1; --q) {
@@ -133,13 +133,15 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
       a2 += __builtin_convertvector(c[2], V4) * xq;
       a3 += __builtin_convertvector(c[3], V4) * xq;
     }
-    const V4 z = y[g];
-    const double* d = dg + std::size_t(g) * 12;
-    const double x3 = (z[3] - ((a3[0] + a3[1]) + (a3[2] + a3[3]))) * d[11];
-    const double x2 = (z[2] - ((a2[0] + a2[1]) + (a2[2] + a2[3])) - d[5] * x3) * d[10];
-    const double x1 = (z[1] - ((a1[0] + a1[1]) + (a1[2] + a1[3])) - d[2] * x2 - d[4] * x3) * d[9];
-    const double x0 = (z[0] - ((a0[0] + a0[1]) + (a0[2] + a0[3])) - d[0] * x1 - d[1] * x2 - d[3] * x3) * d[8];
-    y[g] = V4{x0, x1, x2, x3};
+    // {sum a0, sum a1, sum a2, sum a3}, each as (a[0] + a[1]) + (a[2] + a[3])
+    // (p, r: lanes {a[0] + a[1], b[0] + b[1], a[2] + a[3], b[2] + b[3]} of (a0, a1), (a2, a3))
+    const V4 p = __builtin_shuffle(a0, a1, I4{0, 4, 2, 6}) + __builtin_shuffle(a0, a1, I4{1, 5, 3, 7});
+    const V4 r = __builtin_shuffle(a2, a3, I4{0, 4, 2, 6}) + __builtin_shuffle(a2, a3, I4{1, 5, 3, 7});
+    const V4 h = __builtin_shuffle(p, r, I4{0, 1, 4, 5}) + __builtin_shuffle(p, r, I4{2, 3, 6, 7});
+    const V4 w = y[g] - h;
+    const F4* m = tri + std::size_t(g) * 8 + 4;
+    y[g] = (__builtin_convertvector(m[0], V4) * w[0] + __builtin_convertvector(m[1], V4) * w[1]) +
+           (__builtin_convertvector(m[2], V4) * w[2] + __builtin_convertvector(m[3], V4) * w[3]);
   }
   for (int g = 0; g < ng; ++g)
     for (int t = 0; t < 4 && 4 * g + t < n; ++t) x[4 * g + t] = y[g][t];
@@ -169,7 +171,8 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   // Column j of L at c[j*ld]: L(j + k, j) at offset k (the diagonal at k = 0), k <= w; w columns
   // of padding at the end take the updates that fall past the last row.
   const std::size_t ld = std::size_t(w) + 1;
-  std::vector<double> c((std::size_t(n) + std::size_t(w)) * ld, 0.0);
+  std::vector<double>& c = work_;
+  c.assign((std::size_t(n) + std::size_t(w)) * ld, 0.0);
   for (int i = 0; i < n; ++i)
     for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p) {
       const int j = col[p];
@@ -190,28 +193,44 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   // The solves' layout: groups of four rows. Row group g's entries in the column groups
   // g-1 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks of floats, one 4-vector per column (lane = row;
   // the forward solve reads them by column, the backward one takes the same vectors' dot
-  // products), Q zero groups of blocks past the last; in double, the strict lower triangle and
-  // the inverse diagonal of the group's own 4 x 4 block. Rows past n (the last group's padding)
-  // are the identity.
+  // products), Q zero groups of blocks past the last; the group's own 4 x 4 block below. Rows
+  // past n (the last group's padding) are the identity.
   const int ng = (n + 3) / 4, q_max = (w + 3) / 4;
   F4* blk4 = blocks(assign_blocks(blk_, (std::size_t(ng) + std::size_t(q_max)) * std::size_t(q_max)).data());
-  diag_.assign(std::size_t(ng) * 12, 0.0);
-  static constexpr int kDiagSlot[4][4] = {{-1, -1, -1, -1}, {0, -1, -1, -1}, {1, 2, -1, -1}, {3, 4, 5, -1}};
+  // The group's own 4 x 4 lower triangle T (in double), inverted, and stored in float as the
+  // columns of T^-1 and then those of T^-T: per group 8 vectors of 4 floats.
+  std::vector<double> tg(std::size_t(ng) * 16, 0.0);  // T(t, u) at [16 g + 4 t + u]
   for (int j = 0; j < n; ++j) {
     const double* cj = c.data() + std::size_t(j) * ld;
     const int gc = j / 4, u = j % 4;
+    tg[std::size_t(gc) * 16 + std::size_t(u) * 5] = cj[0];
     for (int k = 1; k <= w && j + k < n; ++k) {
       const int i = j + k, g = i / 4, t = i % 4, q = g - gc;
       if (q == 0) {
-        diag_[std::size_t(g) * 12 + std::size_t(kDiagSlot[t][u])] = cj[k];
+        tg[std::size_t(g) * 16 + std::size_t(t) * 4 + std::size_t(u)] = cj[k];
       } else {
         const std::size_t blk = (std::size_t(g) * std::size_t(q_max) + std::size_t(q - 1)) * 4;
         blk4[blk + std::size_t(u)][t] = float(cj[k]);  // L(row 4g+t, col 4(g-q)+u)
       }
     }
   }
-  for (int i = 0; i < 4 * ng; ++i)
-    diag_[std::size_t(i / 4) * 12 + 8 + std::size_t(i % 4)] = i < n ? dinv[std::size_t(i)] : 1.0;
+  for (int i = n; i < 4 * ng; ++i) tg[std::size_t(i / 4) * 16 + std::size_t(i % 4) * 5] = 1.0;  // padding rows
+  F4* tri4 = blocks(assign_blocks(tri_, 2 * std::size_t(ng)).data());
+  for (int g = 0; g < ng; ++g) {
+    const double* T = tg.data() + std::size_t(g) * 16;
+    double inv[4][4] = {};  // inv[t][u] = (T^-1)(t, u), by forward substitution of each e_u
+    for (int u = 0; u < 4; ++u)
+      for (int t = u; t < 4; ++t) {
+        double z = t == u ? 1.0 : 0.0;
+        for (int k = u; k < t; ++k) z -= T[4 * t + k] * inv[k][u];
+        inv[t][u] = z / T[5 * t];
+      }
+    for (int u = 0; u < 4; ++u)
+      for (int t = 0; t < 4; ++t) {
+        tri4[std::size_t(g) * 8 + std::size_t(u)][t] = float(inv[t][u]);      // column u of T^-1
+        tri4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(inv[u][t]);  // column u of T^-T
+      }
+  }
   n_ = n;
   w_ = w;
   ng_ = ng;
@@ -221,7 +240,7 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
 }
 
 void BandCholesky::solve(const double* b, double* x) const {
-  const SolveData sd{n_, ng_, q_, groups(y_.data()), blocks(blk_.data()), diag_.data()};
+  const SolveData sd{n_, ng_, q_, groups(y_.data()), blocks(blk_.data()), blocks(tri_.data())};
 #ifdef CCDM_BAND_AVX2
   if (band_avx2()) return solve_avx2(sd, b, x);
 #endif

@@ -2,16 +2,15 @@
 // matrix's own ordering, as a preconditioner. The pressure system of a quasi-2D grid on one
 // rank is such a matrix: a five-point stencil whose half bandwidth w is the grid's row length
 // (20 on the paper's 20 x 1 x 80 grid). Factored in double as dense columns of the band; for
-// the solves the off-diagonal part is kept in float, in 4 x 4 blocks of row groups of four, the
-// diagonal in double. In a coupled step the solve runs with its factor evicted from cache by
-// the particle work, so its cost is the bytes it reads: n (w + 1) floats (128 KB on the paper's
-// grid) against ~12.6 n doubles and their indices for PETSc's nested-dissection factor there
-// (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off
-// the critical path, which is then the small triangle of each group. A float factor makes
-// F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations it took with
-// the exact factor (one per step in the fluidized bed). Used as the gas pressure
-// preconditioner (PressureSolver, PCSHELL) when the band is narrow; see
-// docs/performance-gas-coupling.md.
+// the solves the off-diagonal part is kept in float, in 4 x 4 blocks of row groups of four, and
+// each group's own 4 x 4 triangle as its inverse (and the inverse's transpose), also in float. In a coupled step the
+// solve runs with its factor evicted from cache by the particle work, so its cost is the bytes it reads: n (w + 1)
+// floats (128 KB on the paper's grid) against ~12.6 n doubles and their indices for PETSc's nested-dissection factor
+// there (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off the critical path,
+// which is then the small triangle of each group: a product with its inverse, four independent columns, instead of four
+// dependent rows. A float factor makes F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations
+// it took with the exact factor (one per step in the fluidized bed). Used as the gas pressure preconditioner
+// (PressureSolver, PCSHELL) when the band is narrow; see docs/performance-gas-coupling.md.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -44,10 +43,13 @@ class BandCholesky {
   // Per row group g (and q_ zero groups past the last), q_ 4 x 4 blocks: block q holds
   // L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary.
   std::vector<float> blk_;
-  std::vector<double> diag_;  // per row group: l10 l20 l21 l30 l31 l32, -, -, 1/L(i,i) x 4
+  // per row group, 8 x 4 floats from the first 16-byte boundary: the columns of the inverse of
+  // the group's own 4 x 4 triangle of L, then those of its transpose
+  std::vector<float> tri_;
   // the solves' work vector, groups of 4 doubles from the first 32-byte boundary: q_ zero
   // groups, the ng_ groups of unknowns, q_ zero groups
   mutable std::vector<double> y_;
+  std::vector<double> work_;  // the factor's dense band columns (kept: no allocation per factor)
 };
 
 }  // namespace ccdm::gas::detail
