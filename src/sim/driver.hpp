@@ -45,6 +45,8 @@ class Driver {
   void insert_particles();
   void rebuild(bool sort);
   bool rebalance_check(std::vector<ContactHistoryEntry>& history);  // collective; true: repartitioned
+  std::vector<double> work_cell_weights(double cell_cost) const;    // collective; needs the current list
+  void balance_work_at_setup();                                     // collective
   // Collective: the gas half of a repartition (after the particles moved): the cell halo, gas
   // solver and coupling maps rebuilt on the new partition and the gas state moved to the new
   // owners of its cells, as a checkpoint and restart would (gas_part.cpp).
@@ -174,6 +176,12 @@ class Driver {
   bool lb_check_off_ = false;    // the restart's set-up rebuild makes no check
   double last_time_imbalance_ = 1, last_particle_imbalance_ = 1;  // of the last check
   std::vector<RebalanceEvent> lb_events_;
+  // the set-up's partition by estimated work (new runs on several ranks; run.json
+  // load_balance.setup): the imbalance of the work weights before / after, and the particles'
+  struct SetupBalance {
+    bool checked = false, repartitioned = false;
+    double work_before = 1, work_after = 1, particles_before = 1, particles_after = 1;
+  } setup_balance_;
 
   // bookkeeping
   Timers timers_;

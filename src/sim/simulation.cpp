@@ -294,6 +294,7 @@ void Driver::setup() {
     // must not act (a DEM-only run would otherwise carry it for ever).
     for (auto& ff : store_.fluid_force) ff = Vec3{};
     rebuild(true);
+    if (size_ > 1 && !gas_enabled_) balance_work_at_setup();
     last_contact_ = dem::compute_contact_forces(store_, nlist_, model_, walls_, dt_);
   }
   setup_gas();
@@ -429,6 +430,82 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
                  "weights %.3g -> %.3g, cell cost %.3g)\n",
                  step_, time_imb, part_imb, c_.parallel.rebalance_threshold, after, w_before, w_after, cell_cost);
   return true;
+}
+
+// Estimated DEM work per global cell (replicated), from the current neighbour list and
+// positions, in units of one particle's own per-step work (integration, binning, migration):
+// per owned particle 1, kPairWork per listed pair of its row (the distance test), kContactWork
+// per touching pair of its row and per wall it touches (the contact law); plus cell_cost per
+// cell. Pairs with a ghost are in the rows of both ranks, as their work is. The factors were
+// chosen by measurement: on the dense bench bed at 2 ranks (docs/performance-dem.md "Session
+// 16") they left the ranks' compute times 1.00-1.01 apart (max / mean), against 1.14 with the
+// particle-count partition and 1.05-1.11 with a law-heavy weighting (kContactWork 1.5-5,
+// kPairWork 0.1). Deterministic, so a partition made from them is too.
+std::vector<double> Driver::work_cell_weights(double cell_cost) const {
+  constexpr double kPairWork = 0.5, kContactWork = 1.0;
+  std::vector<double> w(std::size_t(grid_.count()), 0.0);
+  const std::uint32_t* off = nlist_.offsets().data();
+  const std::uint32_t* nbr = nlist_.neighbors().data();
+  const bool have_list = nlist_.builds() > 0 && nlist_.n_rows() == store_.n_owned;
+  for (std::size_t i = 0; i < store_.n_owned; ++i) {
+    const Vec3& xi = store_.x[i];
+    const double ri = store_.radius[i];
+    double work = 1.0;
+    if (have_list) {
+      int touching = 0;
+      for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+        const std::size_t j = nbr[k];
+        const double rs = ri + store_.radius[j];
+        touching += norm2(store_.x[j] - xi) < rs * rs ? 1 : 0;
+      }
+      work += kPairWork * double(off[i + 1] - off[i]) + kContactWork * double(touching);
+    }
+    for (int face = 0; face < 6; ++face) {
+      if (!walls_.active[std::size_t(face)]) continue;
+      const int a = face >> 1;
+      const double gap = (face & 1) ? walls_.hi[a] - xi[a] : xi[a] - walls_.lo[a];
+      if (ri > gap) work += kContactWork;
+    }
+    w[std::size_t(grid_.cell_of(xi))] += work;
+  }
+  if (!w.empty()) MPI_Allreduce(MPI_IN_PLACE, w.data(), int(w.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  for (double& x : w) x += cell_cost;
+  return w;
+}
+
+// A new run's partition is weighted by the particles per cell (insertion), which in a packed
+// bed leaves the rank with the dense bottom (more contacts per particle, the floor's) with more
+// work: METIS cuts such a bed across its height (the shorter cut). Once the first neighbour
+// list exists, the partition is made again from the work weights above when their imbalance
+// (max / mean over the ranks) passes 1.05 and the new partition lowers it by more than 0.02;
+// the particles move with their contact history and the list is rebuilt. Deterministic (the
+// same case and rank count give the same partition); a restart keeps its checkpoint's.
+void Driver::balance_work_at_setup() {
+  Partition cand;
+  {
+    ScopedTimer t(timers_.comm);
+    const double cell_cost = 0.01;  // an empty cell: (almost) nothing, as in the rebalancer
+    const std::vector<double> w = work_cell_weights(cell_cost);
+    const auto counts = parallel::particle_cell_weights(grid_, store_, 0.0, comm_);
+    setup_balance_.checked = true;
+    setup_balance_.work_before = setup_balance_.work_after = particle_imbalance(exchange_->partition().owner, w);
+    setup_balance_.particles_before = setup_balance_.particles_after =
+        particle_imbalance(exchange_->partition().owner, counts);
+    if (!(setup_balance_.work_before > 1.05)) return;
+    cand = parallel::make_partition(grid_, w, comm_);
+    const double after = particle_imbalance(cand.owner, w);
+    if (!(after < setup_balance_.work_before - 0.02)) return;
+    setup_balance_.repartitioned = true;
+    setup_balance_.work_after = after;
+    setup_balance_.particles_after = particle_imbalance(cand.owner, counts);
+  }
+  pending_history_ = nlist_.extract_history();
+  have_pending_history_ = true;
+  exchange_->set_partition(std::move(cand));
+  lb_check_off_ = true;
+  rebuild(true);  // migrates with the history, sorts, ghosts, list
+  lb_check_off_ = false;
+  --n_rebuilds_;  // one set-up rebuild, as without the repartition
 }
 
 // ---------------------------------------------------------------------------------------
@@ -736,6 +813,13 @@ void Driver::write_run_json(const std::string& status) {
       ev.push_back(x);
     }
     lb["events"] = ev;
+    if (setup_balance_.checked)
+      lb["setup"] = {{"weights", "work"},
+                     {"repartitioned", setup_balance_.repartitioned},
+                     {"work_imbalance_before", setup_balance_.work_before},
+                     {"work_imbalance_after", setup_balance_.work_after},
+                     {"particle_imbalance_before", setup_balance_.particles_before},
+                     {"particle_imbalance_after", setup_balance_.particles_after}};
     j["load_balance"] = lb;
   }
   add_gas_run_json(j, clipped);

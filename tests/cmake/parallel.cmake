@@ -27,6 +27,17 @@ foreach(variant "" _gas)
                          PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
   endforeach()
 endforeach()
+# The set-up's partition by estimated work (run.json load_balance.setup): a packed block under
+# loose beads on 2 and 4 ranks is repartitioned by work once, deterministically, with the
+# 1-rank physics.
+foreach(np 2 4)
+  add_test(NAME parallel_setup_balance_np${np}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/parallel/test_parallel_setup_balance.py
+                   --ccdm $<TARGET_FILE:ccdm> --mpiexec ${MPIEXEC_EXECUTABLE} --ranks ${np}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(parallel_setup_balance_np${np} PROPERTIES LABELS "verification;mpi" TIMEOUT 300
+                       PROCESSORS ${np} ENVIRONMENT "${CCDM_TEST_ENV}")
+endforeach()
 # Exact restart with repartitioning on: checkpoint at step 4000 of the bed above (after two
 # repartitions, before the third), restart on 2 ranks, particles bit-identical at the end.
 add_test(NAME parallel_rebalance_restart_np2
