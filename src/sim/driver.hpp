@@ -166,6 +166,7 @@ class Driver {
     double time_imbalance_after = -1;  // from the next check window (-1: none yet)
     double cell_cost = 0;              // METIS weight of a cell besides its particles (gas runs: measured)
     double weighted_imbalance_before = 0, weighted_imbalance_after = 0;  // of the METIS weights
+    bool work_weights = false;  // the weights: estimated work (DEM-only, time measure) or particles
   };
   double cpu_compute_ = 0;       // thread CPU s in contact + neighbour + integrate + coupling sweeps (this rank)
   double cpu_window_start_ = 0;  // cpu_compute_ at the last check

@@ -361,8 +361,9 @@ double Driver::particle_imbalance(const std::vector<int>& owner, const std::vect
 // imbalance of the window since the last check: per-rank compute CPU seconds (contact,
 // neighbour, integrate) and particles per rank under the current partition. Above the
 // threshold (in the case's measure) a new METIS partition weighted by the particles per cell
-// replaces the old one, if it lowers the particle imbalance by more than 0.02, and the
-// particles migrate with their contact history.
+// (DEM-only runs with the time measure: by their estimated work) replaces the old one, if it
+// lowers the imbalance of those weights by more than 0.02, and the particles migrate with
+// their contact history.
 bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
   const double window = cpu_compute_ - cpu_window_start_;
   cpu_window_start_ = cpu_compute_;
@@ -395,17 +396,26 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
     const double per_particle = n_global_ > 0 ? tot[1] / double(n_global_) : 0.0;
     cell_cost = per_cell > 0 && per_particle > 0 ? std::clamp(per_cell / per_particle, 0.01, 1000.0) : 1.0;
   }
-  std::vector<double> w = counts;
-  for (double& x : w) x += cell_cost;
+  // DEM-only with the time measure: the cells weighed by their particles' estimated work
+  // (work_cell_weights: pairs and contacts, so that a settling bed's dense bottom is not cut as
+  // if it cost what its loose top does); otherwise by their particles.
+  const bool work = !gas_enabled_ && c_.parallel.rebalance_measure != "particles";
+  std::vector<double> w;
+  if (work) {
+    w = work_cell_weights(cell_cost);
+  } else {
+    w = counts;
+    for (double& x : w) x += cell_cost;
+  }
   Partition cand = parallel::make_partition(grid_, w, comm_);
   const double after = particle_imbalance(cand.owner, counts);
   // Hysteresis: keep the partition unless the weights themselves are out of balance beyond
   // the threshold and the new partition balances them clearly better: a time imbalance that
   // the weights do not explain cannot be fixed by this weighting (repartitioning for it made
-  // a fluidized bed repartition 23 times in 0.1 s without gaining time). Without gas the
-  // weights are the particles.
-  const double w_before = gas_enabled_ ? particle_imbalance(exchange_->partition().owner, w) : part_imb;
-  const double w_after = gas_enabled_ ? particle_imbalance(cand.owner, w) : after;
+  // a fluidized bed repartition 23 times in 0.1 s without gaining time). With the particles
+  // measure and no gas the weights are the particles.
+  const double w_before = gas_enabled_ || work ? particle_imbalance(exchange_->partition().owner, w) : part_imb;
+  const double w_after = gas_enabled_ || work ? particle_imbalance(cand.owner, w) : after;
   if (!(w_before > c_.parallel.rebalance_threshold) || !(w_after < w_before - 0.02)) {
     ++lb_skipped_;
     return false;
@@ -420,6 +430,7 @@ bool Driver::rebalance_check(std::vector<ContactHistoryEntry>& history) {
   ev.particle_imbalance_before = part_imb;
   ev.particle_imbalance_after = after;
   ev.cell_cost = cell_cost;
+  ev.work_weights = work;
   ev.weighted_imbalance_before = w_before;
   ev.weighted_imbalance_after = w_after;
   lb_events_.push_back(ev);
@@ -804,6 +815,7 @@ void Driver::write_run_json(const std::string& status) {
       x["particle_imbalance_before"] = e.particle_imbalance_before;
       x["particle_imbalance_after"] = e.particle_imbalance_after;
       x["cell_cost"] = e.cell_cost;
+      x["weights"] = e.work_weights ? "work" : "particles";
       x["weighted_imbalance_before"] = e.weighted_imbalance_before;
       x["weighted_imbalance_after"] = e.weighted_imbalance_after;
       if (e.time_imbalance_after >= 0)
