@@ -128,7 +128,7 @@ def main():
     try:
         with open("/proc/cpuinfo") as f:
             info = f.read().split("\n\n")[0]
-        fields = dict(l.split(":", 1) for l in info.splitlines() if ":" in l)
+        fields = {k.strip(): v for k, v in (l.split(":", 1) for l in info.splitlines() if ":" in l)}
         cpu = f"{fields.get('model name', '?').strip()}, family {fields.get('cpu family', '?').strip()}"
     except OSError:
         pass
