@@ -2,15 +2,18 @@
 // matrix's own ordering, as a preconditioner. The pressure system of a quasi-2D grid on one
 // rank is such a matrix: a five-point stencil whose half bandwidth w is the grid's row length
 // (20 on the paper's 20 x 1 x 80 grid). Factored in double as dense columns of the band; for
-// the solves the off-diagonal part is kept in float, in 4 x 4 blocks of row groups of four, and
-// each group's own 4 x 4 triangle as its inverse (and the inverse's transpose), also in float. In a coupled step the
-// solve runs with its factor evicted from cache by the particle work, so its cost is the bytes it reads: n (w + 1)
-// floats (128 KB on the paper's grid) against ~12.6 n doubles and their indices for PETSc's nested-dissection factor
-// there (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off the critical path,
-// which is then the small triangle of each group: a product with its inverse, four independent columns, instead of four
-// dependent rows. A float factor makes F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations
-// it took with the exact factor (one per step in the fluidized bed). Used as the gas pressure preconditioner
-// (PressureSolver, PCSHELL) when the band is narrow; see docs/performance-gas-coupling.md.
+// the solves the off-diagonal part is kept in float, in 4 x 4 blocks of row groups of four,
+// and each group's own 4 x 4 triangle as its inverse (and the inverse's transpose), also in
+// float. In a coupled step the solve runs with its factor evicted from cache by the particle
+// work, so its cost is the bytes it reads: n (w + 1) floats (128 KB on the paper's grid)
+// against ~12.6 n doubles and their indices for PETSc's nested-dissection factor there
+// (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off
+// the critical path, which is then the small triangle of each group: a product with its
+// inverse, four independent columns, instead of four dependent rows. A float factor makes
+// F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations it took with
+// the exact factor (one per step in the fluidized bed). Used as the gas pressure
+// preconditioner (PressureSolver, PCSHELL) when the band is narrow; see
+// docs/performance-gas-coupling.md.
 #pragma once
 #include <cstdint>
 #include <vector>

@@ -17,8 +17,13 @@ on one rank; the work estimate is then ~1.4x the mean there. On --ranks N (2 or 
   * the physics is that of the 1-rank run (which reports no set-up balance: nothing to
     balance): after 200 steps of 5 us the same particle count, kinetic energy and mean height
     to 1e-6 relative (different partitions sum forces in different orders: round-off only);
+  * the contact history moves with the particles: the 1-rank run's final checkpoint (> 1000
+    tangential histories) continued as a new case (`insertion: checkpoint`) on 1 and N ranks,
+    the N-rank run repartitioned at set-up, gives the same kinetic energy and mean height to
+    1e-6 relative (with the history dropped in the move the kinetic energy differs by 1e-3);
   * the particle set is preserved: the last snapshot holds ids 0..1599 once each.
 """
+import glob
 import json
 import os
 import sys
@@ -120,6 +125,29 @@ def main():
         sc.check(rel <= 1e-6, f"{name}: {n} ranks vs 1 rank, largest relative difference {rel:.2e} <= 1e-6")
     ke = sc.column(outs["np1"], "kinetic_energy")
     sc.check(np.all(np.isfinite(ke)) and ke[-1] > 0, f"the bed moves (kinetic energy {ke[-1]:.3e} J at the end)")
+
+    # the contact history moves with the particles at the set-up repartition: the 1-rank run's
+    # final state (with its tangential history) continued as a new case on 1 and N ranks
+    ck = sorted(glob.glob(os.path.join(outs["np1"], "checkpoint_*.h5")))
+    sc.require(len(ck) >= 1, "the 1-rank run wrote its final checkpoint")
+    with h5py.File(ck[-1], "r") as h:
+        n_hist = int(h["history/id_lo"].shape[0])
+    sc.check(n_hist > 1000, f"the 1-rank final state holds {n_hist} contact histories (> 1000)")
+    case2 = os.path.join(args.workdir, "setup_balance_ckpt.yaml")
+    with open(case) as f, open(case2, "w") as g:
+        g.write(f.read().replace(f"insertion: {{method: file, file: {packing}}}",
+                                 f"insertion: {{method: checkpoint, file: {ck[-1]}}}"))
+    for tag, ranks in (("c1", 1), (f"c{n}", n)):
+        rc, text, _ = sc.run(args, case2, os.path.join(args.workdir, tag), ranks=ranks, timeout=300)
+        sc.require(rc == 0 and sc.no_crash_text(text), f"{tag}: run from the checkpoint completes (exit {rc})", text)
+    st2 = sc.run_json(os.path.join(args.workdir, f"c{n}"))["load_balance"].get("setup")
+    sc.check(st2 is not None and st2["repartitioned"] is True,
+             f"{n} ranks from the checkpoint: the set-up repartitioned by work ({st2})")
+    for name in ("kinetic_energy", "mean_z_beads"):
+        a, b = sc.column(os.path.join(args.workdir, "c1"), name), sc.column(os.path.join(args.workdir, f"c{n}"), name)
+        rel = np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-300))
+        sc.check(len(a) == len(b) and rel <= 1e-6,
+                 f"from the checkpoint, {name}: {n} ranks vs 1 rank, largest relative difference {rel:.2e} <= 1e-6")
 
     snap = sc.last_file(outs[f"np{n}"], "particles")
     with h5py.File(snap, "r") as h:
