@@ -11,12 +11,6 @@
 namespace ccdm::dem {
 namespace {
 
-// Distance from a centre x to wall face `face` (0 x-, 1 x+, ... 5 z+), positive inside the box.
-inline double wall_gap(const Walls& walls, int face, const Vec3& x) {
-  const int ax = face >> 1;
-  return (face & 1) ? walls.hi[ax] - x[ax] : x[ax] - walls.lo[ax];
-}
-
 // The wall rows of the list's current build (NeighborList::WallRows), made on the first
 // sweep after a build from the build positions: a particle-face pair is listed when its
 // overlap at the build exceeds -skin; the others cannot touch before the next build (no

@@ -57,7 +57,7 @@ bool avx2_enabled = true;
 bool band_avx2() { return avx2_enabled && cpu_has_avx2(); }
 
 // Right-looking band Cholesky of the columns c (see factor); false if a pivot is not positive.
-inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* c, double* dinv) {
+inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* c) {
   const std::size_t ld = std::size_t(w) + 1;
   for (int j = 0; j < n; ++j) {
     double* __restrict cj = c + std::size_t(j) * ld;
@@ -65,7 +65,6 @@ inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* 
     if (!(d > 0) || !std::isfinite(d)) return false;
     const double l = std::sqrt(d), inv = 1.0 / l;
     cj[0] = l;
-    dinv[j] = inv;
     for (int k = 1; k <= w; ++k) cj[k] *= inv;
     for (int k = 1; k <= w; ++k) {
       const double lk = cj[k];
@@ -76,11 +75,9 @@ inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* 
   }
   return true;
 }
-bool factor_columns_generic(int n, int w, double* c, double* dinv) { return factor_columns(n, w, c, dinv); }
+bool factor_columns_generic(int n, int w, double* c) { return factor_columns(n, w, c); }
 #ifdef CCDM_BAND_AVX2
-__attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c, double* dinv) {
-  return factor_columns(n, w, c, dinv);
-}
+__attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c) { return factor_columns(n, w, c); }
 #endif
 
 struct SolveData {
@@ -180,14 +177,12 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
       CCDM_CHECK(i - j <= w, "band Cholesky: an entry lies outside the band");
       c[std::size_t(j) * ld + std::size_t(i - j)] += val[p];
     }
-  std::vector<double> dinv(static_cast<std::size_t>(n));
-  // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
-  // its outer product taken off the columns to its right (unit-stride updates, no reductions).
+    // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
+    // its outer product taken off the columns to its right (unit-stride updates, no reductions).
 #ifdef CCDM_BAND_AVX2
-  const bool ok = band_avx2() ? factor_columns_avx2(n, w, c.data(), dinv.data())
-                              : factor_columns_generic(n, w, c.data(), dinv.data());
+  const bool ok = band_avx2() ? factor_columns_avx2(n, w, c.data()) : factor_columns_generic(n, w, c.data());
 #else
-  const bool ok = factor_columns_generic(n, w, c.data(), dinv.data());
+  const bool ok = factor_columns_generic(n, w, c.data());
 #endif
   if (!ok) return false;
   // The solves' layout: groups of four rows. Row group g's entries in the column groups

@@ -472,10 +472,7 @@ std::vector<double> Driver::work_cell_weights(double cell_cost) const {
       work += kPairWork * double(off[i + 1] - off[i]) + kContactWork * double(touching);
     }
     for (int face = 0; face < 6; ++face) {
-      if (!walls_.active[std::size_t(face)]) continue;
-      const int a = face >> 1;
-      const double gap = (face & 1) ? walls_.hi[a] - xi[a] : xi[a] - walls_.lo[a];
-      if (ri > gap) work += kContactWork;
+      if (walls_.active[std::size_t(face)] && ri > dem::wall_gap(walls_, face, xi)) work += kContactWork;
     }
     w[std::size_t(grid_.cell_of(xi))] += work;
   }

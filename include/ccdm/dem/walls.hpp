@@ -23,6 +23,12 @@ struct Walls {
   }
 };
 
+// Distance from a centre x to wall face `face` (0 x-, 1 x+, ... 5 z+), positive inside the box.
+inline double wall_gap(const Walls& walls, int face, const Vec3& x) {
+  const int ax = face >> 1;
+  return (face & 1) ? walls.hi[ax] - x[ax] : x[ax] - walls.lo[ax];
+}
+
 inline Walls make_walls(const Case& c) {
   Walls w;
   w.lo = c.domain.lo;
