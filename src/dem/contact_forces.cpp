@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "ccdm/core/error.hpp"
+#include "ccdm/dem/contact_lanes.hpp"
 
 namespace ccdm::dem {
 namespace {
@@ -188,13 +190,29 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     }
   };
 
-  for (std::size_t i = 0; i < no; ++i) {
-    Vec3 fi, ti;
-    const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];
-    for (std::uint32_t k = k0; k < k1; ++k) pair.template operator()<true>(i, k, fi, ti);
-    for (std::uint32_t k = k1; k < k2; ++k) pair.template operator()<false>(i, k, fi, ti);
-    f[i] += fi;
-    t[i] += ti;
+  // The pair rows: in AVX-512 lanes where the law has a lane kernel and the CPU the lanes
+  // (bitwise the same sums; contact_lanes.hpp), else row by row here.
+  bool lanes = false;
+  if constexpr (Friction && !Rolling && (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
+    if (detail::pair_lanes_enabled()) {
+      const detail::PairSweep ps = detail::pair_rows_lanes(s, nl, model, dt);
+      max_ratio = ps.max_ratio;
+      max_a = ps.max_a;
+      max_b = ps.max_b;
+      n_contacts = ps.n_contacts;
+      lanes = true;
+    }
+  }
+  if (!lanes) {
+    for (std::size_t i = 0; i < no; ++i) {
+      Vec3 fi, ti;
+      const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];
+      for (std::uint32_t k = k0; k < k1; ++k) pair.template operator()<true>(i, k, fi, ti);
+      for (std::uint32_t k = k1; k < k2; ++k) pair.template operator()<false>(i, k, fi, ti);
+      f[i] += fi;
+      t[i] += ti;
+    }
+    detail::scalar_sweep_done(nl);
   }
   if (walls.any()) {
     const NeighborList::WallRows& wr = wall_rows(nl, s, walls);

@@ -94,6 +94,21 @@ class NeighborList {
   };
   WallRows& wall_rows() { return wall_rows_; }
 
+  // Scratch of the contact sweep's lane kernel (contact_lanes.hpp), kept between sweeps:
+  // row_of[k] = the row of pair k for build `build` (0 = none); touching[k] != 0 when pair k
+  // touched at the last lane sweep, valid only while touch_valid (a build or a scalar sweep
+  // clears it): a pair apart now whose flag is 0 already holds a zero history. The rest are
+  // per-batch buffers.
+  struct LaneScratch {
+    std::size_t build = 0;
+    bool touch_valid = false;
+    std::vector<std::uint32_t> row_of;
+    std::vector<std::uint8_t> touching;
+    std::vector<std::uint32_t> ck, ci, cj;  // touching pairs of a batch: pair, row, neighbour
+    std::vector<double> out;                // per-contact results of a batch
+  };
+  LaneScratch& lane_scratch() { return lane_scratch_; }
+
  private:
   double skin_ = 0.0;
   bool keep_history_ = true;
@@ -105,6 +120,7 @@ class NeighborList {
   std::vector<std::int64_t> ids_;  // ids at build time (for extract_history)
   std::vector<Vec3> x0_;           // owned positions at build time
   WallRows wall_rows_;
+  LaneScratch lane_scratch_;
   // scratch kept between builds (no reallocation)
   std::vector<std::uint32_t> bin_start_, bin_items_, bin_of_;
   std::vector<std::uint32_t> old_offsets_, old_nbr_;  // the previous build (history by index)

@@ -1,0 +1,50 @@
+// The pair part of the contact sweep with the law in 8-double AVX-512 lanes (internal to
+// contact_forces.cpp; the dispatch is there). For hertz-restitution and hertz-mindlin with
+// friction and without rolling resistance, on CPUs with AVX-512 F/DQ/VL/BW.
+//
+// Per batch of rows (~512 listed pairs), three passes:
+//   collect  the distance tests eight listed pairs at a time (gathered positions and radii),
+//            the touching pairs compressed into a contact list; the history of a pair that
+//            is apart is zeroed only if it touched at the last lane sweep (a byte per pair),
+//            so the history of pairs that stay apart is never written or read;
+//   law      eight contacts at a time: canonical orientation, kinematics, coefficients and
+//            history gathered, the law with both sides of every branch computed and selected,
+//            the history scattered back, force and torques stored per contact;
+//   apply    the sums in the scalar sweep's order (row by row, the same operations).
+// Every lane operation is the scalar sweep's own IEEE operation in the same order (no FMA:
+// this file is compiled with -ffp-contract=off), so the result is bitwise equal to the
+// scalar sweep: forces, torques, histories and the contact statistics (unit test
+// dem_contact_lanes).
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "ccdm/dem/contact/hertz_mindlin.hpp"
+#include "ccdm/dem/contact/hertz_restitution.hpp"
+#include "ccdm/dem/neighbor_list.hpp"
+#include "ccdm/particles/particle_store.hpp"
+
+namespace ccdm::dem::detail {
+
+struct PairSweep {
+  double max_ratio = 0;  // largest dn / (smaller diameter), first pair to reach it
+  std::size_t max_a = 0, max_b = 0;
+  std::int64_t n_contacts = 0;
+};
+
+// The CPU has AVX-512 F, DQ, VL and BW (queried once).
+bool cpu_has_pair_lanes();
+// Whether the sweep uses the lane kernel: cpu_has_pair_lanes() unless the environment sets
+// CCDM_PAIR_LANES=0 (read once); set_pair_lanes changes it (tests, benchmarks; an argument
+// of true is ignored on a CPU without the lanes).
+bool pair_lanes_enabled();
+void set_pair_lanes(bool on);
+// The scalar sweep calls this: the lane kernel's touching flags are stale after it.
+inline void scalar_sweep_done(NeighborList& nl) { nl.lane_scratch().touch_valid = false; }
+
+// The pair rows of the sweep (f, torque of the owned particles already zeroed): adds every
+// pair contact of the list to f and torque and updates the pair histories.
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, double dt);
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt);
+
+}  // namespace ccdm::dem::detail

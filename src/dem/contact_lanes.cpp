@@ -1,0 +1,404 @@
+// The pair sweep with the law in AVX-512 lanes: see contact_lanes.hpp. Every function that
+// uses the lanes carries the target attribute (no file-wide -mavx512f: inline functions of
+// shared headers must stay generic code), and the scalar sweep's expressions are written in
+// the same order, operation by operation (comments name the scalar line they mirror).
+#include "ccdm/dem/contact_lanes.hpp"
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdlib>
+#include <cstring>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// GCC 12's intrinsics pass _mm512_undefined_pd() as the unused source of unmasked
+// operations (sqrt, min), which -Wmaybe-uninitialized reports at every use.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#define CCDM_PAIR_LANES_BUILD 1
+#endif
+
+namespace ccdm::dem::detail {
+
+#ifdef CCDM_PAIR_LANES_BUILD
+bool cpu_has_pair_lanes() {
+  static const bool v = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
+  }();
+  return v;
+}
+#else
+bool cpu_has_pair_lanes() { return false; }
+#endif
+
+namespace {
+bool& lanes_flag() {
+  static bool on = [] {
+    const char* e = std::getenv("CCDM_PAIR_LANES");
+    return cpu_has_pair_lanes() && !(e && std::strcmp(e, "0") == 0);
+  }();
+  return on;
+}
+}  // namespace
+
+bool pair_lanes_enabled() { return lanes_flag(); }
+void set_pair_lanes(bool on) { lanes_flag() = on && cpu_has_pair_lanes(); }
+
+namespace {
+
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are gathered as doubles");
+constexpr std::uint32_t kBatchPairs = 512;
+// fl(dn / d) > M implies dn > M d exactly (as in contact_forces.cpp).
+constexpr double kRatioFilter = 1.0 - 1e-15;
+
+// Per-contact results of a batch, structure of arrays of `cap` doubles each.
+enum Out : std::size_t { oFx, oFy, oFz, oTax, oTay, oTaz, oTbx, oTby, oTbz, oDn, oDmin, oLo, kOutFields };
+
+// The row of every pair, the lane scratch sized for this build.
+void prepare(NeighborList& nl, std::size_t no) {
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  if (ls.build == nl.builds()) return;
+  ls.build = nl.builds();
+  ls.touch_valid = false;
+  const std::uint32_t* off = nl.offsets().data();
+  const std::size_t np = nl.n_pairs();
+  ls.row_of.resize(np + 8);
+  for (std::size_t i = 0; i < no; ++i)
+    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) ls.row_of[k] = std::uint32_t(i);
+  ls.touching.assign(np + 64, 0);
+}
+
+// Apply pass: the scalar sweep's sums for rows [i0, i1) from the batch's contacts.
+void apply(ParticleStore& s, const NeighborList::LaneScratch& ls, std::size_t i0, std::size_t i1,
+           std::size_t nc, std::size_t cap, PairSweep& ps) {
+  const std::size_t no = s.n_owned;
+  Vec3* __restrict f = s.f.data();
+  Vec3* __restrict t = s.torque.data();
+  const double* o = ls.out.data();
+  const std::uint32_t* ci = ls.ci.data();
+  const std::uint32_t* cj = ls.cj.data();
+  std::size_t q = 0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    Vec3 fi, ti;
+    for (; q < nc && ci[q] == i; ++q) {
+      const std::size_t j = cj[q];
+      const Vec3 F{o[oFx * cap + q], o[oFy * cap + q], o[oFz * cap + q]};
+      const Vec3 ta{o[oTax * cap + q], o[oTay * cap + q], o[oTaz * cap + q]};
+      const Vec3 tb{o[oTbx * cap + q], o[oTby * cap + q], o[oTbz * cap + q]};
+      const bool i_lo = o[oLo * cap + q] != 0.0;
+      if (i_lo) {
+        fi += F;
+        ti += ta;
+        if (j < no) {
+          f[j] -= F;
+          t[j] += tb;
+        }
+      } else {
+        fi -= F;
+        ti += tb;
+        if (j < no) {
+          f[j] += F;
+          t[j] += ta;
+        }
+      }
+      ++ps.n_contacts;
+      const double dn = o[oDn * cap + q], dmin = o[oDmin * cap + q];
+      if (dn > ps.max_ratio * dmin * kRatioFilter) {
+        const double ratio = dn / dmin;
+        if (ratio > ps.max_ratio) {
+          ps.max_ratio = ratio;
+          ps.max_a = i_lo ? i : j;
+          ps.max_b = i_lo ? j : i;
+        }
+      }
+    }
+    f[i] += fi;
+    t[i] += ti;
+  }
+}
+
+#ifdef CCDM_PAIR_LANES_BUILD
+#define LANES __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw")))
+#define LANES_INLINE __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw"), always_inline)) inline
+
+using V = __m512d;
+using M = __mmask8;
+struct V3 {
+  V x, y, z;
+};
+
+LANES_INLINE V splat(double a) { return _mm512_set1_pd(a); }
+LANES_INLINE V vsqrt(V a) { return _mm512_sqrt_pd(a); }
+LANES_INLINE V sel(M m, V if_false, V if_true) { return _mm512_mask_blend_pd(m, if_false, if_true); }
+LANES_INLINE M lt(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ); }
+LANES_INLINE M gt(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
+LANES_INLINE M ge(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
+LANES_INLINE M eq(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_EQ_OQ); }
+LANES_INLINE V3 add(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+LANES_INLINE V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+LANES_INLINE V3 mul(V3 a, V s) { return {a.x * s, a.y * s, a.z * s}; }  // Vec3 * double
+LANES_INLINE V dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+LANES_INLINE V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+LANES_INLINE V3 sel3(M m, V3 f, V3 t) { return {sel(m, f.x, t.x), sel(m, f.y, t.y), sel(m, f.z, t.z)}; }
+LANES_INLINE V3 zero3() { return {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()}; }
+// Gathers: base[idx] (doubles), and a Vec3 array's components at 3 idx.
+LANES_INLINE V gather(M m, __m256i idx, const double* base) {
+  return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
+}
+LANES_INLINE V3 gather3(M m, __m256i idx3, const double* base) {
+  return {gather(m, idx3, base), gather(m, idx3, base + 1), gather(m, idx3, base + 2)};
+}
+LANES_INLINE __m256i times3(__m256i a) { return _mm256_add_epi32(_mm256_add_epi32(a, a), a); }
+LANES_INLINE M tail_mask(std::size_t n) { return n >= 8 ? M(0xFF) : M((1u << n) - 1u); }
+
+// project_history (contact_common.hpp) in lanes.
+LANES_INLINE V3 project_history(V3 h, V3 n) {
+  const V l2 = dot(h, h);
+  const V3 hp = sub(h, mul(n, dot(h, n)));  // h -= dot(h, n) * n
+  const V p2 = dot(hp, hp);
+  const V3 hq = sel3(gt(p2, _mm512_setzero_pd()), zero3(), mul(hp, vsqrt(l2 / p2)));
+  return sel3(eq(l2, _mm512_setzero_pd()), hq, h);
+}
+
+// The law's inputs for eight contacts (ContactState and the gathered coefficient index).
+struct LaneState {
+  V3 n;
+  V dn, r_star, m_star;
+  V3 v_rel;
+  __m256i cidx;
+};
+
+// HertzRestitution::force<true, false> in lanes; h in/out; returns F_n (vector) and F_t.
+LANES_INLINE void law(const HertzRestitution& md, const double* coeff, M m, const LaneState& s, V3& h, V dt, V3& Fn,
+                      V3& ft) {
+  constexpr int stride = int(sizeof(HertzRestitution::Coeff) / sizeof(double));
+  static_assert(sizeof(HertzRestitution::Coeff) == 4 * sizeof(double));
+  const __m256i ci = _mm256_mullo_epi32(s.cidx, _mm256_set1_epi32(stride));
+  const V e_star = gather(m, ci, coeff + offsetof(HertzRestitution::Coeff, e_star) / sizeof(double));
+  const V g_star = gather(m, ci, coeff + offsetof(HertzRestitution::Coeff, g_star) / sizeof(double));
+  const V mu = gather(m, ci, coeff + offsetof(HertzRestitution::Coeff, mu) / sizeof(double));
+  const V gamma = splat(md.gamma_factor);
+  const V zero = _mm512_setzero_pd();
+  const V sq = vsqrt(s.r_star * s.dn);
+  const V vn = dot(s.v_rel, s.n);
+  const V gn = gamma * vsqrt(splat(2.0) * e_star * sq * s.m_star);
+  V fn = splat(4.0 / 3.0) * e_star * sq * s.dn + gn * vn;
+  if (md.clamp) fn = sel(lt(fn, zero), fn, zero);
+  Fn = mul(s.n, -fn);  // s.n * (-fn)
+  const V3 vt = sub(s.v_rel, mul(s.n, vn));
+  h = project_history(h, s.n);
+  h = add(h, mul(vt, dt));
+  const V kt = splat(8.0) * g_star * sq;
+  const V g_t = gamma * vsqrt(kt * s.m_star);
+  const V f_max = mu * _mm512_abs_pd(fn);
+  // cap_tangential
+  const V3 ft0 = sub(mul(h, -kt), mul(vt, g_t));
+  const V f2 = dot(ft0, ft0);
+  const M slide = gt(f2, f_max * f_max);
+  const V3 fts = mul(ft0, f_max / vsqrt(f2));
+  const V3 hs = sel3(gt(kt, zero), zero3(), mul(fts, splat(-1.0) / kt));
+  ft = sel3(slide, ft0, fts);
+  h = sel3(slide, h, hs);
+}
+
+// HertzMindlin::force<true, false> in lanes.
+LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const LaneState& s, V3& h, V dt, V3& Fn,
+                      V3& ft) {
+  using C = HertzMindlin::Coeff;
+  constexpr int stride = int(sizeof(C) / sizeof(double));
+  static_assert(sizeof(C) == 6 * sizeof(double));
+  const __m256i ci = _mm256_mullo_epi32(s.cidx, _mm256_set1_epi32(stride));
+  const V e_star = gather(m, ci, coeff + offsetof(C, e_star) / sizeof(double));
+  const V mu = gather(m, ci, coeff + offsetof(C, mu) / sizeof(double));
+  const V c_n = gather(m, ci, coeff + offsetof(C, c_n) / sizeof(double));
+  const V c_t = gather(m, ci, coeff + offsetof(C, c_t) / sizeof(double));
+  const V dtmax_factor = gather(m, ci, coeff + offsetof(C, dtmax_factor) / sizeof(double));
+  const V zero = _mm512_setzero_pd();
+  const V sq = vsqrt(s.r_star * s.dn);
+  const V fcn = splat(4.0 / 3.0) * e_star * sq * s.dn;
+  const V vn = dot(s.v_rel, s.n);
+  const V cdn = c_n * vsqrt(splat(md.damping_prefactor) * s.m_star * e_star * sq);
+  V fn = fcn + cdn * vn;
+  if (md.clamp) fn = sel(lt(fn, zero), fn, zero);
+  Fn = mul(s.n, -fn);
+  const V3 vt = sub(s.v_rel, mul(s.n, vn));
+  h = project_history(h, s.n);
+  h = add(h, mul(vt, dt));
+  const V dtmax = dtmax_factor * s.dn;
+  const M pos = gt(dtmax, zero);
+  const V hl2 = dot(h, h);
+  const V mu_fcn = mu * fcn;
+  const V hl = vsqrt(hl2);
+  const V inv_hl = sel(gt(hl, zero), zero, splat(1.0) / hl);
+  const M slide = ge(hl, dtmax);
+  // gross sliding
+  const V3 ft_s = mul(h, -mu_fcn * inv_hl);
+  const V3 h_s = mul(h, dtmax * inv_hl);
+  // sticking
+  const V inv_dtmax = splat(1.0) / dtmax;
+  const V one_m_xi = splat(1.0) - hl * inv_dtmax;
+  const V sq1 = vsqrt(one_m_xi);
+  const V fel_over_hl = mu_fcn * (splat(1.0) - one_m_xi * sq1) * inv_hl;
+  const V ct = c_t * vsqrt(splat(6.0) * mu * s.m_star * fcn * sq1 * inv_dtmax);
+  const V3 ft_t = sub(mul(h, -fel_over_hl), mul(vt, ct));
+  ft = sel3(pos, zero3(), sel3(slide, ft_t, ft_s));
+  h = sel3(pos, zero3(), sel3(slide, h, h_s));
+}
+
+// Collect pass over pairs [kb, ke): touching pairs appended to ck/ci/cj; histories of pairs
+// that stopped touching zeroed. Returns the number of contacts.
+LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_t kb, std::uint32_t ke) {
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const double* x = &s.x.data()->x;
+  const double* r = s.radius.data();
+  const std::uint32_t* row_of = ls.row_of.data();
+  const std::uint32_t* nbr = nl.neighbors().data();
+  std::uint8_t* touching = ls.touching.data();
+  double* hist = &nl.history().data()->x;
+  std::uint32_t* ck = ls.ck.data();
+  std::uint32_t* ci = ls.ci.data();
+  std::uint32_t* cj = ls.cj.data();
+  const bool valid = ls.touch_valid;
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::size_t nc = 0;
+  for (std::uint32_t k = kb; k < ke; k += 8) {
+    const M m = tail_mask(ke - k);
+    const __m256i vi = _mm256_maskz_loadu_epi32(m, row_of + k);
+    const __m256i vj = _mm256_maskz_loadu_epi32(m, nbr + k);
+    const V3 xi = gather3(m, times3(vi), x), xj = gather3(m, times3(vj), x);
+    const V rs = gather(m, vi, r) + gather(m, vj, r);  // r[i] + r[j]
+    const V3 d = sub(xj, xi);
+    const M apart = _mm512_mask_cmp_pd_mask(m, dot(d, d), rs * rs, _CMP_GE_OQ);  // d2 >= rs * rs
+    const M touch = M(m & ~apart);
+    unsigned clear = apart;
+    if (valid) {
+      const __m128i fl = _mm_maskz_loadu_epi8(m, touching + k);
+      clear &= unsigned(_mm_test_epi8_mask(fl, fl));
+    }
+    while (clear != 0) {
+      const unsigned b = unsigned(__builtin_ctz(clear));
+      double* hk = hist + 3 * (std::size_t(k) + b);
+      hk[0] = 0.0;
+      hk[1] = 0.0;
+      hk[2] = 0.0;
+      clear &= clear - 1;
+    }
+    _mm_mask_storeu_epi8(touching + k, m, _mm_movm_epi8(touch));
+    _mm256_mask_compressstoreu_epi32(ck + nc, touch, _mm256_add_epi32(_mm256_set1_epi32(int(k)), iota));
+    _mm256_mask_compressstoreu_epi32(ci + nc, touch, vi);
+    _mm256_mask_compressstoreu_epi32(cj + nc, touch, vj);
+    nc += unsigned(__builtin_popcount(unsigned(touch)));
+  }
+  return nc;
+}
+
+// Law pass over the batch's nc contacts: per-contact results into ls.out (cap per field).
+template <class Model>
+LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, double dt_step, std::size_t nc,
+                std::size_t cap) {
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const double* x = &s.x.data()->x;
+  const double* v = &s.v.data()->x;
+  const double* w = &s.omega.data()->x;
+  const double* r = s.radius.data();
+  const double* im = s.inv_mass.data();
+  const int* sp = s.species.data();
+  const long long* id = reinterpret_cast<const long long*>(s.id.data());
+  const double* coeff = reinterpret_cast<const double*>(md.table.pair.data());
+  const int ns = md.table.n_species;
+  double* hist = &nl.history().data()->x;
+  double* o = ls.out.data();
+  const V dt = splat(dt_step);
+  for (std::size_t q = 0; q < nc; q += 8) {
+    const M m = tail_mask(nc - q);
+    const __m256i vk = _mm256_maskz_loadu_epi32(m, ls.ck.data() + q);
+    const __m256i vi = _mm256_maskz_loadu_epi32(m, ls.ci.data() + q);
+    const __m256i vj = _mm256_maskz_loadu_epi32(m, ls.cj.data() + q);
+    // canonical orientation: a = lower global id
+    const __m512i idi = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), m, vi, id, 8);
+    const __m512i idj = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), m, vj, id, 8);
+    const M i_lo = _mm512_cmplt_epi64_mask(idi, idj);
+    const __m256i va = _mm256_mask_blend_epi32(i_lo, vj, vi);
+    const __m256i vb = _mm256_mask_blend_epi32(i_lo, vi, vj);
+    const __m256i a3 = times3(va), b3 = times3(vb);
+    const V ra = gather(m, va, r), rb = gather(m, vb, r);
+    const V rs = ra + rb;
+    const V3 xab = sub(gather3(m, b3, x), gather3(m, a3, x));  // x[b] - x[a]
+    const V dist = vsqrt(dot(xab, xab));
+    const V inv_dist = splat(1.0) / dist;
+    LaneState st;
+    st.n = mul(xab, inv_dist);
+    st.dn = rs - dist;
+    const V ims = gather(m, va, im) + gather(m, vb, im);
+    const V inv = splat(1.0) / (rs * ims);
+    st.r_star = ra * rb * ims * inv;
+    st.m_star = rs * inv;
+    const V3 wa = gather3(m, a3, w), wb = gather3(m, b3, w);
+    const V3 lever = add(mul(wa, ra), mul(wb, rb));  // r[a] * w[a] + r[b] * w[b]
+    st.v_rel = add(sub(gather3(m, a3, v), gather3(m, b3, v)), cross(lever, st.n));
+    const __m256i sa = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), m, va, sp, 4);
+    const __m256i sb = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), m, vb, sp, 4);
+    st.cidx = _mm256_add_epi32(_mm256_mullo_epi32(sa, _mm256_set1_epi32(ns)), sb);
+    const __m256i k3 = times3(vk);
+    V3 h = gather3(m, k3, hist);
+    V3 Fn, ft;
+    law(md, coeff, m, st, h, dt, Fn, ft);
+    _mm512_mask_i32scatter_pd(hist, m, k3, h.x, 8);
+    _mm512_mask_i32scatter_pd(hist + 1, m, k3, h.y, 8);
+    _mm512_mask_i32scatter_pd(hist + 2, m, k3, h.z, 8);
+    const V3 F = add(Fn, ft);
+    const V3 nxft = cross(st.n, ft);
+    const V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
+    const V vals[kOutFields] = {F.x,  F.y,  F.z,   ta.x, ta.y, ta.z, tb.x, tb.y, tb.z,
+                                st.dn, splat(2.0) * _mm512_min_pd(ra, rb),
+                                _mm512_maskz_mov_pd(i_lo, splat(1.0))};
+    for (std::size_t fld = 0; fld < kOutFields; ++fld) _mm512_storeu_pd(o + fld * cap + q, vals[fld]);
+  }
+}
+
+template <class Model>
+LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
+  const std::size_t no = s.n_owned;
+  prepare(nl, no);
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const std::uint32_t* off = nl.offsets().data();
+  PairSweep ps;
+  std::size_t i0 = 0;
+  while (i0 < no) {
+    std::size_t i1 = std::size_t(std::lower_bound(off + i0 + 1, off + no + 1, off[i0] + kBatchPairs) - off);
+    i1 = std::min(i1, no);
+    const std::uint32_t kb = off[i0], ke = off[i1];
+    const std::size_t cap = std::size_t(ke - kb) + 8;
+    if (ls.ck.size() < cap) {
+      ls.ck.resize(cap);
+      ls.ci.resize(cap);
+      ls.cj.resize(cap);
+    }
+    if (ls.out.size() < kOutFields * cap) ls.out.resize(kOutFields * cap);
+    const std::size_t nc = collect(s, nl, kb, ke);
+    laws(s, nl, md, dt, nc, cap);
+    apply(s, ls, i0, i1, nc, cap, ps);
+    i0 = i1;
+  }
+  ls.touch_valid = true;
+  return ps;
+}
+#else
+template <class Model>
+PairSweep rows(ParticleStore&, NeighborList&, const Model&, double) {
+  CCDM_CHECK(false, "pair_rows_lanes: built without the AVX-512 kernel");
+  return {};
+}
+#endif
+
+}  // namespace
+
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, double dt) {
+  return rows(s, nl, m, dt);
+}
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt) {
+  return rows(s, nl, m, dt);
+}
+
+}  // namespace ccdm::dem::detail
