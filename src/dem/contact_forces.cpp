@@ -193,7 +193,8 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   // The pair rows: in AVX-512 lanes where the law has a lane kernel and the CPU the lanes
   // (bitwise the same sums; contact_lanes.hpp), else row by row here.
   bool lanes = false;
-  if constexpr (Friction && !Rolling && (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
+  if constexpr (Friction && !Rolling &&
+                (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
     if (detail::pair_lanes_enabled()) {
       const detail::PairSweep ps = detail::pair_rows_lanes(s, nl, model, dt);
       max_ratio = ps.max_ratio;

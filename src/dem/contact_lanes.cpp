@@ -70,8 +70,8 @@ void prepare(NeighborList& nl, std::size_t no) {
 }
 
 // Apply pass: the scalar sweep's sums for rows [i0, i1) from the batch's contacts.
-void apply(ParticleStore& s, const NeighborList::LaneScratch& ls, std::size_t i0, std::size_t i1,
-           std::size_t nc, std::size_t cap, PairSweep& ps) {
+void apply(ParticleStore& s, const NeighborList::LaneScratch& ls, std::size_t i0, std::size_t i1, std::size_t nc,
+           std::size_t cap, PairSweep& ps) {
   const std::size_t no = s.n_owned;
   Vec3* __restrict f = s.f.data();
   Vec3* __restrict t = s.torque.data();
@@ -350,8 +350,17 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const V3 F = add(Fn, ft);
     const V3 nxft = cross(st.n, ft);
     const V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
-    const V vals[kOutFields] = {F.x,  F.y,  F.z,   ta.x, ta.y, ta.z, tb.x, tb.y, tb.z,
-                                st.dn, splat(2.0) * _mm512_min_pd(ra, rb),
+    const V vals[kOutFields] = {F.x,
+                                F.y,
+                                F.z,
+                                ta.x,
+                                ta.y,
+                                ta.z,
+                                tb.x,
+                                tb.y,
+                                tb.z,
+                                st.dn,
+                                splat(2.0) * _mm512_min_pd(ra, rb),
                                 _mm512_maskz_mov_pd(i_lo, splat(1.0))};
     for (std::size_t fld = 0; fld < kOutFields; ++fld) _mm512_storeu_pd(o + fld * cap + q, vals[fld]);
   }

@@ -1,6 +1,6 @@
 # DEM layer tests (serial; the kernels never call MPI). Reference data: tests/data/reference/.
 set(dem_test_defs CCDM_DEM_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
-foreach(t contact_laws neighbor_list insertion integrator)
+foreach(t contact_laws contact_lanes neighbor_list insertion integrator)
   if(EXISTS ${PROJECT_SOURCE_DIR}/tests/unit/test_dem_${t}.cpp)
     ccdm_add_test(NAME dem_${t} SOURCES ${PROJECT_SOURCE_DIR}/tests/unit/test_dem_${t}.cpp
                   LIBS ccdm_dem nlohmann_json::nlohmann_json LABELS unit TIMEOUT 120)
