@@ -55,17 +55,24 @@ constexpr double kRatioFilter = 1.0 - 1e-15;
 // Per-contact results of a batch, structure of arrays of `cap` doubles each.
 enum Out : std::size_t { oFx, oFy, oFz, oTax, oTay, oTaz, oTbx, oTby, oTbz, oDn, oDmin, oLo, kOutFields };
 
-// The row of every pair, the lane scratch sized for this build.
-void prepare(NeighborList& nl, std::size_t no) {
+// The row of every pair, (r_i + r_j)^2 of every pair, the lane scratch sized for this build.
+void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
   if (ls.build == nl.builds()) return;
   ls.build = nl.builds();
   ls.touch_valid = false;
   const std::uint32_t* off = nl.offsets().data();
   const std::size_t np = nl.n_pairs();
+  const std::uint32_t* nbr = nl.neighbors().data();
+  const double* r = s.radius.data();
   ls.row_of.resize(np + 8);
+  ls.rs2.resize(np + 8);
   for (std::size_t i = 0; i < no; ++i)
-    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) ls.row_of[k] = std::uint32_t(i);
+    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+      ls.row_of[k] = std::uint32_t(i);
+      const double rs = r[i] + r[nbr[k]];
+      ls.rs2[k] = rs * rs;
+    }
   ls.touching.assign(np + 64, 0);
 }
 
@@ -150,6 +157,21 @@ LANES_INLINE V3 gather3(M m, __m256i idx3, const double* base) {
   return {gather(m, idx3, base), gather(m, idx3, base + 1), gather(m, idx3, base + 2)};
 }
 LANES_INLINE __m256i times3(__m256i a) { return _mm256_add_epi32(_mm256_add_epi32(a, a), a); }
+// Eight Vec3 of an array, by index, as loads of three doubles transposed into lanes (the
+// same doubles as gather3 at 3 idx; cheaper than three gathers of eight).
+LANES_INLINE V3 load3(const double* base, const std::uint32_t* idx) {
+  __m512d z[4];
+  for (int q = 0; q < 4; ++q) {
+    const __m256d lo = _mm256_maskz_loadu_pd(0x7, base + 3 * std::size_t(idx[2 * q]));
+    const __m256d hi = _mm256_maskz_loadu_pd(0x7, base + 3 * std::size_t(idx[2 * q + 1]));
+    z[q] = _mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1);  // x y z 0 | x y z 0
+  }
+  const __m512i xy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13), zz = _mm512_setr_epi64(2, 6, 10, 14, 2, 6, 10, 14);
+  const V a = _mm512_permutex2var_pd(z[0], xy, z[1]), b = _mm512_permutex2var_pd(z[0], zz, z[1]);
+  const V c = _mm512_permutex2var_pd(z[2], xy, z[3]), d = _mm512_permutex2var_pd(z[2], zz, z[3]);
+  const __m512i lo4 = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11), hi4 = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+  return {_mm512_permutex2var_pd(a, lo4, c), _mm512_permutex2var_pd(a, hi4, c), _mm512_permutex2var_pd(b, lo4, d)};
+}
 LANES_INLINE M tail_mask(std::size_t n) { return n >= 8 ? M(0xFF) : M((1u << n) - 1u); }
 
 // project_history (contact_common.hpp) in lanes.
@@ -251,7 +273,6 @@ LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const La
 LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_t kb, std::uint32_t ke) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
   const double* x = &s.x.data()->x;
-  const double* r = s.radius.data();
   const std::uint32_t* row_of = ls.row_of.data();
   const std::uint32_t* nbr = nl.neighbors().data();
   std::uint8_t* touching = ls.touching.data();
@@ -266,10 +287,17 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
     const M m = tail_mask(ke - k);
     const __m256i vi = _mm256_maskz_loadu_epi32(m, row_of + k);
     const __m256i vj = _mm256_maskz_loadu_epi32(m, nbr + k);
-    const V3 xi = gather3(m, times3(vi), x), xj = gather3(m, times3(vj), x);
-    const V rs = gather(m, vi, r) + gather(m, vj, r);  // r[i] + r[j]
+    V3 xi, xj;
+    if (ke - k >= 8) {
+      xi = load3(x, row_of + k);
+      xj = load3(x, nbr + k);
+    } else {
+      xi = gather3(m, times3(vi), x);
+      xj = gather3(m, times3(vj), x);
+    }
     const V3 d = sub(xj, xi);
-    const M apart = _mm512_mask_cmp_pd_mask(m, dot(d, d), rs * rs, _CMP_GE_OQ);  // d2 >= rs * rs
+    const V rs2 = _mm512_maskz_loadu_pd(m, ls.rs2.data() + k);               // (r[i] + r[j])^2
+    const M apart = _mm512_mask_cmp_pd_mask(m, dot(d, d), rs2, _CMP_GE_OQ);  // d2 >= rs * rs
     const M touch = M(m & ~apart);
     unsigned clear = apart;
     if (valid) {
@@ -322,9 +350,17 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const __m256i va = _mm256_mask_blend_epi32(i_lo, vj, vi);
     const __m256i vb = _mm256_mask_blend_epi32(i_lo, vi, vj);
     const __m256i a3 = times3(va), b3 = times3(vb);
+    const bool full = nc - q >= 8;
+    alignas(32) std::uint32_t ia[8], ib[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ia), va);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ib), vb);
+    auto vec3 = [&](const double* base, __m256i idx3, const std::uint32_t* idx)
+        __attribute__((always_inline, target("avx512f,avx512dq,avx512vl,avx512bw"))) {
+      return full ? load3(base, idx) : gather3(m, idx3, base);
+    };
     const V ra = gather(m, va, r), rb = gather(m, vb, r);
     const V rs = ra + rb;
-    const V3 xab = sub(gather3(m, b3, x), gather3(m, a3, x));  // x[b] - x[a]
+    const V3 xab = sub(vec3(x, b3, ib), vec3(x, a3, ia));  // x[b] - x[a]
     const V dist = vsqrt(dot(xab, xab));
     const V inv_dist = splat(1.0) / dist;
     LaneState st;
@@ -334,14 +370,14 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const V inv = splat(1.0) / (rs * ims);
     st.r_star = ra * rb * ims * inv;
     st.m_star = rs * inv;
-    const V3 wa = gather3(m, a3, w), wb = gather3(m, b3, w);
+    const V3 wa = vec3(w, a3, ia), wb = vec3(w, b3, ib);
     const V3 lever = add(mul(wa, ra), mul(wb, rb));  // r[a] * w[a] + r[b] * w[b]
-    st.v_rel = add(sub(gather3(m, a3, v), gather3(m, b3, v)), cross(lever, st.n));
+    st.v_rel = add(sub(vec3(v, a3, ia), vec3(v, b3, ib)), cross(lever, st.n));
     const __m256i sa = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), m, va, sp, 4);
     const __m256i sb = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), m, vb, sp, 4);
     st.cidx = _mm256_add_epi32(_mm256_mullo_epi32(sa, _mm256_set1_epi32(ns)), sb);
     const __m256i k3 = times3(vk);
-    V3 h = gather3(m, k3, hist);
+    V3 h = vec3(hist, k3, ls.ck.data() + q);
     V3 Fn, ft;
     law(md, coeff, m, st, h, dt, Fn, ft);
     _mm512_mask_i32scatter_pd(hist, m, k3, h.x, 8);
@@ -369,7 +405,7 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
 template <class Model>
 LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
   const std::size_t no = s.n_owned;
-  prepare(nl, no);
+  prepare(s, nl, no);
   NeighborList::LaneScratch& ls = nl.lane_scratch();
   const std::uint32_t* off = nl.offsets().data();
   PairSweep ps;

@@ -95,14 +95,14 @@ class NeighborList {
   WallRows& wall_rows() { return wall_rows_; }
 
   // Scratch of the contact sweep's lane kernel (contact_lanes.hpp), kept between sweeps:
-  // row_of[k] = the row of pair k for build `build` (0 = none); touching[k] != 0 when pair k
-  // touched at the last lane sweep, valid only while touch_valid (a build or a scalar sweep
-  // clears it): a pair apart now whose flag is 0 already holds a zero history. The rest are
-  // per-batch buffers.
+  // row_of[k] = the row of pair k for build `build` (0 = none), rs2[k] its squared radius sum; touching[k] != 0 when
+  // pair k touched at the last lane sweep, valid only while touch_valid (a build or a scalar sweep clears it): a pair
+  // apart now whose flag is 0 already holds a zero history. The rest are per-batch buffers.
   struct LaneScratch {
     std::size_t build = 0;
     bool touch_valid = false;
     std::vector<std::uint32_t> row_of;
+    std::vector<double> rs2;  // (r_i + r_j)^2 per pair (radii do not change within a build)
     std::vector<std::uint8_t> touching;
     std::vector<std::uint32_t> ck, ci, cj;  // touching pairs of a batch: pair, row, neighbour
     std::vector<double> out;                // per-contact results of a batch
