@@ -53,7 +53,8 @@ constexpr std::uint32_t kBatchPairs = 512;
 constexpr double kRatioFilter = 1.0 - 1e-15;
 
 // Per-contact results of a batch, structure of arrays of `cap` doubles each.
-enum Out : std::size_t { oFx, oFy, oFz, oTax, oTay, oTaz, oTbx, oTby, oTbz, oDn, oDmin, oLo, kOutFields };
+// F: the force on the row's particle i; Ti, Tj: the torques on i and on j.
+enum Out : std::size_t { oFx, oFy, oFz, oTix, oTiy, oTiz, oTjx, oTjy, oTjz, oDn, oDmin, oLo, kOutFields };
 
 // The row of every pair, (r_i + r_j)^2 of every pair, the lane scratch sized for this build.
 void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
@@ -76,52 +77,48 @@ void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
   ls.touching.assign(np + 64, 0);
 }
 
-// Apply pass: the scalar sweep's sums for rows [i0, i1) from the batch's contacts.
-void apply(ParticleStore& s, const NeighborList::LaneScratch& ls, std::size_t i0, std::size_t i1, std::size_t nc,
-           std::size_t cap, PairSweep& ps) {
+// Apply pass: the scalar sweep's sums from the batch's contacts, which the law pass stored
+// oriented to their row's particle i: F_i = +-F (the force on i), T_i, T_j. The scalar
+// sweep's `fi -= F` is `fi += (-F)` and its `f[j] += F` is `f[j] -= (-F)`, the same IEEE
+// results, so no branch on the orientation. A row's sum goes to f[i] after its last contact;
+// rows without contacts are skipped (adding their zero sum changes no bit: f starts at +0
+// and sums of such values are never -0).
+void apply(ParticleStore& s, NeighborList::LaneScratch& ls, std::size_t nc, std::size_t cap, PairSweep& ps) {
   const std::size_t no = s.n_owned;
   Vec3* __restrict f = s.f.data();
   Vec3* __restrict t = s.torque.data();
   const double* o = ls.out.data();
-  const std::uint32_t* ci = ls.ci.data();
+  std::uint32_t* ci = ls.ci.data();
   const std::uint32_t* cj = ls.cj.data();
-  std::size_t q = 0;
-  for (std::size_t i = i0; i < i1; ++i) {
-    Vec3 fi, ti;
-    for (; q < nc && ci[q] == i; ++q) {
-      const std::size_t j = cj[q];
-      const Vec3 F{o[oFx * cap + q], o[oFy * cap + q], o[oFz * cap + q]};
-      const Vec3 ta{o[oTax * cap + q], o[oTay * cap + q], o[oTaz * cap + q]};
-      const Vec3 tb{o[oTbx * cap + q], o[oTby * cap + q], o[oTbz * cap + q]};
-      const bool i_lo = o[oLo * cap + q] != 0.0;
-      if (i_lo) {
-        fi += F;
-        ti += ta;
-        if (j < no) {
-          f[j] -= F;
-          t[j] += tb;
-        }
-      } else {
-        fi -= F;
-        ti += tb;
-        if (j < no) {
-          f[j] += F;
-          t[j] += ta;
-        }
-      }
-      ++ps.n_contacts;
-      const double dn = o[oDn * cap + q], dmin = o[oDmin * cap + q];
-      if (dn > ps.max_ratio * dmin * kRatioFilter) {
-        const double ratio = dn / dmin;
-        if (ratio > ps.max_ratio) {
-          ps.max_ratio = ratio;
-          ps.max_a = i_lo ? i : j;
-          ps.max_b = i_lo ? j : i;
-        }
+  ci[nc] = ~std::uint32_t(0);  // sentinel: the last contact ends its row
+  Vec3 fi, ti;
+  for (std::size_t q = 0; q < nc; ++q) {
+    const std::size_t i = ci[q], j = cj[q];
+    const Vec3 F{o[oFx * cap + q], o[oFy * cap + q], o[oFz * cap + q]};
+    const Vec3 Ti{o[oTix * cap + q], o[oTiy * cap + q], o[oTiz * cap + q]};
+    fi += F;
+    ti += Ti;
+    if (j < no) {
+      f[j] -= F;
+      t[j] += Vec3{o[oTjx * cap + q], o[oTjy * cap + q], o[oTjz * cap + q]};
+    }
+    ++ps.n_contacts;
+    const double dn = o[oDn * cap + q], dmin = o[oDmin * cap + q];
+    if (dn > ps.max_ratio * dmin * kRatioFilter) {
+      const double ratio = dn / dmin;
+      if (ratio > ps.max_ratio) {
+        const bool i_lo = o[oLo * cap + q] != 0.0;
+        ps.max_ratio = ratio;
+        ps.max_a = i_lo ? i : j;
+        ps.max_b = i_lo ? j : i;
       }
     }
-    f[i] += fi;
-    t[i] += ti;
+    if (ci[q + 1] != i) {
+      f[i] += fi;
+      t[i] += ti;
+      fi = Vec3{};
+      ti = Vec3{};
+    }
   }
 }
 
@@ -386,15 +383,16 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const V3 F = add(Fn, ft);
     const V3 nxft = cross(st.n, ft);
     const V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
-    const V vals[kOutFields] = {F.x,
-                                F.y,
-                                F.z,
-                                ta.x,
-                                ta.y,
-                                ta.z,
-                                tb.x,
-                                tb.y,
-                                tb.z,
+    const V3 Fi = sel3(i_lo, V3{-F.x, -F.y, -F.z}, F), Ti = sel3(i_lo, tb, ta), Tj = sel3(i_lo, ta, tb);
+    const V vals[kOutFields] = {Fi.x,
+                                Fi.y,
+                                Fi.z,
+                                Ti.x,
+                                Ti.y,
+                                Ti.z,
+                                Tj.x,
+                                Tj.y,
+                                Tj.z,
                                 st.dn,
                                 splat(2.0) * _mm512_min_pd(ra, rb),
                                 _mm512_maskz_mov_pd(i_lo, splat(1.0))};
@@ -423,7 +421,7 @@ LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double
     if (ls.out.size() < kOutFields * cap) ls.out.resize(kOutFields * cap);
     const std::size_t nc = collect(s, nl, kb, ke);
     laws(s, nl, md, dt, nc, cap);
-    apply(s, ls, i0, i1, nc, cap, ps);
+    apply(s, ls, nc, cap, ps);
     i0 = i1;
   }
   ls.touch_valid = true;
