@@ -31,6 +31,7 @@ const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, cons
   wr.active = walls.active;
   wr.row.clear();
   wr.faces.clear();
+  wr.entries.clear();
   const std::vector<Vec3>& x0 = nl.build_positions();
   const double margin = nl.skin();
   const bool clear_history = s.has_wall_history && s.wall_history.size() >= x0.size();
@@ -46,6 +47,8 @@ const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, cons
     if (bits != 0) {
       wr.row.push_back(std::uint32_t(i));
       wr.faces.push_back(std::uint8_t(bits));
+      for (int face = 0; face < 6; ++face)
+        if (bits >> face & 1u) wr.entries.push_back(std::uint32_t(i) << 3 | std::uint32_t(face));
     }
   }
   return wr;
@@ -195,7 +198,7 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   bool lanes = false;
   if constexpr (Friction && !Rolling &&
                 (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
-    if (detail::pair_lanes_enabled()) {
+    if (detail::pair_lanes_enabled() && detail::lanes_fit(s.size(), nl.n_pairs())) {
       const detail::PairSweep ps = detail::pair_rows_lanes(s, nl, model, dt);
       max_ratio = ps.max_ratio;
       max_a = ps.max_a;
@@ -215,7 +218,16 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     }
     detail::scalar_sweep_done(nl);
   }
-  if (walls.any()) {
+  if (walls.any() && lanes) {
+    if constexpr (Friction && !Rolling &&
+                  (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
+      const detail::WallSweep ws = detail::wall_rows_lanes(s, wall_rows(nl, s, walls).entries, walls, model, dt);
+      n_wall = ws.n;
+      max_wall_ratio = ws.max_ratio;
+      max_wall_i = ws.max_i;
+      max_wall_face = ws.max_face;
+    }
+  } else if (walls.any()) {
     const NeighborList::WallRows& wr = wall_rows(nl, s, walls);
     const std::size_t nw = wr.row.size();
     for (std::size_t q = 0; q < nw; ++q) {

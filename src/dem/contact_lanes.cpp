@@ -400,6 +400,90 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
   }
 }
 
+// The wall faces `entries` (row << 3 | face, in the scalar pass's order), eight at a time:
+// gap, overlap and the law in lanes (wall: infinite mass and radius; n along the face's
+// axis), the history of a face not touched zeroed, the sums in the entries' order.
+template <class Model>
+LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+                            const Model& md, double dt_step) {
+  WallSweep ws;
+  const double* x = &s.x.data()->x;
+  const double* v = &s.v.data()->x;
+  const double* w = &s.omega.data()->x;
+  const double* r = s.radius.data();
+  const double* im = s.inv_mass.data();
+  const int* sp = s.species.data();
+  double* wh = &s.wall_history.data()->data()->x;
+  Vec3* __restrict f = s.f.data();
+  Vec3* __restrict t = s.torque.data();
+  const double* coeff = reinterpret_cast<const double*>(md.table.wall.data());
+  const double plane[6] = {walls.lo.x, walls.hi.x, walls.lo.y, walls.hi.y, walls.lo.z, walls.hi.z};
+  const V dt = splat(dt_step), zero = _mm512_setzero_pd(), one = splat(1.0);
+  const std::size_t ne = entries.size();
+  alignas(64) double buf[8][8];  // per lane: F, T, dn, 2 r
+  for (std::size_t q = 0; q < ne; q += 8) {
+    const M m = tail_mask(ne - q);
+    const __m256i e = _mm256_maskz_loadu_epi32(m, entries.data() + q);
+    const __m256i vi = _mm256_srli_epi32(e, 3), face = _mm256_and_si256(e, _mm256_set1_epi32(7));
+    const __m256i ax = _mm256_srli_epi32(face, 1);
+    const M hi_face = _mm256_test_epi32_mask(face, _mm256_set1_epi32(1));
+    const __m256i i3 = times3(vi);
+    const V xa = _mm512_mask_i32gather_pd(zero, m, _mm256_add_epi32(i3, ax), x, 8);  // x[i][ax]
+    const V pl = _mm512_mask_i32gather_pd(zero, m, face, plane, 8);
+    const V gap = sel(hi_face, xa - pl, pl - xa);  // wall_gap
+    const V ri = gather(m, vi, r);
+    const V dn = ri - gap;
+    const M touch = _mm512_mask_cmp_pd_mask(m, dn, zero, _CMP_NLE_UQ);            // !(dn <= 0)
+    const __m256i h3 = times3(_mm256_add_epi32(_mm256_slli_epi32(i3, 1), face));  // 3 (6 i + face)
+    const M apart = M(m & ~touch);
+    if (apart) {
+      _mm512_mask_i32scatter_pd(wh, apart, h3, zero, 8);
+      _mm512_mask_i32scatter_pd(wh + 1, apart, h3, zero, 8);
+      _mm512_mask_i32scatter_pd(wh + 2, apart, h3, zero, 8);
+    }
+    if (!touch) continue;
+    LaneState st;
+    const V sgn = sel(hi_face, splat(-1.0), one);
+    st.n = {sel(_mm256_cmpeq_epi32_mask(ax, _mm256_setzero_si256()), zero, sgn),
+            sel(_mm256_cmpeq_epi32_mask(ax, _mm256_set1_epi32(1)), zero, sgn),
+            sel(_mm256_cmpeq_epi32_mask(ax, _mm256_set1_epi32(2)), zero, sgn)};
+    st.dn = dn;
+    st.r_star = ri;
+    st.m_star = one / gather(touch, vi, im);
+    st.v_rel = add(gather3(touch, i3, v), cross(mul(gather3(touch, i3, w), ri), st.n));  // v + (r w) x n
+    st.cidx = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), touch, vi, sp, 4);
+    V3 h = gather3(touch, h3, wh);
+    V3 Fn, ft;
+    law(md, coeff, touch, st, h, dt, Fn, ft);
+    _mm512_mask_i32scatter_pd(wh, touch, h3, h.x, 8);
+    _mm512_mask_i32scatter_pd(wh + 1, touch, h3, h.y, 8);
+    _mm512_mask_i32scatter_pd(wh + 2, touch, h3, h.z, 8);
+    const V3 F = add(Fn, ft);
+    const V3 T = mul(cross(st.n, ft), ri);  // r[i] * cross(n, F_t)
+    const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, dn, splat(2.0) * ri};
+    for (int fld = 0; fld < 8; ++fld) _mm512_store_pd(buf[fld], vals[fld]);
+    alignas(32) std::uint32_t ei[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ei), e);
+    for (unsigned bits = touch; bits != 0; bits &= bits - 1) {
+      const unsigned l = unsigned(__builtin_ctz(bits));
+      const std::size_t i = ei[l] >> 3;
+      f[i] += Vec3{buf[0][l], buf[1][l], buf[2][l]};
+      t[i] += Vec3{buf[3][l], buf[4][l], buf[5][l]};
+      ++ws.n;
+      const double d = buf[6][l], d2r = buf[7][l];
+      if (d > ws.max_ratio * d2r * kRatioFilter) {
+        const double ratio = d / d2r;
+        if (ratio > ws.max_ratio) {
+          ws.max_ratio = ratio;
+          ws.max_i = i;
+          ws.max_face = int(ei[l] & 7u);
+        }
+      }
+    }
+  }
+  return ws;
+}
+
 template <class Model>
 LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
   const std::size_t no = s.n_owned;
@@ -433,6 +517,11 @@ PairSweep rows(ParticleStore&, NeighborList&, const Model&, double) {
   CCDM_CHECK(false, "pair_rows_lanes: built without the AVX-512 kernel");
   return {};
 }
+template <class Model>
+WallSweep walls_lanes(ParticleStore&, const std::vector<std::uint32_t>&, const Walls&, const Model&, double) {
+  CCDM_CHECK(false, "wall_rows_lanes: built without the AVX-512 kernel");
+  return {};
+}
 #endif
 
 }  // namespace
@@ -442,6 +531,14 @@ PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitu
 }
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt) {
   return rows(s, nl, m, dt);
+}
+WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+                          const HertzRestitution& m, double dt) {
+  return walls_lanes(s, entries, walls, m, dt);
+}
+WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+                          const HertzMindlin& m, double dt) {
+  return walls_lanes(s, entries, walls, m, dt);
 }
 
 }  // namespace ccdm::dem::detail

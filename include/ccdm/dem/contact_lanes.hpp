@@ -22,6 +22,7 @@
 #include "ccdm/dem/contact/hertz_mindlin.hpp"
 #include "ccdm/dem/contact/hertz_restitution.hpp"
 #include "ccdm/dem/neighbor_list.hpp"
+#include "ccdm/dem/walls.hpp"
 #include "ccdm/particles/particle_store.hpp"
 
 namespace ccdm::dem::detail {
@@ -39,6 +40,10 @@ bool cpu_has_pair_lanes();
 // of true is ignored on a CPU without the lanes).
 bool pair_lanes_enabled();
 void set_pair_lanes(bool on);
+// The kernel's 32-bit lane indices (3 x pair, 18 x particle) hold for this store and list.
+inline bool lanes_fit(std::size_t n_particles, std::size_t n_pairs) {
+  return n_particles < (std::size_t(1) << 26) && n_pairs < (std::size_t(1) << 29);
+}
 // The scalar sweep calls this: the lane kernel's touching flags are stale after it.
 inline void scalar_sweep_done(NeighborList& nl) { nl.lane_scratch().touch_valid = false; }
 
@@ -46,5 +51,19 @@ inline void scalar_sweep_done(NeighborList& nl) { nl.lane_scratch().touch_valid 
 // pair contact of the list to f and torque and updates the pair histories.
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, double dt);
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt);
+
+struct WallSweep {
+  double max_ratio = 0;  // largest dn / d of a wall contact, first to reach it
+  std::size_t max_i = 0;
+  int max_face = 0;
+  std::int64_t n = 0;  // wall contacts
+};
+// The wall faces of the list's wall rows (NeighborList::WallRows::entries, after the pair
+// rows): adds their forces and torques and updates the wall histories, in the scalar pass's
+// order.
+WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+                          const HertzRestitution& m, double dt);
+WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+                          const HertzMindlin& m, double dt);
 
 }  // namespace ccdm::dem::detail

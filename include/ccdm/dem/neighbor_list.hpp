@@ -89,8 +89,9 @@ class NeighborList {
     std::size_t build = 0;
     std::array<double, 6> plane{};  // wall positions it was made for
     std::array<bool, 6> active{};
-    std::vector<std::uint32_t> row;   // owned particle index, increasing
-    std::vector<std::uint8_t> faces;  // face bits per row
+    std::vector<std::uint32_t> row;      // owned particle index, increasing
+    std::vector<std::uint8_t> faces;     // face bits per row
+    std::vector<std::uint32_t> entries;  // row << 3 | face, one per set bit, in order (lane kernel)
   };
   WallRows& wall_rows() { return wall_rows_; }
 
