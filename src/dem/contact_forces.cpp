@@ -18,7 +18,7 @@ namespace {
 // overlap at the build exceeds -skin; the others cannot touch before the next build (no
 // particle moves more than skin/2 in between), so their tangential history is zeroed here,
 // once, instead of at every step.
-const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, const Walls& walls) {
+NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, const Walls& walls) {
   NeighborList::WallRows& wr = nl.wall_rows();
   std::array<double, 6> plane{};
   for (int a = 0; a < 3; ++a) {
@@ -32,6 +32,7 @@ const NeighborList::WallRows& wall_rows(NeighborList& nl, ParticleStore& s, cons
   wr.row.clear();
   wr.faces.clear();
   wr.entries.clear();
+  wr.touch_valid = false;
   const std::vector<Vec3>& x0 = nl.build_positions();
   const double margin = nl.skin();
   const bool clear_history = s.has_wall_history && s.wall_history.size() >= x0.size();
@@ -221,7 +222,7 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   if (walls.any() && lanes) {
     if constexpr (Friction && !Rolling &&
                   (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
-      const detail::WallSweep ws = detail::wall_rows_lanes(s, wall_rows(nl, s, walls).entries, walls, model, dt);
+      const detail::WallSweep ws = detail::wall_rows_lanes(s, wall_rows(nl, s, walls), walls, model, dt);
       n_wall = ws.n;
       max_wall_ratio = ws.max_ratio;
       max_wall_i = ws.max_i;

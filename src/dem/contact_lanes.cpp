@@ -54,7 +54,9 @@ constexpr double kRatioFilter = 1.0 - 1e-15;
 
 // Per-contact results of a batch, structure of arrays of `cap` doubles each.
 // F: the force on the row's particle i; Ti, Tj: the torques on i and on j.
-enum Out : std::size_t { oFx, oFy, oFz, oTix, oTiy, oTiz, oTjx, oTjy, oTjz, oDn, oDmin, oLo, kOutFields };
+enum Out : std::size_t { oFx, oFy, oFz, oTix, oTiy, oTiz, oTjx, oTjy, oTjz, oDn, oDmin, kOutFields };
+// cj's top bit: the row's particle i is a (the lower global id) of the pair.
+constexpr std::uint32_t kLoBit = 0x80000000u, kIndexBits = 0x7FFFFFFFu;
 
 // The row of every pair, (r_i + r_j)^2 of every pair, the lane scratch sized for this build.
 void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
@@ -66,13 +68,16 @@ void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
   const std::size_t np = nl.n_pairs();
   const std::uint32_t* nbr = nl.neighbors().data();
   const double* r = s.radius.data();
+  const std::int64_t* id = s.id.data();
   ls.row_of.resize(np + 8);
   ls.rs2.resize(np + 8);
+  ls.i_lo.resize(np + 8);
   for (std::size_t i = 0; i < no; ++i)
     for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
       ls.row_of[k] = std::uint32_t(i);
       const double rs = r[i] + r[nbr[k]];
       ls.rs2[k] = rs * rs;
+      ls.i_lo[k] = id[i] < id[nbr[k]] ? 1 : 0;
     }
   ls.touching.assign(np + 64, 0);
 }
@@ -93,7 +98,8 @@ void apply(ParticleStore& s, NeighborList::LaneScratch& ls, std::size_t nc, std:
   ci[nc] = ~std::uint32_t(0);  // sentinel: the last contact ends its row
   Vec3 fi, ti;
   for (std::size_t q = 0; q < nc; ++q) {
-    const std::size_t i = ci[q], j = cj[q];
+    const std::size_t i = ci[q], j = cj[q] & kIndexBits;
+    const bool i_lo = cj[q] & kLoBit;
     const Vec3 F{o[oFx * cap + q], o[oFy * cap + q], o[oFz * cap + q]};
     const Vec3 Ti{o[oTix * cap + q], o[oTiy * cap + q], o[oTiz * cap + q]};
     fi += F;
@@ -107,7 +113,6 @@ void apply(ParticleStore& s, NeighborList::LaneScratch& ls, std::size_t nc, std:
     if (dn > ps.max_ratio * dmin * kRatioFilter) {
       const double ratio = dn / dmin;
       if (ratio > ps.max_ratio) {
-        const bool i_lo = o[oLo * cap + q] != 0.0;
         ps.max_ratio = ratio;
         ps.max_a = i_lo ? i : j;
         ps.max_b = i_lo ? j : i;
@@ -275,6 +280,7 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
   std::uint8_t* touching = ls.touching.data();
   double* hist = &nl.history().data()->x;
   std::uint32_t* ck = ls.ck.data();
+  const std::uint8_t* i_lo = ls.i_lo.data();
   std::uint32_t* ci = ls.ci.data();
   std::uint32_t* cj = ls.cj.data();
   const bool valid = ls.touch_valid;
@@ -312,7 +318,9 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
     _mm_mask_storeu_epi8(touching + k, m, _mm_movm_epi8(touch));
     _mm256_mask_compressstoreu_epi32(ck + nc, touch, _mm256_add_epi32(_mm256_set1_epi32(int(k)), iota));
     _mm256_mask_compressstoreu_epi32(ci + nc, touch, vi);
-    _mm256_mask_compressstoreu_epi32(cj + nc, touch, vj);
+    const __m128i lo8 = _mm_maskz_loadu_epi8(touch, i_lo + k);
+    const __m256i vj_lo = _mm256_mask_or_epi32(vj, _mm_test_epi8_mask(lo8, lo8), vj, _mm256_set1_epi32(int(kLoBit)));
+    _mm256_mask_compressstoreu_epi32(cj + nc, touch, vj_lo);
     nc += unsigned(__builtin_popcount(unsigned(touch)));
   }
   return nc;
@@ -329,7 +337,6 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
   const double* r = s.radius.data();
   const double* im = s.inv_mass.data();
   const int* sp = s.species.data();
-  const long long* id = reinterpret_cast<const long long*>(s.id.data());
   const double* coeff = reinterpret_cast<const double*>(md.table.pair.data());
   const int ns = md.table.n_species;
   double* hist = &nl.history().data()->x;
@@ -339,11 +346,10 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const M m = tail_mask(nc - q);
     const __m256i vk = _mm256_maskz_loadu_epi32(m, ls.ck.data() + q);
     const __m256i vi = _mm256_maskz_loadu_epi32(m, ls.ci.data() + q);
-    const __m256i vj = _mm256_maskz_loadu_epi32(m, ls.cj.data() + q);
-    // canonical orientation: a = lower global id
-    const __m512i idi = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), m, vi, id, 8);
-    const __m512i idj = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), m, vj, id, 8);
-    const M i_lo = _mm512_cmplt_epi64_mask(idi, idj);
+    const __m256i cjq = _mm256_maskz_loadu_epi32(m, ls.cj.data() + q);
+    const __m256i vj = _mm256_and_si256(cjq, _mm256_set1_epi32(int(kIndexBits)));
+    // canonical orientation: a = lower global id (kept per pair by prepare)
+    const M i_lo = _mm256_test_epi32_mask(cjq, _mm256_set1_epi32(int(kLoBit)));
     const __m256i va = _mm256_mask_blend_epi32(i_lo, vj, vi);
     const __m256i vb = _mm256_mask_blend_epi32(i_lo, vi, vj);
     const __m256i a3 = times3(va), b3 = times3(vb);
@@ -384,18 +390,10 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const V3 nxft = cross(st.n, ft);
     const V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
     const V3 Fi = sel3(i_lo, V3{-F.x, -F.y, -F.z}, F), Ti = sel3(i_lo, tb, ta), Tj = sel3(i_lo, ta, tb);
-    const V vals[kOutFields] = {Fi.x,
-                                Fi.y,
-                                Fi.z,
-                                Ti.x,
-                                Ti.y,
-                                Ti.z,
-                                Tj.x,
-                                Tj.y,
-                                Tj.z,
-                                st.dn,
-                                splat(2.0) * _mm512_min_pd(ra, rb),
-                                _mm512_maskz_mov_pd(i_lo, splat(1.0))};
+    // clang-format off
+    const V vals[kOutFields] = {Fi.x, Fi.y, Fi.z, Ti.x, Ti.y, Ti.z, Tj.x, Tj.y, Tj.z, st.dn,
+                                splat(2.0) * _mm512_min_pd(ra, rb)};
+    // clang-format on
     for (std::size_t fld = 0; fld < kOutFields; ++fld) _mm512_storeu_pd(o + fld * cap + q, vals[fld]);
   }
 }
@@ -404,9 +402,13 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
 // gap, overlap and the law in lanes (wall: infinite mass and radius; n along the face's
 // axis), the history of a face not touched zeroed, the sums in the entries' order.
 template <class Model>
-LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
-                            const Model& md, double dt_step) {
+LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const Model& md,
+                            double dt_step) {
   WallSweep ws;
+  const std::vector<std::uint32_t>& entries = wr.entries;
+  if (wr.touching.size() < entries.size() + 64) wr.touching.assign(entries.size() + 64, 0);
+  std::uint8_t* touching = wr.touching.data();
+  const bool valid = wr.touch_valid;
   const double* x = &s.x.data()->x;
   const double* v = &s.v.data()->x;
   const double* w = &s.omega.data()->x;
@@ -435,11 +437,21 @@ LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& 
     const V dn = ri - gap;
     const M touch = _mm512_mask_cmp_pd_mask(m, dn, zero, _CMP_NLE_UQ);            // !(dn <= 0)
     const __m256i h3 = times3(_mm256_add_epi32(_mm256_slli_epi32(i3, 1), face));  // 3 (6 i + face)
-    const M apart = M(m & ~touch);
-    if (apart) {
-      _mm512_mask_i32scatter_pd(wh, apart, h3, zero, 8);
-      _mm512_mask_i32scatter_pd(wh + 1, apart, h3, zero, 8);
-      _mm512_mask_i32scatter_pd(wh + 2, apart, h3, zero, 8);
+    // a face apart: its history is zeroed, if it touched at the last lane sweep (else it is zero)
+    unsigned clear = unsigned(m & ~touch);
+    if (valid) {
+      const __m128i fl = _mm_maskz_loadu_epi8(m, touching + q);
+      clear &= unsigned(_mm_test_epi8_mask(fl, fl));
+    }
+    _mm_mask_storeu_epi8(touching + q, m, _mm_movm_epi8(touch));
+    alignas(32) std::uint32_t ei[8], hi6[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ei), e);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi6), _mm256_add_epi32(_mm256_slli_epi32(i3, 1), face));
+    for (; clear != 0; clear &= clear - 1) {
+      double* hk = wh + 3 * std::size_t(hi6[__builtin_ctz(clear)]);
+      hk[0] = 0.0;
+      hk[1] = 0.0;
+      hk[2] = 0.0;
     }
     if (!touch) continue;
     LaneState st;
@@ -452,7 +464,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& 
     st.m_star = one / gather(touch, vi, im);
     st.v_rel = add(gather3(touch, i3, v), cross(mul(gather3(touch, i3, w), ri), st.n));  // v + (r w) x n
     st.cidx = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), touch, vi, sp, 4);
-    V3 h = gather3(touch, h3, wh);
+    V3 h = ne - q >= 8 ? load3(wh, hi6) : gather3(touch, h3, wh);
     V3 Fn, ft;
     law(md, coeff, touch, st, h, dt, Fn, ft);
     _mm512_mask_i32scatter_pd(wh, touch, h3, h.x, 8);
@@ -462,8 +474,6 @@ LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& 
     const V3 T = mul(cross(st.n, ft), ri);  // r[i] * cross(n, F_t)
     const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, dn, splat(2.0) * ri};
     for (int fld = 0; fld < 8; ++fld) _mm512_store_pd(buf[fld], vals[fld]);
-    alignas(32) std::uint32_t ei[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ei), e);
     for (unsigned bits = touch; bits != 0; bits &= bits - 1) {
       const unsigned l = unsigned(__builtin_ctz(bits));
       const std::size_t i = ei[l] >> 3;
@@ -481,6 +491,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, const std::vector<std::uint32_t>& 
       }
     }
   }
+  wr.touch_valid = true;
   return ws;
 }
 
@@ -518,7 +529,7 @@ PairSweep rows(ParticleStore&, NeighborList&, const Model&, double) {
   return {};
 }
 template <class Model>
-WallSweep walls_lanes(ParticleStore&, const std::vector<std::uint32_t>&, const Walls&, const Model&, double) {
+WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, const Model&, double) {
   CCDM_CHECK(false, "wall_rows_lanes: built without the AVX-512 kernel");
   return {};
 }
@@ -532,12 +543,12 @@ PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitu
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt) {
   return rows(s, nl, m, dt);
 }
-WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& entries, const Walls& walls,
                           const HertzRestitution& m, double dt) {
   return walls_lanes(s, entries, walls, m, dt);
 }
-WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
-                          const HertzMindlin& m, double dt) {
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& entries, const Walls& walls, const HertzMindlin& m,
+                          double dt) {
   return walls_lanes(s, entries, walls, m, dt);
 }
 

@@ -45,7 +45,10 @@ inline bool lanes_fit(std::size_t n_particles, std::size_t n_pairs) {
   return n_particles < (std::size_t(1) << 26) && n_pairs < (std::size_t(1) << 29);
 }
 // The scalar sweep calls this: the lane kernel's touching flags are stale after it.
-inline void scalar_sweep_done(NeighborList& nl) { nl.lane_scratch().touch_valid = false; }
+inline void scalar_sweep_done(NeighborList& nl) {
+  nl.lane_scratch().touch_valid = false;
+  nl.wall_rows().touch_valid = false;
+}
 
 // The pair rows of the sweep (f, torque of the owned particles already zeroed): adds every
 // pair contact of the list to f and torque and updates the pair histories.
@@ -60,10 +63,11 @@ struct WallSweep {
 };
 // The wall faces of the list's wall rows (NeighborList::WallRows::entries, after the pair
 // rows): adds their forces and torques and updates the wall histories, in the scalar pass's
-// order.
-WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
-                          const HertzRestitution& m, double dt);
-WallSweep wall_rows_lanes(ParticleStore& s, const std::vector<std::uint32_t>& entries, const Walls& walls,
-                          const HertzMindlin& m, double dt);
+// order. A face's history is zeroed when it is apart and touched at the last lane sweep
+// (WallRows::touching, valid while touch_valid).
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzRestitution& m,
+                          double dt);
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzMindlin& m,
+                          double dt);
 
 }  // namespace ccdm::dem::detail

@@ -92,6 +92,8 @@ class NeighborList {
     std::vector<std::uint32_t> row;      // owned particle index, increasing
     std::vector<std::uint8_t> faces;     // face bits per row
     std::vector<std::uint32_t> entries;  // row << 3 | face, one per set bit, in order (lane kernel)
+    std::vector<std::uint8_t> touching;  // per entry: touched at the last lane sweep (if touch_valid)
+    bool touch_valid = false;
   };
   WallRows& wall_rows() { return wall_rows_; }
 
@@ -103,7 +105,8 @@ class NeighborList {
     std::size_t build = 0;
     bool touch_valid = false;
     std::vector<std::uint32_t> row_of;
-    std::vector<double> rs2;  // (r_i + r_j)^2 per pair (radii do not change within a build)
+    std::vector<double> rs2;         // (r_i + r_j)^2 per pair (radii do not change within a build)
+    std::vector<std::uint8_t> i_lo;  // 1 when the row's particle has the lower global id
     std::vector<std::uint8_t> touching;
     std::vector<std::uint32_t> ck, ci, cj;  // touching pairs of a batch: pair, row, neighbour
     std::vector<double> out;                // per-contact results of a batch
