@@ -495,6 +495,28 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
   return ws;
 }
 
+LANES std::size_t candidates(const Vec3* xv, const double* rad, const std::uint32_t* items, std::uint32_t q0,
+                             std::uint32_t q1, std::uint32_t self, const Vec3& xi, double ri, std::uint32_t* out) {
+  const double* x = &xv->x;
+  const V3 c{splat(xi.x), splat(xi.y), splat(xi.z)};
+  const V vri = splat(ri);
+  const __m256i vself = _mm256_set1_epi32(int(self));
+  std::size_t n = 0;
+  for (std::uint32_t q = q0; q < q1; q += 8) {
+    const M m = tail_mask(q1 - q);
+    const __m256i vj = _mm256_maskz_loadu_epi32(m, items + q);
+    const M after = _mm256_mask_cmpgt_epu32_mask(m, vj, vself);  // j > self
+    if (!after) continue;
+    const V3 xj = q1 - q >= 8 ? load3(x, items + q) : gather3(after, times3(vj), x);
+    const V3 d = sub(xj, c);
+    const V cut = vri + gather(after, vj, rad);
+    const M keep = _mm512_mask_cmp_pd_mask(after, dot(d, d), cut * cut, _CMP_LT_OQ);
+    _mm256_mask_compressstoreu_epi32(out + n, keep, vj);
+    n += unsigned(__builtin_popcount(unsigned(keep)));
+  }
+  return n;
+}
+
 template <class Model>
 LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
   const std::size_t no = s.n_owned;
@@ -523,6 +545,11 @@ LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double
   return ps;
 }
 #else
+std::size_t candidates(const Vec3*, const double*, const std::uint32_t*, std::uint32_t, std::uint32_t, std::uint32_t,
+                       const Vec3&, double, std::uint32_t*) {
+  CCDM_CHECK(false, "list_candidates_lanes: built without the AVX-512 kernel");
+  return 0;
+}
 template <class Model>
 PairSweep rows(ParticleStore&, NeighborList&, const Model&, double) {
   CCDM_CHECK(false, "pair_rows_lanes: built without the AVX-512 kernel");
@@ -542,6 +569,10 @@ PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitu
 }
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt) {
   return rows(s, nl, m, dt);
+}
+std::size_t list_candidates_lanes(const Vec3* x, const double* rad, const std::uint32_t* items, std::uint32_t q0,
+                                  std::uint32_t q1, std::uint32_t self, const Vec3& xi, double ri, std::uint32_t* out) {
+  return candidates(x, rad, items, q0, q1, self, xi, ri, out);
 }
 WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& entries, const Walls& walls,
                           const HertzRestitution& m, double dt) {

@@ -1,6 +1,8 @@
 // NeighborList: cell bins (counting sort) + Verlet half list; see neighbor_list.hpp.
 #include "ccdm/dem/neighbor_list.hpp"
 
+#include "ccdm/dem/contact_lanes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -116,6 +118,11 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
   const double* __restrict rad = s.radius.data();
   const std::uint32_t* __restrict items = bin_items_.data();
   const std::uint32_t* __restrict start = bin_start_.data();
+  // The candidates' distance tests eight at a time where the CPU has the lanes (the same
+  // tests, the same pairs: detail::list_candidates_lanes); nbr_ is then filled through `pos`.
+  const bool lanes = detail::pair_lanes_enabled() && detail::lanes_fit(n, 0);
+  std::size_t pos = 0;
+  if (lanes) nbr_.resize(std::max<std::size_t>(nbr_.capacity(), 64));
   for (std::size_t i = 0; i < n_owned_; ++i) {
     const Vec3 xi = x[i];
     const double ri = rad[i] + skin_;
@@ -126,13 +133,18 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
       lo[a] = g.coord(box_lo, a);
       hi[a] = g.coord(box_hi, a);
     }
-    const std::size_t row_begin = nbr_.size();
+    const std::size_t row_begin = lanes ? pos : nbr_.size();
     const std::uint32_t self = std::uint32_t(i);
     for (int kz = lo[2]; kz <= hi[2]; ++kz)
       for (int ky = lo[1]; ky <= hi[1]; ++ky) {
         const std::size_t row = std::size_t(g.n[0]) * (std::size_t(ky) + std::size_t(g.n[1]) * std::size_t(kz));
-        const std::uint32_t q1 = start[row + std::size_t(hi[0]) + 1];
-        for (std::uint32_t q = start[row + std::size_t(lo[0])]; q < q1; ++q) {
+        const std::uint32_t q0 = start[row + std::size_t(lo[0])], q1 = start[row + std::size_t(hi[0]) + 1];
+        if (lanes) {
+          if (pos + (q1 - q0) + 8 > nbr_.size()) nbr_.resize(std::max(2 * nbr_.size(), pos + (q1 - q0) + 8));
+          pos += detail::list_candidates_lanes(x, rad, items, q0, q1, self, xi, ri, nbr_.data() + pos);
+          continue;
+        }
+        for (std::uint32_t q = q0; q < q1; ++q) {
           const std::uint32_t j = items[q];
           if (j <= self) continue;
           const Vec3 d = x[j] - xi;
@@ -140,11 +152,13 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
           if (norm2(d) < cut * cut) nbr_.push_back(j);
         }
       }
-    std::sort(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end());
-    offsets_[i + 1] = std::uint32_t(nbr_.size());
+    const auto row_end = nbr_.begin() + std::ptrdiff_t(lanes ? pos : nbr_.size());
+    std::sort(nbr_.begin() + std::ptrdiff_t(row_begin), row_end);
+    offsets_[i + 1] = std::uint32_t(row_end - nbr_.begin());
     ghost_begin_[i] = std::uint32_t(
-        std::lower_bound(nbr_.begin() + std::ptrdiff_t(row_begin), nbr_.end(), std::uint32_t(n_owned_)) - nbr_.begin());
+        std::lower_bound(nbr_.begin() + std::ptrdiff_t(row_begin), row_end, std::uint32_t(n_owned_)) - nbr_.begin());
   }
+  if (lanes) nbr_.resize(pos);
 
   ids_.assign(s.id.begin(), s.id.begin() + std::ptrdiff_t(n));
   x0_.assign(s.x.begin(), s.x.begin() + std::ptrdiff_t(n_owned_));
