@@ -274,11 +274,11 @@ LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const La
 // that stopped touching zeroed. Returns the number of contacts.
 LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_t kb, std::uint32_t ke) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
-  const double* x = &s.x.data()->x;
+  const double* x = reinterpret_cast<const double*>(s.x.data());
   const std::uint32_t* row_of = ls.row_of.data();
   const std::uint32_t* nbr = nl.neighbors().data();
   std::uint8_t* touching = ls.touching.data();
-  double* hist = &nl.history().data()->x;
+  double* hist = reinterpret_cast<double*>(nl.history().data());
   std::uint32_t* ck = ls.ck.data();
   const std::uint8_t* i_lo = ls.i_lo.data();
   std::uint32_t* ci = ls.ci.data();
@@ -331,15 +331,15 @@ template <class Model>
 LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, double dt_step, std::size_t nc,
                 std::size_t cap) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
-  const double* x = &s.x.data()->x;
-  const double* v = &s.v.data()->x;
-  const double* w = &s.omega.data()->x;
+  const double* x = reinterpret_cast<const double*>(s.x.data());
+  const double* v = reinterpret_cast<const double*>(s.v.data());
+  const double* w = reinterpret_cast<const double*>(s.omega.data());
   const double* r = s.radius.data();
   const double* im = s.inv_mass.data();
   const int* sp = s.species.data();
   const double* coeff = reinterpret_cast<const double*>(md.table.pair.data());
   const int ns = md.table.n_species;
-  double* hist = &nl.history().data()->x;
+  double* hist = reinterpret_cast<double*>(nl.history().data());
   double* o = ls.out.data();
   const V dt = splat(dt_step);
   for (std::size_t q = 0; q < nc; q += 8) {
@@ -409,13 +409,13 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
   if (wr.touching.size() < entries.size() + 64) wr.touching.assign(entries.size() + 64, 0);
   std::uint8_t* touching = wr.touching.data();
   const bool valid = wr.touch_valid;
-  const double* x = &s.x.data()->x;
-  const double* v = &s.v.data()->x;
-  const double* w = &s.omega.data()->x;
+  const double* x = reinterpret_cast<const double*>(s.x.data());
+  const double* v = reinterpret_cast<const double*>(s.v.data());
+  const double* w = reinterpret_cast<const double*>(s.omega.data());
   const double* r = s.radius.data();
   const double* im = s.inv_mass.data();
   const int* sp = s.species.data();
-  double* wh = &s.wall_history.data()->data()->x;
+  double* wh = reinterpret_cast<double*>(s.wall_history.data());
   Vec3* __restrict f = s.f.data();
   Vec3* __restrict t = s.torque.data();
   const double* coeff = reinterpret_cast<const double*>(md.table.wall.data());
@@ -497,7 +497,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
 
 LANES std::size_t candidates(const Vec3* xv, const double* rad, const std::uint32_t* items, std::uint32_t q0,
                              std::uint32_t q1, std::uint32_t self, const Vec3& xi, double ri, std::uint32_t* out) {
-  const double* x = &xv->x;
+  const double* x = reinterpret_cast<const double*>(xv);
   const V3 c{splat(xi.x), splat(xi.y), splat(xi.z)};
   const V vri = splat(ri);
   const __m256i vself = _mm256_set1_epi32(int(self));
