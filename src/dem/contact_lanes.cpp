@@ -398,6 +398,30 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
   }
 }
 
+// A wall entry's lanes: particle, face, axis, overlap dn = r - wall_gap, touching (!(dn <= 0)).
+struct WallLanes {
+  __m256i vi, ax, hi6;  // hi6: the history slot 6 i + face
+  M hi_face, touch;
+  V ri, dn;
+};
+LANES_INLINE WallLanes wall_lanes(__m256i e, M m, const double* x, const double* r, const double* plane) {
+  WallLanes L;
+  L.vi = _mm256_srli_epi32(e, 3);
+  const __m256i face = _mm256_and_si256(e, _mm256_set1_epi32(7));
+  L.ax = _mm256_srli_epi32(face, 1);
+  L.hi_face = _mm256_test_epi32_mask(face, _mm256_set1_epi32(1));
+  const __m256i i3 = times3(L.vi);
+  L.hi6 = _mm256_add_epi32(_mm256_slli_epi32(i3, 1), face);
+  const V zero = _mm512_setzero_pd();
+  const V xa = _mm512_mask_i32gather_pd(zero, m, _mm256_add_epi32(i3, L.ax), x, 8);  // x[i][ax]
+  const V pl = _mm512_mask_i32gather_pd(zero, m, face, plane, 8);
+  const V gap = sel(L.hi_face, xa - pl, pl - xa);  // wall_gap
+  L.ri = gather(m, L.vi, r);
+  L.dn = L.ri - gap;
+  L.touch = _mm512_mask_cmp_pd_mask(m, L.dn, zero, _CMP_NLE_UQ);  // !(dn <= 0)
+  return L;
+}
+
 // The wall faces `entries` (row << 3 | face, in the scalar pass's order), eight at a time:
 // gap, overlap and the law in lanes (wall: infinite mass and radius; n along the face's
 // axis), the history of a face not touched zeroed, the sums in the entries' order.
@@ -422,57 +446,64 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
   const double plane[6] = {walls.lo.x, walls.hi.x, walls.lo.y, walls.hi.y, walls.lo.z, walls.hi.z};
   const V dt = splat(dt_step), zero = _mm512_setzero_pd(), one = splat(1.0);
   const std::size_t ne = entries.size();
-  alignas(64) double buf[8][8];  // per lane: F, T, dn, 2 r
+  // Pass 1: the gap tests; the touching entries compressed into wr.work (in order).
+  if (wr.work.size() < ne + 8) wr.work.resize(ne + 8);
+  std::uint32_t* te = wr.work.data();
+  std::size_t nt = 0;
   for (std::size_t q = 0; q < ne; q += 8) {
     const M m = tail_mask(ne - q);
     const __m256i e = _mm256_maskz_loadu_epi32(m, entries.data() + q);
-    const __m256i vi = _mm256_srli_epi32(e, 3), face = _mm256_and_si256(e, _mm256_set1_epi32(7));
-    const __m256i ax = _mm256_srli_epi32(face, 1);
-    const M hi_face = _mm256_test_epi32_mask(face, _mm256_set1_epi32(1));
-    const __m256i i3 = times3(vi);
-    const V xa = _mm512_mask_i32gather_pd(zero, m, _mm256_add_epi32(i3, ax), x, 8);  // x[i][ax]
-    const V pl = _mm512_mask_i32gather_pd(zero, m, face, plane, 8);
-    const V gap = sel(hi_face, xa - pl, pl - xa);  // wall_gap
-    const V ri = gather(m, vi, r);
-    const V dn = ri - gap;
-    const M touch = _mm512_mask_cmp_pd_mask(m, dn, zero, _CMP_NLE_UQ);            // !(dn <= 0)
-    const __m256i h3 = times3(_mm256_add_epi32(_mm256_slli_epi32(i3, 1), face));  // 3 (6 i + face)
+    WallLanes L = wall_lanes(e, m, x, r, plane);
     // a face apart: its history is zeroed, if it touched at the last lane sweep (else it is zero)
-    unsigned clear = unsigned(m & ~touch);
+    unsigned clear = unsigned(m & ~L.touch);
     if (valid) {
       const __m128i fl = _mm_maskz_loadu_epi8(m, touching + q);
       clear &= unsigned(_mm_test_epi8_mask(fl, fl));
     }
-    _mm_mask_storeu_epi8(touching + q, m, _mm_movm_epi8(touch));
+    _mm_mask_storeu_epi8(touching + q, m, _mm_movm_epi8(L.touch));
+    if (clear != 0) {
+      alignas(32) std::uint32_t hi6[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(hi6), L.hi6);
+      for (; clear != 0; clear &= clear - 1) {
+        double* hk = wh + 3 * std::size_t(hi6[__builtin_ctz(clear)]);
+        hk[0] = 0.0;
+        hk[1] = 0.0;
+        hk[2] = 0.0;
+      }
+    }
+    _mm256_mask_compressstoreu_epi32(te + nt, L.touch, e);
+    nt += unsigned(__builtin_popcount(unsigned(L.touch)));
+  }
+  // Pass 2: the law for the touching entries, eight at a time, and the sums in their order.
+  alignas(64) double buf[8][8];  // per lane: F, T, dn, 2 r
+  for (std::size_t q = 0; q < nt; q += 8) {
+    const M m = tail_mask(nt - q);
+    const __m256i e = _mm256_maskz_loadu_epi32(m, te + q);
+    const WallLanes L = wall_lanes(e, m, x, r, plane);
+    const M touch = m;
+    const __m256i vi = L.vi, i3 = times3(vi), h3 = times3(L.hi6);
     alignas(32) std::uint32_t ei[8], hi6[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(ei), e);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(hi6), _mm256_add_epi32(_mm256_slli_epi32(i3, 1), face));
-    for (; clear != 0; clear &= clear - 1) {
-      double* hk = wh + 3 * std::size_t(hi6[__builtin_ctz(clear)]);
-      hk[0] = 0.0;
-      hk[1] = 0.0;
-      hk[2] = 0.0;
-    }
-    if (!touch) continue;
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi6), L.hi6);
     LaneState st;
-    const V sgn = sel(hi_face, splat(-1.0), one);
-    st.n = {sel(_mm256_cmpeq_epi32_mask(ax, _mm256_setzero_si256()), zero, sgn),
-            sel(_mm256_cmpeq_epi32_mask(ax, _mm256_set1_epi32(1)), zero, sgn),
-            sel(_mm256_cmpeq_epi32_mask(ax, _mm256_set1_epi32(2)), zero, sgn)};
-    st.dn = dn;
-    st.r_star = ri;
+    const V sgn = sel(L.hi_face, splat(-1.0), one);
+    st.n = {sel(_mm256_cmpeq_epi32_mask(L.ax, _mm256_setzero_si256()), zero, sgn),
+            sel(_mm256_cmpeq_epi32_mask(L.ax, _mm256_set1_epi32(1)), zero, sgn),
+            sel(_mm256_cmpeq_epi32_mask(L.ax, _mm256_set1_epi32(2)), zero, sgn)};
+    st.dn = L.dn;
+    st.r_star = L.ri;
     st.m_star = one / gather(touch, vi, im);
-    st.v_rel = add(gather3(touch, i3, v), cross(mul(gather3(touch, i3, w), ri), st.n));  // v + (r w) x n
+    st.v_rel = add(gather3(touch, i3, v), cross(mul(gather3(touch, i3, w), L.ri), st.n));  // v + (r w) x n
     st.cidx = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), touch, vi, sp, 4);
-    V3 h = ne - q >= 8 ? load3(wh, hi6) : gather3(touch, h3, wh);
+    V3 h = nt - q >= 8 ? load3(wh, hi6) : gather3(touch, h3, wh);
     V3 Fn, ft;
     law(md, coeff, touch, st, h, dt, Fn, ft);
     _mm512_mask_i32scatter_pd(wh, touch, h3, h.x, 8);
     _mm512_mask_i32scatter_pd(wh + 1, touch, h3, h.y, 8);
     _mm512_mask_i32scatter_pd(wh + 2, touch, h3, h.z, 8);
     const V3 F = add(Fn, ft);
-    const V3 T = mul(cross(st.n, ft), ri);  // r[i] * cross(n, F_t)
-    const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, dn, splat(2.0) * ri};
+    const V3 T = mul(cross(st.n, ft), L.ri);  // r[i] * cross(n, F_t)
+    const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, L.dn, splat(2.0) * L.ri};
     for (int fld = 0; fld < 8; ++fld) _mm512_store_pd(buf[fld], vals[fld]);
     for (unsigned bits = touch; bits != 0; bits &= bits - 1) {
       const unsigned l = unsigned(__builtin_ctz(bits));

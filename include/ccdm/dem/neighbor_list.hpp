@@ -94,6 +94,7 @@ class NeighborList {
     std::vector<std::uint32_t> entries;  // row << 3 | face, one per set bit, in order (lane kernel)
     std::vector<std::uint8_t> touching;  // per entry: touched at the last lane sweep (if touch_valid)
     bool touch_valid = false;
+    std::vector<std::uint32_t> work;  // the lane kernel's touching entries of a sweep
   };
   WallRows& wall_rows() { return wall_rows_; }
 
