@@ -197,10 +197,9 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
   // The pair rows: in AVX-512 lanes where the law has a lane kernel and the CPU the lanes
   // (bitwise the same sums; contact_lanes.hpp), else row by row here.
   bool lanes = false;
-  if constexpr (Friction && !Rolling &&
-                (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
+  if constexpr (Friction && (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
     if (detail::pair_lanes_enabled() && detail::lanes_fit(s.size(), nl.n_pairs())) {
-      const detail::PairSweep ps = detail::pair_rows_lanes(s, nl, model, dt);
+      const detail::PairSweep ps = detail::pair_rows_lanes(s, nl, model, Rolling, dt);
       max_ratio = ps.max_ratio;
       max_a = ps.max_a;
       max_b = ps.max_b;
@@ -220,9 +219,8 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
     detail::scalar_sweep_done(nl);
   }
   if (walls.any() && lanes) {
-    if constexpr (Friction && !Rolling &&
-                  (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
-      const detail::WallSweep ws = detail::wall_rows_lanes(s, wall_rows(nl, s, walls), walls, model, dt);
+    if constexpr (Friction && (std::is_same_v<Model, HertzRestitution> || std::is_same_v<Model, HertzMindlin>)) {
+      const detail::WallSweep ws = detail::wall_rows_lanes(s, wall_rows(nl, s, walls), walls, model, Rolling, dt);
       n_wall = ws.n;
       max_wall_ratio = ws.max_ratio;
       max_wall_i = ws.max_i;

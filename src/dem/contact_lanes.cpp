@@ -185,6 +185,21 @@ LANES_INLINE V3 project_history(V3 h, V3 n) {
   return sel3(eq(l2, _mm512_setzero_pd()), hq, h);
 }
 
+// rolling_torque (contact_common.hpp) in lanes: M_r = -mu_r |F_n| w_rel / |w_rel|.
+LANES_INLINE V3 rolling_torque(V mu_r, V fn_abs, V3 om) {
+  const V zero = _mm512_setzero_pd();
+  const V w2 = dot(om, om);
+  const M none = M(eq(w2, zero) | eq(mu_r, zero));
+  return sel3(none, mul(om, -mu_r * fn_abs / vsqrt(w2)), zero3());
+}
+// The coefficient mu_r of eight contacts (their species-pair or wall coefficients).
+template <class Model>
+LANES_INLINE V gather_mu_r(M m, const double* coeff, __m256i cidx) {
+  using C = typename Model::Coeff;
+  const __m256i ci = _mm256_mullo_epi32(cidx, _mm256_set1_epi32(int(sizeof(C) / sizeof(double))));
+  return gather(m, ci, coeff + offsetof(C, mu_r) / sizeof(double));
+}
+
 // The law's inputs for eight contacts (ContactState and the gathered coefficient index).
 struct LaneState {
   V3 n;
@@ -195,7 +210,7 @@ struct LaneState {
 
 // HertzRestitution::force<true, false> in lanes; h in/out; returns F_n (vector) and F_t.
 LANES_INLINE void law(const HertzRestitution& md, const double* coeff, M m, const LaneState& s, V3& h, V dt, V3& Fn,
-                      V3& ft) {
+                      V3& ft, V& fn_out) {
   constexpr int stride = int(sizeof(HertzRestitution::Coeff) / sizeof(double));
   static_assert(sizeof(HertzRestitution::Coeff) == 4 * sizeof(double));
   const __m256i ci = _mm256_mullo_epi32(s.cidx, _mm256_set1_epi32(stride));
@@ -209,6 +224,7 @@ LANES_INLINE void law(const HertzRestitution& md, const double* coeff, M m, cons
   const V gn = gamma * vsqrt(splat(2.0) * e_star * sq * s.m_star);
   V fn = splat(4.0 / 3.0) * e_star * sq * s.dn + gn * vn;
   if (md.clamp) fn = sel(lt(fn, zero), fn, zero);
+  fn_out = fn;
   Fn = mul(s.n, -fn);  // s.n * (-fn)
   const V3 vt = sub(s.v_rel, mul(s.n, vn));
   h = project_history(h, s.n);
@@ -227,8 +243,8 @@ LANES_INLINE void law(const HertzRestitution& md, const double* coeff, M m, cons
 }
 
 // HertzMindlin::force<true, false> in lanes.
-LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const LaneState& s, V3& h, V dt, V3& Fn,
-                      V3& ft) {
+LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const LaneState& s, V3& h, V dt, V3& Fn, V3& ft,
+                      V& fn_out) {
   using C = HertzMindlin::Coeff;
   constexpr int stride = int(sizeof(C) / sizeof(double));
   static_assert(sizeof(C) == 6 * sizeof(double));
@@ -245,6 +261,7 @@ LANES_INLINE void law(const HertzMindlin& md, const double* coeff, M m, const La
   const V cdn = c_n * vsqrt(splat(md.damping_prefactor) * s.m_star * e_star * sq);
   V fn = fcn + cdn * vn;
   if (md.clamp) fn = sel(lt(fn, zero), fn, zero);
+  fn_out = fn;
   Fn = mul(s.n, -fn);
   const V3 vt = sub(s.v_rel, mul(s.n, vn));
   h = project_history(h, s.n);
@@ -327,7 +344,7 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
 }
 
 // Law pass over the batch's nc contacts: per-contact results into ls.out (cap per field).
-template <class Model>
+template <class Model, bool Rolling>
 LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, double dt_step, std::size_t nc,
                 std::size_t cap) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
@@ -382,13 +399,19 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     const __m256i k3 = times3(vk);
     V3 h = vec3(hist, k3, ls.ck.data() + q);
     V3 Fn, ft;
-    law(md, coeff, m, st, h, dt, Fn, ft);
+    V fn;
+    law(md, coeff, m, st, h, dt, Fn, ft, fn);
     _mm512_mask_i32scatter_pd(hist, m, k3, h.x, 8);
     _mm512_mask_i32scatter_pd(hist + 1, m, k3, h.y, 8);
     _mm512_mask_i32scatter_pd(hist + 2, m, k3, h.z, 8);
     const V3 F = add(Fn, ft);
     const V3 nxft = cross(st.n, ft);
-    const V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
+    V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
+    if constexpr (Rolling) {
+      const V3 mr = rolling_torque(gather_mu_r<Model>(m, coeff, st.cidx), _mm512_abs_pd(fn), sub(wa, wb));
+      ta = add(ta, mr);
+      tb = sub(tb, mr);
+    }
     const V3 Fi = sel3(i_lo, V3{-F.x, -F.y, -F.z}, F), Ti = sel3(i_lo, tb, ta), Tj = sel3(i_lo, ta, tb);
     // clang-format off
     const V vals[kOutFields] = {Fi.x, Fi.y, Fi.z, Ti.x, Ti.y, Ti.z, Tj.x, Tj.y, Tj.z, st.dn,
@@ -425,7 +448,7 @@ LANES_INLINE WallLanes wall_lanes(__m256i e, M m, const double* x, const double*
 // The wall faces `entries` (row << 3 | face, in the scalar pass's order), eight at a time:
 // gap, overlap and the law in lanes (wall: infinite mass and radius; n along the face's
 // axis), the history of a face not touched zeroed, the sums in the entries' order.
-template <class Model>
+template <class Model, bool Rolling>
 LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const Model& md,
                             double dt_step) {
   WallSweep ws;
@@ -475,7 +498,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
     nt += unsigned(__builtin_popcount(unsigned(L.touch)));
   }
   // Pass 2: the law for the touching entries, eight at a time, and the sums in their order.
-  alignas(64) double buf[8][8];  // per lane: F, T, dn, 2 r
+  alignas(64) double buf[11][8];  // per lane: F, T, dn, 2 r, M_r
   for (std::size_t q = 0; q < nt; q += 8) {
     const M m = tail_mask(nt - q);
     const __m256i e = _mm256_maskz_loadu_epi32(m, te + q);
@@ -493,11 +516,13 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
     st.dn = L.dn;
     st.r_star = L.ri;
     st.m_star = one / gather(touch, vi, im);
-    st.v_rel = add(gather3(touch, i3, v), cross(mul(gather3(touch, i3, w), L.ri), st.n));  // v + (r w) x n
+    const V3 wi = gather3(touch, i3, w);
+    st.v_rel = add(gather3(touch, i3, v), cross(mul(wi, L.ri), st.n));  // v + (r w) x n
     st.cidx = _mm256_mmask_i32gather_epi32(_mm256_setzero_si256(), touch, vi, sp, 4);
     V3 h = nt - q >= 8 ? load3(wh, hi6) : gather3(touch, h3, wh);
     V3 Fn, ft;
-    law(md, coeff, touch, st, h, dt, Fn, ft);
+    V fn;
+    law(md, coeff, touch, st, h, dt, Fn, ft, fn);
     _mm512_mask_i32scatter_pd(wh, touch, h3, h.x, 8);
     _mm512_mask_i32scatter_pd(wh + 1, touch, h3, h.y, 8);
     _mm512_mask_i32scatter_pd(wh + 2, touch, h3, h.z, 8);
@@ -505,11 +530,18 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
     const V3 T = mul(cross(st.n, ft), L.ri);  // r[i] * cross(n, F_t)
     const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, L.dn, splat(2.0) * L.ri};
     for (int fld = 0; fld < 8; ++fld) _mm512_store_pd(buf[fld], vals[fld]);
+    if constexpr (Rolling) {
+      const V3 mr = rolling_torque(gather_mu_r<Model>(touch, coeff, st.cidx), _mm512_abs_pd(fn), wi);
+      _mm512_store_pd(buf[8], mr.x);
+      _mm512_store_pd(buf[9], mr.y);
+      _mm512_store_pd(buf[10], mr.z);
+    }
     for (unsigned bits = touch; bits != 0; bits &= bits - 1) {
       const unsigned l = unsigned(__builtin_ctz(bits));
       const std::size_t i = ei[l] >> 3;
       f[i] += Vec3{buf[0][l], buf[1][l], buf[2][l]};
       t[i] += Vec3{buf[3][l], buf[4][l], buf[5][l]};
+      if constexpr (Rolling) t[i] += Vec3{buf[8][l], buf[9][l], buf[10][l]};
       ++ws.n;
       const double d = buf[6][l], d2r = buf[7][l];
       if (d > ws.max_ratio * d2r * kRatioFilter) {
@@ -548,7 +580,7 @@ LANES std::size_t candidates(const Vec3* xv, const double* rad, const std::uint3
   return n;
 }
 
-template <class Model>
+template <class Model, bool Rolling>
 LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
   const std::size_t no = s.n_owned;
   prepare(s, nl, no);
@@ -568,7 +600,7 @@ LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double
     }
     if (ls.out.size() < kOutFields * cap) ls.out.resize(kOutFields * cap);
     const std::size_t nc = collect(s, nl, kb, ke);
-    laws(s, nl, md, dt, nc, cap);
+    laws<Model, Rolling>(s, nl, md, dt, nc, cap);
     apply(s, ls, nc, cap, ps);
     i0 = i1;
   }
@@ -581,12 +613,12 @@ std::size_t candidates(const Vec3*, const double*, const std::uint32_t*, std::ui
   CCDM_CHECK(false, "list_candidates_lanes: built without the AVX-512 kernel");
   return 0;
 }
-template <class Model>
+template <class Model, bool Rolling>
 PairSweep rows(ParticleStore&, NeighborList&, const Model&, double) {
   CCDM_CHECK(false, "pair_rows_lanes: built without the AVX-512 kernel");
   return {};
 }
-template <class Model>
+template <class Model, bool Rolling>
 WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, const Model&, double) {
   CCDM_CHECK(false, "wall_rows_lanes: built without the AVX-512 kernel");
   return {};
@@ -595,23 +627,25 @@ WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, con
 
 }  // namespace
 
-PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, double dt) {
-  return rows(s, nl, m, dt);
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, bool rolling, double dt) {
+  return rolling ? rows<HertzRestitution, true>(s, nl, m, dt) : rows<HertzRestitution, false>(s, nl, m, dt);
 }
-PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt) {
-  return rows(s, nl, m, dt);
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, bool rolling, double dt) {
+  return rolling ? rows<HertzMindlin, true>(s, nl, m, dt) : rows<HertzMindlin, false>(s, nl, m, dt);
 }
 std::size_t list_candidates_lanes(const Vec3* x, const double* rad, const std::uint32_t* items, std::uint32_t q0,
                                   std::uint32_t q1, std::uint32_t self, const Vec3& xi, double ri, std::uint32_t* out) {
   return candidates(x, rad, items, q0, q1, self, xi, ri, out);
 }
-WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& entries, const Walls& walls,
-                          const HertzRestitution& m, double dt) {
-  return walls_lanes(s, entries, walls, m, dt);
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzRestitution& m,
+                          bool rolling, double dt) {
+  return rolling ? walls_lanes<HertzRestitution, true>(s, wr, walls, m, dt)
+                 : walls_lanes<HertzRestitution, false>(s, wr, walls, m, dt);
 }
-WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& entries, const Walls& walls, const HertzMindlin& m,
-                          double dt) {
-  return walls_lanes(s, entries, walls, m, dt);
+WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzMindlin& m,
+                          bool rolling, double dt) {
+  return rolling ? walls_lanes<HertzMindlin, true>(s, wr, walls, m, dt)
+                 : walls_lanes<HertzMindlin, false>(s, wr, walls, m, dt);
 }
 
 }  // namespace ccdm::dem::detail

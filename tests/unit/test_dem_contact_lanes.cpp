@@ -1,7 +1,8 @@
 // The contact sweep's AVX-512 lane kernel (contact_lanes.hpp) against the scalar sweep:
 // forces, torques, pair and wall histories, positions and velocities, and the contact
 // statistics must be the same bits, step after step, for both laws that have a lane kernel
-// and their options (damping prefactor 6 / 8, tensile force allowed / clamped), with mixed
+// and their options (damping prefactor 6 / 8, tensile force allowed / clamped, rolling
+// resistance or none), with mixed
 // materials (one species frictionless), walls, list rebuilds, contacts that form and break,
 // and a list with ghost rows and histories from zero and denormal to sliding.
 #include <gtest/gtest.h>
@@ -31,14 +32,17 @@ struct Variant {
   ccdm::ContactModel model;
   double prefactor;
   TensileForce tensile;
+  double rolling;  // the glass's rolling friction, m (the frictionless material has none)
   const char* name;
 };
 
 const Variant kVariants[] = {
-    {ccdm::ContactModel::hertz_mindlin, 6, TensileForce::allow, "hertz-mindlin P=6 allow"},
-    {ccdm::ContactModel::hertz_mindlin, 8, TensileForce::clamp, "hertz-mindlin P=8 clamp"},
-    {ccdm::ContactModel::hertz_restitution, 6, TensileForce::allow, "hertz-restitution allow"},
-    {ccdm::ContactModel::hertz_restitution, 6, TensileForce::clamp, "hertz-restitution clamp"},
+    {ccdm::ContactModel::hertz_mindlin, 6, TensileForce::allow, 0.0, "hertz-mindlin P=6 allow"},
+    {ccdm::ContactModel::hertz_mindlin, 8, TensileForce::clamp, 0.0, "hertz-mindlin P=8 clamp"},
+    {ccdm::ContactModel::hertz_restitution, 6, TensileForce::allow, 0.0, "hertz-restitution allow"},
+    {ccdm::ContactModel::hertz_restitution, 6, TensileForce::clamp, 0.0, "hertz-restitution clamp"},
+    {ccdm::ContactModel::hertz_mindlin, 6, TensileForce::allow, 3e-5, "hertz-mindlin P=6 allow, rolling"},
+    {ccdm::ContactModel::hertz_restitution, 6, TensileForce::clamp, 3e-5, "hertz-restitution clamp, rolling"},
 };
 
 // A 10 mm box of 1, 2 and 1.5 mm spheres (the last of a frictionless, less damped material),
@@ -49,6 +53,7 @@ Sim make_pile(const Variant& v) {
   Material slick = glass(0.0, 0.1);
   slick.name = "slick";
   c.materials.push_back(slick);
+  c.materials[0].rolling_friction = v.rolling;
   c.species[2].material = 1;
   c.species[0].count = 300;
   c.species[1].count = 25;

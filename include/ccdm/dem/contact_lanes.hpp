@@ -1,6 +1,6 @@
 // The pair part of the contact sweep with the law in 8-double AVX-512 lanes (internal to
 // contact_forces.cpp; the dispatch is there). For hertz-restitution and hertz-mindlin with
-// friction and without rolling resistance, on CPUs with AVX-512 F/DQ/VL/BW.
+// friction (with or without rolling resistance), on CPUs with AVX-512 F/DQ/VL/BW.
 //
 // Per batch of rows (~512 listed pairs), three passes:
 //   collect  the distance tests eight listed pairs at a time (gathered positions and radii),
@@ -58,8 +58,8 @@ inline void scalar_sweep_done(NeighborList& nl) {
 
 // The pair rows of the sweep (f, torque of the owned particles already zeroed): adds every
 // pair contact of the list to f and torque and updates the pair histories.
-PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, double dt);
-PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, double dt);
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, bool rolling, double dt);
+PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzMindlin& m, bool rolling, double dt);
 
 struct WallSweep {
   double max_ratio = 0;  // largest dn / d of a wall contact, first to reach it
@@ -72,8 +72,8 @@ struct WallSweep {
 // order. A face's history is zeroed when it is apart and touched at the last lane sweep
 // (WallRows::touching, valid while touch_valid).
 WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzRestitution& m,
-                          double dt);
+                          bool rolling, double dt);
 WallSweep wall_rows_lanes(ParticleStore& s, NeighborList::WallRows& wr, const Walls& walls, const HertzMindlin& m,
-                          double dt);
+                          bool rolling, double dt);
 
 }  // namespace ccdm::dem::detail
