@@ -207,7 +207,36 @@ ContactStats sweep(ParticleStore& s, NeighborList& nl, const Model& model, const
       lanes = true;
     }
   }
-  if (!lanes) {
+  bool collected = false;
+  if (!lanes && detail::lane_mode() != detail::LaneMode::scalar && detail::lanes_fit(s.size(), nl.n_pairs())) {
+    // The collect pass in lanes, then this law over the touching pairs in list order (rows
+    // without contacts skipped: adding their zero sums changes no bit).
+    detail::collect_prepare(s, nl);
+    const NeighborList::LaneScratch& ls = nl.lane_scratch();
+    for (std::size_t i0 = 0, i1 = 0; i0 < no; i0 = i1) {
+      const std::size_t nc = detail::collect_next_batch(s, nl, i0, i1);
+      const std::uint32_t* ck = ls.ck.data();
+      const std::uint32_t* ci = ls.ci.data();
+      Vec3 fi, ti;
+      for (std::size_t q = 0; q < nc; ++q) {
+        const std::size_t i = ci[q];
+        const std::uint32_t k = ck[q];
+        if (nbr[k] < no)
+          pair.template operator()<true>(i, k, fi, ti);
+        else
+          pair.template operator()<false>(i, k, fi, ti);
+        if (ci[q + 1] != i) {
+          f[i] += fi;
+          t[i] += ti;
+          fi = Vec3{};
+          ti = Vec3{};
+        }
+      }
+    }
+    detail::collect_done(nl);
+    collected = true;
+  }
+  if (!lanes && !collected) {
     for (std::size_t i = 0; i < no; ++i) {
       Vec3 fi, ti;
       const std::uint32_t k0 = off[i], k1 = gb[i], k2 = off[i + 1];

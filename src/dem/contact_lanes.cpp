@@ -28,22 +28,42 @@ bool cpu_has_pair_lanes() {
   }();
   return v;
 }
+bool cpu_has_avx2_collect() {
+  static const bool v = [] {
+    __builtin_cpu_init();
+    return bool(__builtin_cpu_supports("avx2"));
+  }();
+  return v;
+}
 #else
 bool cpu_has_pair_lanes() { return false; }
+bool cpu_has_avx2_collect() { return false; }
 #endif
 
 namespace {
-bool& lanes_flag() {
-  static bool on = [] {
+LaneMode best_mode() {
+  return cpu_has_pair_lanes() ? LaneMode::avx512 : cpu_has_avx2_collect() ? LaneMode::avx2 : LaneMode::scalar;
+}
+LaneMode clamp_mode(LaneMode m) {
+  if (m == LaneMode::avx512 && !cpu_has_pair_lanes()) m = LaneMode::avx2;
+  if (m == LaneMode::avx2 && !cpu_has_avx2_collect()) m = LaneMode::scalar;
+  return m;
+}
+LaneMode& mode_flag() {
+  static LaneMode mode = [] {
     const char* e = std::getenv("CCDM_PAIR_LANES");
-    return cpu_has_pair_lanes() && !(e && std::strcmp(e, "0") == 0);
+    if (e && std::strcmp(e, "0") == 0) return LaneMode::scalar;
+    if (e && std::strcmp(e, "avx2") == 0) return clamp_mode(LaneMode::avx2);
+    return best_mode();
   }();
-  return on;
+  return mode;
 }
 }  // namespace
 
-bool pair_lanes_enabled() { return lanes_flag(); }
-void set_pair_lanes(bool on) { lanes_flag() = on && cpu_has_pair_lanes(); }
+LaneMode lane_mode() { return mode_flag(); }
+void set_lane_mode(LaneMode m) { mode_flag() = clamp_mode(m); }
+bool pair_lanes_enabled() { return mode_flag() == LaneMode::avx512; }
+void set_pair_lanes(bool on) { mode_flag() = on ? best_mode() : LaneMode::scalar; }
 
 namespace {
 
@@ -296,6 +316,7 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
   const std::uint32_t* nbr = nl.neighbors().data();
   std::uint8_t* touching = ls.touching.data();
   double* hist = reinterpret_cast<double*>(nl.history().data());
+  const bool history = !nl.history().empty();
   std::uint32_t* ck = ls.ck.data();
   const std::uint8_t* i_lo = ls.i_lo.data();
   std::uint32_t* ci = ls.ci.data();
@@ -319,7 +340,7 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
     const V rs2 = _mm512_maskz_loadu_pd(m, ls.rs2.data() + k);               // (r[i] + r[j])^2
     const M apart = _mm512_mask_cmp_pd_mask(m, dot(d, d), rs2, _CMP_GE_OQ);  // d2 >= rs * rs
     const M touch = M(m & ~apart);
-    unsigned clear = apart;
+    unsigned clear = history ? unsigned(apart) : 0u;
     if (valid) {
       const __m128i fl = _mm_maskz_loadu_epi8(m, touching + k);
       clear &= unsigned(_mm_test_epi8_mask(fl, fl));
@@ -339,6 +360,108 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
     const __m256i vj_lo = _mm256_mask_or_epi32(vj, _mm_test_epi8_mask(lo8, lo8), vj, _mm256_set1_epi32(int(kLoBit)));
     _mm256_mask_compressstoreu_epi32(cj + nc, touch, vj_lo);
     nc += unsigned(__builtin_popcount(unsigned(touch)));
+  }
+  return nc;
+}
+
+// The collect pass in AVX2 (four pairs at a time, for CPUs without AVX-512): the same tests,
+// flags and history resets as collect(); the compression by a table of byte shuffles. cj
+// without the orientation bit (the scalar law that follows finds it itself).
+struct CompressTable {
+  alignas(16) std::uint8_t shuf[16][16];
+  std::uint32_t flags[16];  // the touching bytes of four pairs
+  constexpr CompressTable() : shuf{}, flags{} {
+    for (int m = 0; m < 16; ++m) {
+      int o = 0;
+      for (int l = 0; l < 4; ++l)
+        if (m >> l & 1) {
+          for (int b = 0; b < 4; ++b) shuf[m][4 * o + b] = std::uint8_t(4 * l + b);
+          ++o;
+        }
+      for (; o < 4; ++o)
+        for (int b = 0; b < 4; ++b) shuf[m][4 * o + b] = 0x80;
+      std::uint32_t fl = 0;
+      for (int l = 0; l < 4; ++l)
+        if (m >> l & 1) fl |= 1u << (8 * l);
+      flags[m] = fl;
+    }
+  }
+};
+constexpr CompressTable kCompress{};
+
+#define AVX2_FN __attribute__((target("avx2")))
+#define AVX2_INLINE __attribute__((target("avx2"), always_inline)) inline
+// Four Vec3 of an array by index, transposed: x, y, z of the four in three vectors.
+AVX2_INLINE void load3_avx2(const double* base, const std::uint32_t* idx, __m256d& X, __m256d& Y, __m256d& Z) {
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const __m256d p0 = _mm256_maskload_pd(base + 3 * std::size_t(idx[0]), m3);
+  const __m256d p1 = _mm256_maskload_pd(base + 3 * std::size_t(idx[1]), m3);
+  const __m256d p2 = _mm256_maskload_pd(base + 3 * std::size_t(idx[2]), m3);
+  const __m256d p3 = _mm256_maskload_pd(base + 3 * std::size_t(idx[3]), m3);
+  const __m256d t0 = _mm256_unpacklo_pd(p0, p1), t1 = _mm256_unpackhi_pd(p0, p1);
+  const __m256d t2 = _mm256_unpacklo_pd(p2, p3), t3 = _mm256_unpackhi_pd(p2, p3);
+  X = _mm256_permute2f128_pd(t0, t2, 0x20);
+  Y = _mm256_permute2f128_pd(t1, t3, 0x20);
+  Z = _mm256_permute2f128_pd(t0, t2, 0x31);
+}
+
+AVX2_FN std::size_t collect_avx2(const ParticleStore& s, NeighborList& nl, std::uint32_t kb, std::uint32_t ke) {
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const double* x = reinterpret_cast<const double*>(s.x.data());
+  const Vec3* xv = s.x.data();
+  const std::uint32_t* row_of = ls.row_of.data();
+  const std::uint32_t* nbr = nl.neighbors().data();
+  const double* rs2 = ls.rs2.data();
+  std::uint8_t* touching = ls.touching.data();
+  Vec3* hist = nl.history().data();
+  const bool history = !nl.history().empty();
+  std::uint32_t* ck = ls.ck.data();
+  std::uint32_t* ci = ls.ci.data();
+  std::uint32_t* cj = ls.cj.data();
+  const bool valid = ls.touch_valid;
+  std::size_t nc = 0;
+  std::uint32_t k = kb;
+  for (; k + 4 <= ke; k += 4) {
+    __m256d xi, yi, zi, xj, yj, zj;
+    load3_avx2(x, row_of + k, xi, yi, zi);
+    load3_avx2(x, nbr + k, xj, yj, zj);
+    const __m256d dx = _mm256_sub_pd(xj, xi), dy = _mm256_sub_pd(yj, yi), dz = _mm256_sub_pd(zj, zi);
+    const __m256d d2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const unsigned apart = unsigned(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_loadu_pd(rs2 + k), _CMP_GE_OQ)));
+    const unsigned touch = ~apart & 0xFu;
+    unsigned clear = history ? apart : 0u;
+    std::uint32_t fl;
+    std::memcpy(&fl, touching + k, 4);
+    if (valid) {
+      unsigned prev = 0;
+      for (int l = 0; l < 4; ++l) prev |= unsigned((fl >> (8 * l)) & 0xFFu ? 1u : 0u) << l;
+      clear &= prev;
+    }
+    for (; clear != 0; clear &= clear - 1) hist[k + unsigned(__builtin_ctz(clear))] = Vec3{};
+    fl = kCompress.flags[touch];
+    std::memcpy(touching + k, &fl, 4);
+    const __m128i sh = _mm_load_si128(reinterpret_cast<const __m128i*>(kCompress.shuf[touch]));
+    const __m128i kk = _mm_add_epi32(_mm_set1_epi32(int(k)), _mm_setr_epi32(0, 1, 2, 3));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(ck + nc), _mm_shuffle_epi8(kk, sh));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(ci + nc),
+                     _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row_of + k)), sh));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(cj + nc),
+                     _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(nbr + k)), sh));
+    nc += unsigned(__builtin_popcount(touch));
+  }
+  for (; k < ke; ++k) {  // the last pairs one by one, the same test
+    const std::uint32_t i = row_of[k], j = nbr[k];
+    const Vec3 d = xv[j] - xv[i];
+    const bool t = !(norm2(d) >= rs2[k]);
+    if (!t && history && (!valid || touching[k] != 0)) hist[k] = Vec3{};
+    touching[k] = t ? 1 : 0;
+    if (t) {
+      ck[nc] = k;
+      ci[nc] = i;
+      cj[nc] = j;
+      ++nc;
+    }
   }
   return nc;
 }
@@ -626,6 +749,35 @@ WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, con
 #endif
 
 }  // namespace
+
+void collect_prepare(const ParticleStore& s, NeighborList& nl) { prepare(s, nl, s.n_owned); }
+
+std::size_t collect_next_batch(const ParticleStore& s, NeighborList& nl, std::size_t i0, std::size_t& i1) {
+  const std::size_t no = s.n_owned;
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const std::uint32_t* off = nl.offsets().data();
+  i1 = std::min(no, std::size_t(std::lower_bound(off + i0 + 1, off + no + 1, off[i0] + kBatchPairs) - off));
+  const std::uint32_t kb = off[i0], ke = off[i1];
+  const std::size_t cap = std::size_t(ke - kb) + 8;
+  if (ls.ck.size() < cap) {
+    ls.ck.resize(cap);
+    ls.ci.resize(cap);
+    ls.cj.resize(cap);
+  }
+  std::size_t nc = 0;
+#ifdef CCDM_PAIR_LANES_BUILD
+  nc = mode_flag() == LaneMode::avx512 ? collect(s, nl, kb, ke) : collect_avx2(s, nl, kb, ke);
+#else
+  CCDM_CHECK(false, "collect_next_batch: built without the lane kernels");
+#endif
+  ls.ci[nc] = ~std::uint32_t(0);  // sentinel: the last contact ends its row
+  return nc;
+}
+
+void collect_done(NeighborList& nl) {
+  nl.lane_scratch().touch_valid = true;
+  nl.wall_rows().touch_valid = false;  // the scalar wall pass that follows keeps no flags
+}
 
 PairSweep pair_rows_lanes(ParticleStore& s, NeighborList& nl, const HertzRestitution& m, bool rolling, double dt) {
   return rolling ? rows<HertzRestitution, true>(s, nl, m, dt) : rows<HertzRestitution, false>(s, nl, m, dt);

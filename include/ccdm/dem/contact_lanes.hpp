@@ -35,11 +35,28 @@ struct PairSweep {
 
 // The CPU has AVX-512 F, DQ, VL and BW (queried once).
 bool cpu_has_pair_lanes();
-// Whether the sweep uses the lane kernel: cpu_has_pair_lanes() unless the environment sets
-// CCDM_PAIR_LANES=0 (read once); set_pair_lanes changes it (tests, benchmarks; an argument
-// of true is ignored on a CPU without the lanes).
+bool cpu_has_avx2_collect();  // the CPU has AVX2
+
+// What the sweep uses: avx512: the lane kernel for the laws it has (hertz-restitution and
+// hertz-mindlin with friction), and for the other laws the AVX-512 collect pass with the
+// scalar law over the touching pairs; avx2: the AVX2 collect pass with the scalar law, for
+// every law; scalar: the scalar sweep. Default: the best the CPU has; CCDM_PAIR_LANES=0 in the
+// environment gives scalar, CCDM_PAIR_LANES=avx2 avx2 (read once). set_lane_mode clamps to
+// what the CPU has. All three give the same bits.
+enum class LaneMode { scalar, avx2, avx512 };
+LaneMode lane_mode();
+void set_lane_mode(LaneMode m);
+// lane_mode() == avx512; set_pair_lanes(false) = scalar, (true) = the best the CPU has.
 bool pair_lanes_enabled();
 void set_pair_lanes(bool on);
+
+// The collect path (lane_mode() != scalar) for a law without a lane kernel: collect_prepare
+// once per sweep, then per batch of rows [i0, i1) (i1 chosen, ~512 listed pairs) the touching
+// pairs in nl.lane_scratch().ck (pair), .ci (row; ci[nc] a sentinel), in list order, the
+// histories of pairs that stopped touching zeroed; collect_done after the last batch.
+void collect_prepare(const ParticleStore& s, NeighborList& nl);
+std::size_t collect_next_batch(const ParticleStore& s, NeighborList& nl, std::size_t i0, std::size_t& i1);
+void collect_done(NeighborList& nl);
 // The kernel's 32-bit lane indices (3 x pair, 18 x particle) hold for this store and list.
 inline bool lanes_fit(std::size_t n_particles, std::size_t n_pairs) {
   return n_particles < (std::size_t(1) << 26) && n_pairs < (std::size_t(1) << 29);
