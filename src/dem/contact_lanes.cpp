@@ -1,7 +1,7 @@
-// The pair sweep with the law in AVX-512 lanes: see contact_lanes.hpp. Every function that
-// uses the lanes carries the target attribute (no file-wide -mavx512f: inline functions of
-// shared headers must stay generic code), and the scalar sweep's expressions are written in
-// the same order, operation by operation (comments name the scalar line they mirror).
+// The contact sweep's lane kernels (AVX-512, and the AVX2 collect pass): see contact_lanes.hpp.
+// Every function that uses the lanes carries a target attribute (no file-wide -mavx512f: inline
+// functions of shared headers must stay generic code), and the scalar sweep's expressions are
+// written in the same order, operation by operation (comments name the scalar line they mirror).
 #include "ccdm/dem/contact_lanes.hpp"
 
 #include <algorithm>

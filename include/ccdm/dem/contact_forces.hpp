@@ -7,6 +7,9 @@
 // Gravity and the fluid force are not included here (the integrator adds them).
 // The law is dispatched once (std::visit) and the friction / rolling switches are template
 // parameters of the sweep: a friction-free case has no tangential work and no history.
+// Where the CPU has AVX-512 or AVX2 the sweep runs (part of) its work in vector lanes with
+// bitwise the same results (contact_lanes.hpp; CCDM_PAIR_LANES=0 in the environment turns
+// the lanes off).
 #pragma once
 #include <cstdint>
 

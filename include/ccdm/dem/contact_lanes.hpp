@@ -1,19 +1,23 @@
-// The pair part of the contact sweep with the law in 8-double AVX-512 lanes (internal to
-// contact_forces.cpp; the dispatch is there). For hertz-restitution and hertz-mindlin with
-// friction (with or without rolling resistance), on CPUs with AVX-512 F/DQ/VL/BW.
+// The contact sweep's lane kernels (internal to contact_forces.cpp and neighbor_list.cpp; the
+// dispatch is there, by LaneMode below).
 //
-// Per batch of rows (~512 listed pairs), three passes:
-//   collect  the distance tests eight listed pairs at a time (gathered positions and radii),
-//            the touching pairs compressed into a contact list; the history of a pair that
-//            is apart is zeroed only if it touched at the last lane sweep (a byte per pair),
-//            so the history of pairs that stay apart is never written or read;
-//   law      eight contacts at a time: canonical orientation, kinematics, coefficients and
-//            history gathered, the law with both sides of every branch computed and selected,
-//            the history scattered back, force and torques stored per contact;
-//   apply    the sums in the scalar sweep's order (row by row, the same operations).
+// AVX-512 (F/DQ/VL/BW), for hertz-restitution and hertz-mindlin with friction (with or without
+// rolling resistance), per batch of rows (~512 listed pairs), three passes:
+//   collect  the distance tests eight listed pairs at a time (positions by transposed loads;
+//            the row, squared radius sum and orientation of each pair kept per build), the
+//            touching pairs compressed into a contact list; the history of a pair that is
+//            apart is zeroed only if it touched at the last lane sweep (a byte per pair), so
+//            the history of pairs that stay apart is never written or read;
+//   law      eight contacts at a time: kinematics, coefficients and history loaded, the law
+//            with both sides of every branch computed and selected, the history scattered
+//            back, force and torques stored per contact, oriented to the row's particle;
+//   apply    the sums in the scalar sweep's order with the same operations;
+// then the wall faces of the wall rows the same way, and the neighbour build's candidate
+// tests eight at a time. For other laws, and on CPUs with AVX2 but not AVX-512, the collect
+// pass alone (AVX-512 or AVX2) feeds the scalar law over the touching pairs.
 // Every lane operation is the scalar sweep's own IEEE operation in the same order (no FMA:
-// this file is compiled with -ffp-contract=off), so the result is bitwise equal to the
-// scalar sweep: forces, torques, histories and the contact statistics (unit test
+// contact_lanes.cpp is compiled with -ffp-contract=off), so the results are bitwise equal to
+// the scalar sweep: forces, torques, histories and the contact statistics (unit test
 // dem_contact_lanes).
 #pragma once
 #include <cstddef>
