@@ -102,6 +102,25 @@ void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
   ls.touching.assign(np + 64, 0);
 }
 
+// The batch of rows [i0, i1) that starts at i0 (about kBatchPairs listed pairs, at least one
+// row), its pairs [kb, ke), the contact buffers sized for it; returns their capacity.
+std::size_t next_batch(const ParticleStore& s, NeighborList& nl, std::size_t i0, std::size_t& i1, std::uint32_t& kb,
+                       std::uint32_t& ke) {
+  const std::size_t no = s.n_owned;
+  NeighborList::LaneScratch& ls = nl.lane_scratch();
+  const std::uint32_t* off = nl.offsets().data();
+  i1 = std::min(no, std::size_t(std::lower_bound(off + i0 + 1, off + no + 1, off[i0] + kBatchPairs) - off));
+  kb = off[i0];
+  ke = off[i1];
+  const std::size_t cap = std::size_t(ke - kb) + 8;
+  if (ls.ck.size() < cap) {
+    ls.ck.resize(cap);
+    ls.ci.resize(cap);
+    ls.cj.resize(cap);
+  }
+  return cap;
+}
+
 // Apply pass: the scalar sweep's sums from the batch's contacts, which the law pass stored
 // oriented to their row's particle i: F_i = +-F (the force on i), T_i, T_j. The scalar
 // sweep's `fi -= F` is `fi += (-F)` and its `f[j] += F` is `f[j] -= (-F)`, the same IEEE
@@ -177,6 +196,12 @@ LANES_INLINE V gather(M m, __m256i idx, const double* base) {
 }
 LANES_INLINE V3 gather3(M m, __m256i idx3, const double* base) {
   return {gather(m, idx3, base), gather(m, idx3, base + 1), gather(m, idx3, base + 2)};
+}
+// A Vec3 array's components at 3 idx := v (the lanes of m).
+LANES_INLINE void scatter3(double* base, M m, __m256i idx3, V3 v) {
+  _mm512_mask_i32scatter_pd(base, m, idx3, v.x, 8);
+  _mm512_mask_i32scatter_pd(base + 1, m, idx3, v.y, 8);
+  _mm512_mask_i32scatter_pd(base + 2, m, idx3, v.z, 8);
 }
 LANES_INLINE __m256i times3(__m256i a) { return _mm256_add_epi32(_mm256_add_epi32(a, a), a); }
 // Eight Vec3 of an array, by index, as loads of three doubles transposed into lanes (the
@@ -466,17 +491,27 @@ AVX2_FN std::size_t collect_avx2(const ParticleStore& s, NeighborList& nl, std::
   return nc;
 }
 
+// The store's arrays the law passes read, as doubles (Vec3 arrays: 3 per particle).
+struct Arrays {
+  const double *x, *v, *w, *r, *im;
+  const int* sp;
+  explicit Arrays(const ParticleStore& s)
+      : x(reinterpret_cast<const double*>(s.x.data())),
+        v(reinterpret_cast<const double*>(s.v.data())),
+        w(reinterpret_cast<const double*>(s.omega.data())),
+        r(s.radius.data()),
+        im(s.inv_mass.data()),
+        sp(s.species.data()) {}
+};
+
 // Law pass over the batch's nc contacts: per-contact results into ls.out (cap per field).
 template <class Model, bool Rolling>
 LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, double dt_step, std::size_t nc,
                 std::size_t cap) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();
-  const double* x = reinterpret_cast<const double*>(s.x.data());
-  const double* v = reinterpret_cast<const double*>(s.v.data());
-  const double* w = reinterpret_cast<const double*>(s.omega.data());
-  const double* r = s.radius.data();
-  const double* im = s.inv_mass.data();
-  const int* sp = s.species.data();
+  const Arrays A(s);
+  const double *x = A.x, *v = A.v, *w = A.w, *r = A.r, *im = A.im;
+  const int* sp = A.sp;
   const double* coeff = reinterpret_cast<const double*>(md.table.pair.data());
   const int ns = md.table.n_species;
   double* hist = reinterpret_cast<double*>(nl.history().data());
@@ -524,9 +559,7 @@ LANES void laws(const ParticleStore& s, NeighborList& nl, const Model& md, doubl
     V3 Fn, ft;
     V fn;
     law(md, coeff, m, st, h, dt, Fn, ft, fn);
-    _mm512_mask_i32scatter_pd(hist, m, k3, h.x, 8);
-    _mm512_mask_i32scatter_pd(hist + 1, m, k3, h.y, 8);
-    _mm512_mask_i32scatter_pd(hist + 2, m, k3, h.z, 8);
+    scatter3(hist, m, k3, h);
     const V3 F = add(Fn, ft);
     const V3 nxft = cross(st.n, ft);
     V3 ta = mul(nxft, ra), tb = mul(nxft, rb);
@@ -579,12 +612,9 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
   if (wr.touching.size() < entries.size() + 64) wr.touching.assign(entries.size() + 64, 0);
   std::uint8_t* touching = wr.touching.data();
   const bool valid = wr.touch_valid;
-  const double* x = reinterpret_cast<const double*>(s.x.data());
-  const double* v = reinterpret_cast<const double*>(s.v.data());
-  const double* w = reinterpret_cast<const double*>(s.omega.data());
-  const double* r = s.radius.data();
-  const double* im = s.inv_mass.data();
-  const int* sp = s.species.data();
+  const Arrays A(s);
+  const double *x = A.x, *v = A.v, *w = A.w, *r = A.r, *im = A.im;
+  const int* sp = A.sp;
   double* wh = reinterpret_cast<double*>(s.wall_history.data());
   Vec3* __restrict f = s.f.data();
   Vec3* __restrict t = s.torque.data();
@@ -646,9 +676,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
     V3 Fn, ft;
     V fn;
     law(md, coeff, touch, st, h, dt, Fn, ft, fn);
-    _mm512_mask_i32scatter_pd(wh, touch, h3, h.x, 8);
-    _mm512_mask_i32scatter_pd(wh + 1, touch, h3, h.y, 8);
-    _mm512_mask_i32scatter_pd(wh + 2, touch, h3, h.z, 8);
+    scatter3(wh, touch, h3, h);
     const V3 F = add(Fn, ft);
     const V3 T = mul(cross(st.n, ft), L.ri);  // r[i] * cross(n, F_t)
     const V vals[8] = {F.x, F.y, F.z, T.x, T.y, T.z, L.dn, splat(2.0) * L.ri};
@@ -708,19 +736,12 @@ LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double
   const std::size_t no = s.n_owned;
   prepare(s, nl, no);
   NeighborList::LaneScratch& ls = nl.lane_scratch();
-  const std::uint32_t* off = nl.offsets().data();
   PairSweep ps;
   std::size_t i0 = 0;
   while (i0 < no) {
-    std::size_t i1 = std::size_t(std::lower_bound(off + i0 + 1, off + no + 1, off[i0] + kBatchPairs) - off);
-    i1 = std::min(i1, no);
-    const std::uint32_t kb = off[i0], ke = off[i1];
-    const std::size_t cap = std::size_t(ke - kb) + 8;
-    if (ls.ck.size() < cap) {
-      ls.ck.resize(cap);
-      ls.ci.resize(cap);
-      ls.cj.resize(cap);
-    }
+    std::size_t i1;
+    std::uint32_t kb, ke;
+    const std::size_t cap = next_batch(s, nl, i0, i1, kb, ke);
     if (ls.out.size() < kOutFields * cap) ls.out.resize(kOutFields * cap);
     const std::size_t nc = collect(s, nl, kb, ke);
     laws<Model, Rolling>(s, nl, md, dt, nc, cap);
@@ -753,17 +774,9 @@ WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, con
 void collect_prepare(const ParticleStore& s, NeighborList& nl) { prepare(s, nl, s.n_owned); }
 
 std::size_t collect_next_batch(const ParticleStore& s, NeighborList& nl, std::size_t i0, std::size_t& i1) {
-  const std::size_t no = s.n_owned;
   NeighborList::LaneScratch& ls = nl.lane_scratch();
-  const std::uint32_t* off = nl.offsets().data();
-  i1 = std::min(no, std::size_t(std::lower_bound(off + i0 + 1, off + no + 1, off[i0] + kBatchPairs) - off));
-  const std::uint32_t kb = off[i0], ke = off[i1];
-  const std::size_t cap = std::size_t(ke - kb) + 8;
-  if (ls.ck.size() < cap) {
-    ls.ck.resize(cap);
-    ls.ci.resize(cap);
-    ls.cj.resize(cap);
-  }
+  std::uint32_t kb, ke;
+  next_batch(s, nl, i0, i1, kb, ke);
   std::size_t nc = 0;
 #ifdef CCDM_PAIR_LANES_BUILD
   nc = mode_flag() == LaneMode::avx512 ? collect(s, nl, kb, ke) : collect_avx2(s, nl, kb, ke);
