@@ -98,10 +98,11 @@ class NeighborList {
   };
   WallRows& wall_rows() { return wall_rows_; }
 
-  // Scratch of the contact sweep's lane kernel (contact_lanes.hpp), kept between sweeps:
-  // row_of[k] = the row of pair k for build `build` (0 = none), rs2[k] its squared radius sum; touching[k] != 0 when
-  // pair k touched at the last lane sweep, valid only while touch_valid (a build or a scalar sweep clears it): a pair
-  // apart now whose flag is 0 already holds a zero history. The rest are per-batch buffers.
+  // Scratch of the contact sweep's lane kernels (contact_lanes.hpp), kept between sweeps:
+  // row_of[k] = the row of pair k for build `build` (0 = none), rs2[k] its squared radius
+  // sum, i_lo[k] its orientation; touching[k] != 0 when pair k touched at the last lane
+  // sweep, valid only while touch_valid (a build or a scalar sweep clears it): a pair apart
+  // now whose flag is 0 already holds a zero history. The rest are per-batch buffers.
   struct LaneScratch {
     std::size_t build = 0;
     bool touch_valid = false;
