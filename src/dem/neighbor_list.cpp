@@ -71,13 +71,24 @@ bool key_less(const ContactHistoryEntry& a, const ContactHistoryEntry& b) {
 
 }  // namespace
 
+bool NeighborList::rows_match(const ParticleStore& s) const {
+  const std::size_t n = s.size();
+  return n_builds_ > 0 && n == s.n_owned && n_total_ == n && n_owned_ == n && ids_.size() == n &&
+         hist_.size() == nbr_.size() && std::equal(ids_.begin(), ids_.end(), s.id.begin());
+}
+
+void NeighborList::rebuild_keep_history(const ParticleStore& s) {
+  if (keep_history_ && rows_match(s))
+    build(s, {}, true);  // by index: the extracted entries would not be read
+  else
+    build(s, extract_history(), true);
+}
+
 void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history,
                          bool history_is_extract) {
   const std::size_t n = s.size();
   // History by index (see the header): the same particles, in the same order, no ghosts.
-  const bool by_index = keep_history_ && history_is_extract && n_builds_ > 0 && n == s.n_owned && n_total_ == n &&
-                        n_owned_ == n && ids_.size() == n && hist_.size() == nbr_.size() &&
-                        std::equal(ids_.begin(), ids_.end(), s.id.begin());
+  const bool by_index = keep_history_ && history_is_extract && rows_match(s);
   if (by_index) {
     old_offsets_.swap(offsets_);
     old_nbr_.swap(nbr_);

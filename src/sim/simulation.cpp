@@ -306,6 +306,9 @@ void Driver::setup() {
 void Driver::rebuild(bool sort) {
   std::vector<ContactHistoryEntry> history;
   bool history_is_extract = false;  // the list's own history (not a restart's or a rollback's)
+  // One rank: no history travels, so the list keeps its own and extracts it only if its rows
+  // do not match by index at the build (NeighborList::rebuild_keep_history).
+  bool keep_own = false;
   {
     ScopedTimer t(timers_.neighbor);
     CpuTimer cpu(cpu_compute_);
@@ -313,6 +316,8 @@ void Driver::rebuild(bool sort) {
       history = std::move(pending_history_);
       pending_history_.clear();
       have_pending_history_ = false;
+    } else if (nlist_.builds() > 0 && size_ == 1) {
+      keep_own = true;
     } else if (nlist_.builds() > 0) {
       history = nlist_.extract_history();
       history_is_extract = true;
@@ -340,7 +345,10 @@ void Driver::rebuild(bool sort) {
   {
     ScopedTimer t(timers_.neighbor);
     CpuTimer cpu(cpu_compute_);
-    nlist_.build(store_, history, history_is_extract);
+    if (keep_own)
+      nlist_.rebuild_keep_history(store_);
+    else
+      nlist_.build(store_, history, history_is_extract);
   }
   ++n_rebuilds_;
 }

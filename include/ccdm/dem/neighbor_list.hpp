@@ -50,6 +50,11 @@ class NeighborList {
   void build(const ParticleStore& s, const std::vector<ContactHistoryEntry>& history = {},
              bool history_is_extract = false);
 
+  // build(s, extract_history(), true) without extracting the histories when the rows match by
+  // index (then they are not read): for a caller whose store has not left this rank since the
+  // last build (a single-rank run). The same result.
+  void rebuild_keep_history(const ParticleStore& s);
+
   // True when some owned particle moved more than skin/2 since the build, or the number of
   // owned particles changed (local answer; reduce with MPI_LOR across ranks).
   bool needs_rebuild(const ParticleStore& s) const;
@@ -116,6 +121,9 @@ class NeighborList {
   LaneScratch& lane_scratch() { return lane_scratch_; }
 
  private:
+  // The store holds the particles of the last build in the same order, without ghosts.
+  bool rows_match(const ParticleStore& s) const;
+
   double skin_ = 0.0;
   bool keep_history_ = true;
   std::size_t n_owned_ = 0;
