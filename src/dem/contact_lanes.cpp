@@ -721,7 +721,7 @@ LANES std::size_t candidates(const Vec3* xv, const double* rad, const std::uint3
     const __m256i vj = _mm256_maskz_loadu_epi32(m, items + q);
     const M after = _mm256_mask_cmpgt_epu32_mask(m, vj, vself);  // j > self
     if (!after) continue;
-    const V3 xj = q1 - q >= 8 ? load3(x, items + q) : gather3(after, times3(vj), x);
+    const V3 xj = load3(x, items + q);  // items has 8 valid indices past any segment's end
     const V3 d = sub(xj, c);
     const V cut = vri + gather(after, vj, rad);
     const M keep = _mm512_mask_cmp_pd_mask(after, dot(d, d), cut * cut, _CMP_LT_OQ);

@@ -119,7 +119,7 @@ void NeighborList::build(const ParticleStore& s, const std::vector<ContactHistor
     ++bin_start_[bin_of_[i] + 1];
   }
   for (std::size_t c = 0; c < nc; ++c) bin_start_[c + 1] += bin_start_[c];
-  bin_items_.resize(n);
+  bin_items_.assign(n + 8, 0);  // 8 valid indices past the end: the lane tests load 8 at a time
   {
     std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) bin_items_[fill[bin_of_[i]]++] = std::uint32_t(i);

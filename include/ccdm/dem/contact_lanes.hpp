@@ -68,7 +68,7 @@ inline bool lanes_fit(std::size_t n_particles, std::size_t n_pairs) {
 // The neighbour list build's candidates items[q0, q1) of row `self` (position xi, radius plus
 // skin ri), eight at a time: writes to out, in order, every j > self with
 // |x_j - xi|^2 < (ri + r_j)^2 (NeighborList::build's own test); returns their number. out
-// must have room for q1 - q0 + 8 entries.
+// must have room for q1 - q0 + 8 entries, items[q1, q1 + 8) must be valid particle indices.
 std::size_t list_candidates_lanes(const Vec3* x, const double* rad, const std::uint32_t* items, std::uint32_t q0,
                                   std::uint32_t q1, std::uint32_t self, const Vec3& xi, double ri, std::uint32_t* out);
 // The scalar sweep calls this: the lane kernel's touching flags are stale after it.
