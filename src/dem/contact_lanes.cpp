@@ -79,7 +79,8 @@ enum Out : std::size_t { oFx, oFy, oFz, oTix, oTiy, oTiz, oTjx, oTjy, oTjz, oDn,
 constexpr std::uint32_t kLoBit = 0x80000000u, kIndexBits = 0x7FFFFFFFu;
 
 // The row of every pair, (r_i + r_j)^2 of every pair, the lane scratch sized for this build.
-void prepare(const ParticleStore& s, NeighborList& nl, std::size_t no) {
+void prepare(const ParticleStore& s, NeighborList& nl) {
+  const std::size_t no = s.n_owned;
   NeighborList::LaneScratch& ls = nl.lane_scratch();
   if (ls.build == nl.builds()) return;
   ls.build = nl.builds();
@@ -220,6 +221,18 @@ LANES_INLINE V3 load3(const double* base, const std::uint32_t* idx) {
   return {_mm512_permutex2var_pd(a, lo4, c), _mm512_permutex2var_pd(a, hi4, c), _mm512_permutex2var_pd(b, lo4, d)};
 }
 LANES_INLINE M tail_mask(std::size_t n) { return n >= 8 ? M(0xFF) : M((1u << n) - 1u); }
+
+// The touched-at-the-last-lane-sweep bytes of eight entries (lanes m): returns the lanes of
+// `apart` whose history needs zeroing (those that touched last time; all of them when the bytes
+// are not valid) and stores `touch` as the new bytes.
+LANES_INLINE unsigned swap_touch_flags(std::uint8_t* flags, M m, M touch, unsigned apart, bool valid) {
+  if (valid) {
+    const __m128i fl = _mm_maskz_loadu_epi8(m, flags);
+    apart &= unsigned(_mm_test_epi8_mask(fl, fl));
+  }
+  _mm_mask_storeu_epi8(flags, m, _mm_movm_epi8(touch));
+  return apart;
+}
 
 // project_history (contact_common.hpp) in lanes.
 LANES_INLINE V3 project_history(V3 h, V3 n) {
@@ -365,11 +378,7 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
     const V rs2 = _mm512_maskz_loadu_pd(m, ls.rs2.data() + k);               // (r[i] + r[j])^2
     const M apart = _mm512_mask_cmp_pd_mask(m, dot(d, d), rs2, _CMP_GE_OQ);  // d2 >= rs * rs
     const M touch = M(m & ~apart);
-    unsigned clear = history ? unsigned(apart) : 0u;
-    if (valid) {
-      const __m128i fl = _mm_maskz_loadu_epi8(m, touching + k);
-      clear &= unsigned(_mm_test_epi8_mask(fl, fl));
-    }
+    unsigned clear = swap_touch_flags(touching + k, m, touch, history ? unsigned(apart) : 0u, valid);
     while (clear != 0) {
       const unsigned b = unsigned(__builtin_ctz(clear));
       double* hk = hist + 3 * (std::size_t(k) + b);
@@ -378,7 +387,6 @@ LANES std::size_t collect(const ParticleStore& s, NeighborList& nl, std::uint32_
       hk[2] = 0.0;
       clear &= clear - 1;
     }
-    _mm_mask_storeu_epi8(touching + k, m, _mm_movm_epi8(touch));
     _mm256_mask_compressstoreu_epi32(ck + nc, touch, _mm256_add_epi32(_mm256_set1_epi32(int(k)), iota));
     _mm256_mask_compressstoreu_epi32(ci + nc, touch, vi);
     const __m128i lo8 = _mm_maskz_loadu_epi8(touch, i_lo + k);
@@ -631,12 +639,7 @@ LANES WallSweep walls_lanes(ParticleStore& s, NeighborList::WallRows& wr, const 
     const __m256i e = _mm256_maskz_loadu_epi32(m, entries.data() + q);
     WallLanes L = wall_lanes(e, m, x, r, plane);
     // a face apart: its history is zeroed, if it touched at the last lane sweep (else it is zero)
-    unsigned clear = unsigned(m & ~L.touch);
-    if (valid) {
-      const __m128i fl = _mm_maskz_loadu_epi8(m, touching + q);
-      clear &= unsigned(_mm_test_epi8_mask(fl, fl));
-    }
-    _mm_mask_storeu_epi8(touching + q, m, _mm_movm_epi8(L.touch));
+    unsigned clear = swap_touch_flags(touching + q, m, L.touch, unsigned(m & ~L.touch), valid);
     if (clear != 0) {
       alignas(32) std::uint32_t hi6[8];
       _mm256_store_si256(reinterpret_cast<__m256i*>(hi6), L.hi6);
@@ -734,7 +737,7 @@ LANES std::size_t candidates(const Vec3* xv, const double* rad, const std::uint3
 template <class Model, bool Rolling>
 LANES PairSweep rows(ParticleStore& s, NeighborList& nl, const Model& md, double dt) {
   const std::size_t no = s.n_owned;
-  prepare(s, nl, no);
+  prepare(s, nl);
   NeighborList::LaneScratch& ls = nl.lane_scratch();
   PairSweep ps;
   std::size_t i0 = 0;
@@ -771,7 +774,7 @@ WallSweep walls_lanes(ParticleStore&, NeighborList::WallRows&, const Walls&, con
 
 }  // namespace
 
-void collect_prepare(const ParticleStore& s, NeighborList& nl) { prepare(s, nl, s.n_owned); }
+void collect_prepare(const ParticleStore& s, NeighborList& nl) { prepare(s, nl); }
 
 std::size_t collect_next_batch(const ParticleStore& s, NeighborList& nl, std::size_t i0, std::size_t& i1) {
   NeighborList::LaneScratch& ls = nl.lane_scratch();

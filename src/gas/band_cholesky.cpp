@@ -177,12 +177,13 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
       CCDM_CHECK(i - j <= w, "band Cholesky: an entry lies outside the band");
       c[std::size_t(j) * ld + std::size_t(i - j)] += val[p];
     }
-    // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
-    // its outer product taken off the columns to its right (unit-stride updates, no reductions).
+  // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
+  // its outer product taken off the columns to its right (unit-stride updates, no reductions).
+  bool ok;
 #ifdef CCDM_BAND_AVX2
-  const bool ok = band_avx2() ? factor_columns_avx2(n, w, c.data()) : factor_columns_generic(n, w, c.data());
+  ok = band_avx2() ? factor_columns_avx2(n, w, c.data()) : factor_columns_generic(n, w, c.data());
 #else
-  const bool ok = factor_columns_generic(n, w, c.data());
+  ok = factor_columns_generic(n, w, c.data());
 #endif
   if (!ok) return false;
   // The solves' layout: groups of four rows. Row group g's entries in the column groups
