@@ -5,6 +5,7 @@
 #include "ccdm/coupling/coupling.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -44,6 +45,22 @@ struct alignas(32) PrevCell {
 // Particles per block of the deposit sweep: gather (interpolation), drag coefficients of the
 // block (batched: the transcendental functions of Di Felice vectorize), scatter.
 constexpr std::size_t kBlock = 256;
+
+// Weight rows of up to kFixedRow entries (every row of a quasi-2D grid) are swept without a
+// branch on their length; live(j, n) is 1 for an entry of the row, 0 past its end.
+constexpr std::uint32_t kFixedRow = 4;
+static_assert(kFixedRow <= ParticleWeights::kRowPad, "the padding covers a fixed row");
+// masked(w, j, n): w for an entry of the row (j < n), +0 past its end; pick(c, sink, j, n): c for
+// an entry of the row, else sink. Bit masks, so that the compiler keeps them branch-free.
+inline double masked(double w, std::uint32_t j, std::uint32_t n) {
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(w) & (std::uint64_t(0) - std::uint64_t(j < n)));
+}
+inline int pick(int c, int sink, std::uint32_t j, std::uint32_t n) {
+  const int m = -int(j < n);
+  return (c & m) | (sink & ~m);
+}
+// Spare accumulator records after the cells, for the masked updates (a power of two).
+constexpr std::size_t kSinks = 16;
 
 // Per-particle inputs of the drag law for one block.
 // The arrays kBlockStride doubles apart (not a power-of-two 2 KB, whose loads and stores of one
@@ -169,7 +186,8 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
   double* vpp = c.vp.data();
   Vec3* vv = c.v.data();
   const double eps_min = P.eps_min;
-  DragBlock b;  // ~27 KB on the stack, uninitialised
+  const std::size_t nc = map.n_local;  // acc and acc_vv: nc cells, then kSinks spare records
+  DragBlock b;                         // ~27 KB on the stack, uninitialised
   for (std::size_t p0 = 0; p0 < n; p0 += kBlock) {
     const std::size_t nb = std::min(kBlock, n - p0);
     for (std::size_t i = 0; i < nb; ++i) {
@@ -184,7 +202,17 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
         // eps = sum_c eps_c w_ic, u = sum_c u_c w_ic, the four sums lane by lane
         const std::uint32_t e0 = off[p], e1 = off[p + 1];
         V4 g = pf[wcell[e0]].e * ww[e0];  // one cell (weight 1): the cell values themselves
-        for (std::uint32_t e = e0 + 1; e < e1; ++e) g += pf[wcell[e]].e * ww[e];
+        if (e1 - e0 <= kFixedRow) {
+          // branch-free over kFixedRow entries (the row's length is random): those past the
+          // row's end (the next rows' or the padding's, ParticleWeights::kRowPad) weigh 0 and
+          // add +-0, which leaves the sum's double unchanged (it is never -0 once it holds a
+          // product of a weight > 0)
+          const std::uint32_t ne = e1 - e0;
+#pragma GCC unroll 4
+          for (std::uint32_t j = 1; j < kFixedRow; ++j) g += pf[wcell[e0 + j]].e * masked(ww[e0 + j], j, ne);
+        } else {
+          for (std::uint32_t e = e0 + 1; e < e1; ++e) g += pf[wcell[e]].e * ww[e];
+        }
         eps = g[0];
         u = Vec3{g[1], g[2], g[3]};
       }
@@ -216,9 +244,15 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
       // Per entry, the scalar sums' terms: solid_volume += w vp, count += w, sum_k += w k,
       // sum_kv += (w k) v, sum_d2 += (w d) d, sum_d3 += ((w d) d) d, sum_vv += (w vp) v.
       const V4 fa = {vp, 1.0, k, vel.x};
-      for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
-        MomentAcc& a = acc[wcell[e]];
-        const double w = ww[e];
+      const std::uint32_t e0 = off[p], ne = off[p + 1] - e0;
+      // Rows of up to kFixedRow entries: always kFixedRow updates, without a branch on the
+      // row's length; those past its end add 0 into one of kSinks spare records (rotating, so
+      // that they form no chain of dependent updates), the real cells get the same sums.
+      const int sink = int(nc + (p & (kSinks - 1)));
+      const auto entry = [&](std::uint32_t j) __attribute__((always_inline)) {
+        const int cell_j = pick(wcell[e0 + j], sink, j, ne);
+        MomentAcc& a = acc[cell_j];
+        const double w = masked(ww[e0 + j], j, ne);
         const double wk = w * k;
         a.a += V4{w, w, w, wk} * fa;
         if constexpr (D23) {
@@ -229,8 +263,16 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
         }
         if constexpr (VV) {
           const double wv = w * vp;
-          acc_vv[wcell[e]].v += V4{wv * vel.x, wv * vel.y, wv * vel.z, 0.0};
+          acc_vv[cell_j].v += V4{wv * vel.x, wv * vel.y, wv * vel.z, 0.0};
         }
+      };
+      if (ne <= kFixedRow) {
+        entry(0);
+        entry(1);
+        entry(2);
+        entry(3);
+      } else {
+        for (std::uint32_t j = 0; j < ne; ++j) entry(j);
       }
     }
   }
@@ -351,21 +393,22 @@ void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const 
     c.scratch_zeros.assign(nc, Vec3{});
     u_f = c.scratch_zeros.data();
   }
-  // Scratch records, 64-byte aligned inside c.scratch_moments: nc MomentAcc (8 doubles),
-  // nc MomentVV and nc PrevCell (4 doubles each).
+  // Scratch records, 64-byte aligned inside c.scratch_moments: nc + kSinks MomentAcc (8
+  // doubles), nc + kSinks MomentVV and nc PrevCell (4 doubles each).
   static_assert(sizeof(MomentAcc) == 8 * sizeof(double) && sizeof(MomentVV) == 4 * sizeof(double) &&
                 sizeof(PrevCell) == 4 * sizeof(double));
-  c.scratch_moments.resize(nc * 16 + 8);
+  const std::size_t na = nc + kSinks;
+  c.scratch_moments.resize(na * 12 + nc * 4 + 8);
   double* base = c.scratch_moments.data();
   base += (64 - reinterpret_cast<std::uintptr_t>(base) % 64) % 64 / sizeof(double);
   const bool tri = c.params.interpolation == Interpolation::trilinear;
   const bool d23 =
       c.params.formulation == Formulation::A_surface || c.params.scheme != 3 || std::holds_alternative<Beetstra>(c.law);
   const bool vv = c.params.scheme != 3;
-  std::fill_n(base, nc * (vv ? 12 : 8), 0.0);  // the accumulators (sum_vv only when summed)
+  std::fill_n(base, na * (vv ? 12 : 8), 0.0);  // the accumulators (sum_vv only when summed)
   auto* acc = reinterpret_cast<MomentAcc*>(base);
-  auto* acc_vv = reinterpret_cast<MomentVV*>(base + nc * 8);
-  auto* pf = reinterpret_cast<PrevCell*>(base + nc * 12);
+  auto* acc_vv = reinterpret_cast<MomentVV*>(base + na * 8);
+  auto* pf = reinterpret_cast<PrevCell*>(base + na * 12);
   for (std::size_t i = 0; i < nc; ++i) pf[i].e = V4{eps_f[i], u_f[i].x, u_f[i].y, u_f[i].z};
   std::visit(
       [&](const auto& law) {
@@ -528,9 +571,12 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
     const Vec3 buoy = (-rho_g * vp) * gravity;
     const V4 vel4 = {vel.x, vel.y, vel.z, 0.0};
     V4 press4 = {0.0, 0.0, 0.0, 0.0}, drag4 = {0.0, 0.0, 0.0, 0.0};
-    for (std::uint32_t e = off[p]; e < off[p + 1]; ++e) {
-      const int cell = wcell[e];
-      const double w = ww[e];
+    // rows of up to kFixedRow entries without a branch on their length (as in the deposit:
+    // the entries past the row's end weigh 0 and add +-0 to sums that start at +0)
+    const std::uint32_t e0 = off[p], ne = off[p + 1] - e0;
+    const auto entry = [&](std::uint32_t j) __attribute__((always_inline)) {
+      const int cell = wcell[e0 + j];
+      const double w = masked(ww[e0 + j], j, ne);
       if constexpr (Surface) {
         if (f_d2[cell] > 0.0) press4 += (-w * f_sv[cell] * d * d / f_d2[cell]) * G4[cell];
       } else if constexpr (ModelA) {
@@ -541,6 +587,14 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
       } else {
         drag4 += (w * kp) * (U4[cell] - vel4);
       }
+    };
+    if (ne <= kFixedRow) {
+      entry(0);
+      entry(1);
+      entry(2);
+      entry(3);
+    } else {
+      for (std::uint32_t j = 0; j < ne; ++j) entry(j);
     }
     const Vec3 press{press4[0], press4[1], press4[2]}, drag{drag4[0], drag4[1], drag4[2]};
     const Vec3 f = buoy + press + drag;

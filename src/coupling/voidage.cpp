@@ -348,6 +348,14 @@ inline int fast_row(const Axes& g, VoidageMethod method, const Vec3& x, double r
   return missing ? -1 : ne;
 }
 
+// The rows end at entry e: kRowPad zero entries after them (ParticleWeights::kRowPad).
+void pad_rows(ParticleWeights& out, std::size_t e) {
+  out.cell.resize(e + ParticleWeights::kRowPad);
+  out.w.resize(e + ParticleWeights::kRowPad);
+  std::fill(out.cell.begin() + std::ptrdiff_t(e), out.cell.end(), 0);
+  std::fill(out.w.begin() + std::ptrdiff_t(e), out.w.end(), 0.0);
+}
+
 // --- Quasi-2D grids: the divided rows of a block of spheres in vector-friendly passes ---
 // On a non-periodic grid with one axis of a single cell (the paper's bed) every sphere is cut
 // along the same two axes at most, so the arithmetic of fast_row runs over a block of spheres
@@ -657,8 +665,7 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
       out.offset[p + 1] = std::uint32_t(e);
     }
   }
-  out.cell.resize(e);
-  out.w.resize(e);
+  pad_rows(out, e);
 }
 
 }  // namespace
@@ -676,6 +683,7 @@ void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMeth
     out.home.reserve(n);
     out.offset.reserve(n + 1);
     for (std::size_t p = 0; p < n; ++p) sphere_weights_impl(axes, method, store.x[p], store.radius[p], out);
+    pad_rows(out, out.offset.back());
     return;
   }
   if (method == VoidageMethod::divided && axes.n[axes.drop_pref] == 1) return compute_weights_quasi2d(store, axes, out);
@@ -707,8 +715,7 @@ void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMeth
     }
     out.offset[p + 1] = std::uint32_t(e);
   }
-  out.cell.resize(e);
-  out.w.resize(e);
+  pad_rows(out, e);
 }
 
 }  // namespace ccdm::coupling

@@ -2,6 +2,7 @@
 #include "ccdm/coupling/voidage.hpp"
 
 #include <gtest/gtest.h>
+#include <bit>
 
 #include <map>
 #include <numbers>
@@ -268,8 +269,16 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
         ASSERT_EQ(batch.size(), ref.size());
         EXPECT_LE(max_row_difference(batch, ref), 2e-15);
         expect_rows_normalised(batch);
+        // the rows, then ParticleWeights::kRowPad zero entries (cell 0, weight 0)
+        const std::size_t ne = batch.offset.back();
+        ASSERT_EQ(batch.cell.size(), ne + ParticleWeights::kRowPad);
+        ASSERT_EQ(batch.w.size(), ne + ParticleWeights::kRowPad);
+        for (std::size_t e = ne; e < batch.cell.size(); ++e) {
+          EXPECT_EQ(batch.cell[e], 0);
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(batch.w[e]), 0u);  // +0
+        }
         if (m == VoidageMethod::centroid) {  // one cell of weight 1: bit for bit
-          EXPECT_EQ(batch.cell, ref.cell);
+          EXPECT_EQ(std::vector<int>(batch.cell.begin(), batch.cell.begin() + std::ptrdiff_t(ne)), ref.cell);
           EXPECT_EQ(batch.offset, ref.offset);
         }
         if (gr.half && m == VoidageMethod::divided) {

@@ -23,6 +23,11 @@ namespace ccdm::coupling {
 
 // CSR table over the owned particles: row p = entries [offset[p], offset[p+1]).
 struct ParticleWeights {
+  // compute_weights leaves kRowPad zero entries (cell 0, weight 0) after the last row, so a
+  // kernel may read the first kRowPad entries of any row without a bound check and mask the
+  // ones past the row's end (branch-free sweeps: a row's length is random, its branch
+  // unpredictable). Rows appended by sphere_weights carry no padding.
+  static constexpr std::size_t kRowPad = 4;
   std::vector<std::uint32_t> offset{0};
   std::vector<int> cell;  // local cell index
   std::vector<double> w;  // weight, a row sums to 1
