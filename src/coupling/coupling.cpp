@@ -120,8 +120,17 @@ __attribute__((target("avx2"))) void di_felice_block_avx2(const DiFelice& law, b
                                                           std::size_t nb) {
   di_felice_block(law, model_b, b, nb);
 }
+__attribute__((target("avx512f"))) void di_felice_block_avx512(const DiFelice& law, bool model_b, DragBlock& b,
+                                                               std::size_t nb) {
+  di_felice_block(law, model_b, b, nb);
+}
 const bool block_avx2 = detail::batch_math_is_vector();  // safe at static initialisation
+const bool block_avx512 = detail::batch_lanes() == 8;
 #else
+void di_felice_block_avx512(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
+  di_felice_block(law, model_b, b, nb);
+}
+constexpr bool block_avx512 = false;
 void di_felice_block_avx2(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
   di_felice_block(law, model_b, b, nb);
 }
@@ -132,7 +141,9 @@ void di_felice_block_base(const DiFelice& law, bool model_b, DragBlock& b, std::
 }
 template <>
 void drag_block<DiFelice, false>(const DiFelice& law, bool model_b, DragBlock& b, std::size_t nb) {
-  if (block_avx2)
+  if (block_avx512)
+    di_felice_block_avx512(law, model_b, b, nb);
+  else if (block_avx2)
     di_felice_block_avx2(law, model_b, b, nb);
   else
     di_felice_block_base(law, model_b, b, nb);
@@ -148,12 +159,16 @@ __attribute__((always_inline)) inline void speed_volume_block(DragBlock& b, std:
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2"))) void speed_volume_avx2(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
+__attribute__((target("avx512f"))) void speed_volume_avx512(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
 #else
+void speed_volume_avx512(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
 void speed_volume_avx2(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
 #endif
 void speed_volume_base(DragBlock& b, std::size_t nb) { speed_volume_block(b, nb); }
 void speed_volume(DragBlock& b, std::size_t nb) {
-  if (block_avx2)
+  if (block_avx512)
+    speed_volume_avx512(b, nb);
+  else if (block_avx2)
     speed_volume_avx2(b, nb);
   else
     speed_volume_base(b, nb);

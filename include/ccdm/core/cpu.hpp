@@ -18,4 +18,17 @@ inline bool cpu_has_avx2() {
 #endif
 }
 
+// Whether this CPU has AVX-512F (the foundation subset).
+inline bool cpu_has_avx512f() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool v = [] {
+    __builtin_cpu_init();
+    return bool(__builtin_cpu_supports("avx512f"));
+  }();
+  return v;
+#else
+  return false;
+#endif
+}
+
 }  // namespace ccdm
