@@ -71,6 +71,7 @@ struct DragBlock {
   double t0[kBlockStride], t1[kBlockStride], t2[kBlockStride], pos[kBlockStride];  // scratch of Di Felice
   double rx[kBlockStride], ry[kBlockStride], rz[kBlockStride];                     // u - v at the particle
   double vp[kBlockStride];                                                         // particle volume
+  std::uint16_t list[4][kBlockStride];  // the scatter's lists of particles by row length
 };
 
 // Generic law: one scalar call per particle (the same DragInput as before the batching).
@@ -249,25 +250,44 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
     speed_volume(b, nb);
     drag_block<Law, HasDMean>(law, model_b, b, nb);
     for (std::size_t i = 0; i < nb; ++i) {
+      kk[p0 + i] = b.k[i];
+      vpp[p0 + i] = b.vp[i];
+    }
+    // The scatter by row length: the block's particles listed (without a branch) as rows of
+    // 1, 2, 3-4 and more entries, each list swept with its own fixed number of updates (a
+    // branch on a row's length would be random; masked updates of every row to 4 entries
+    // would do twice the work of the bed's ~1.9 entries per row). A cell gets its particles'
+    // terms in list order within a block.
+    std::uint16_t* list[4] = {b.list[0], b.list[1], b.list[2], b.list[3]};
+    std::size_t nl[4] = {0, 0, 0, 0};
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::uint32_t ne = off[p0 + i + 1] - off[p0 + i];
+      list[0][nl[0]] = std::uint16_t(i);
+      nl[0] += ne == 1;
+      list[1][nl[1]] = std::uint16_t(i);
+      nl[1] += ne == 2;
+      list[2][nl[2]] = std::uint16_t(i);
+      nl[2] += (ne == 3) | (ne == 4);
+      list[3][nl[3]] = std::uint16_t(i);
+      nl[3] += ne > 4;
+    }
+    // Per entry, the scalar sums' terms: solid_volume += w vp, count += w, sum_k += w k,
+    // sum_kv += (w k) v, sum_d2 += (w d) d, sum_d3 += ((w d) d) d, sum_vv += (w vp) v.
+    const auto scatter = [&]<int Fixed>(std::size_t i) __attribute__((always_inline)) {
       const std::size_t p = p0 + i;
       const double d = b.d[i];
       const double vp = b.vp[i];
       const double k = b.k[i];
       const Vec3 vel = vv[p];
-      kk[p] = k;
-      vpp[p] = vp;
-      // Per entry, the scalar sums' terms: solid_volume += w vp, count += w, sum_k += w k,
-      // sum_kv += (w k) v, sum_d2 += (w d) d, sum_d3 += ((w d) d) d, sum_vv += (w vp) v.
       const V4 fa = {vp, 1.0, k, vel.x};
       const std::uint32_t e0 = off[p], ne = off[p + 1] - e0;
-      // Rows of up to kFixedRow entries: always kFixedRow updates, without a branch on the
-      // row's length; those past its end add 0 into one of kSinks spare records (rotating, so
-      // that they form no chain of dependent updates), the real cells get the same sums.
+      // Fixed = 4 (rows of 3 or 4): the entries past the row's end add 0 into one of kSinks
+      // spare records (rotating, so that they form no chain of dependent updates).
       const int sink = int(nc + (p & (kSinks - 1)));
       const auto entry = [&](std::uint32_t j) __attribute__((always_inline)) {
-        const int cell_j = pick(wcell[e0 + j], sink, j, ne);
+        const int cell_j = Fixed == 4 ? pick(wcell[e0 + j], sink, j, ne) : wcell[e0 + j];
         MomentAcc& a = acc[cell_j];
-        const double w = masked(ww[e0 + j], j, ne);
+        const double w = Fixed == 4 ? masked(ww[e0 + j], j, ne) : ww[e0 + j];
         const double wk = w * k;
         a.a += V4{w, w, w, wk} * fa;
         if constexpr (D23) {
@@ -281,15 +301,17 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
           acc_vv[cell_j].v += V4{wv * vel.x, wv * vel.y, wv * vel.z, 0.0};
         }
       };
-      if (ne <= kFixedRow) {
-        entry(0);
-        entry(1);
-        entry(2);
-        entry(3);
+      if constexpr (Fixed > 0) {
+#pragma GCC unroll 4
+        for (std::uint32_t j = 0; j < std::uint32_t(Fixed); ++j) entry(j);
       } else {
         for (std::uint32_t j = 0; j < ne; ++j) entry(j);
       }
-    }
+    };
+    for (std::size_t q = 0; q < nl[0]; ++q) scatter.template operator()<1>(list[0][q]);
+    for (std::size_t q = 0; q < nl[1]; ++q) scatter.template operator()<2>(list[1][q]);
+    for (std::size_t q = 0; q < nl[2]; ++q) scatter.template operator()<4>(list[2][q]);
+    for (std::size_t q = 0; q < nl[3]; ++q) scatter.template operator()<0>(list[3][q]);
   }
 }
 
