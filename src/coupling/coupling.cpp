@@ -257,7 +257,8 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
     // 1, 2, 3-4 and more entries, each list swept with its own fixed number of updates (a
     // branch on a row's length would be random; masked updates of every row to 4 entries
     // would do twice the work of the bed's ~1.9 entries per row). A cell gets its particles'
-    // terms in list order within a block.
+    // terms in list order within a block. (The force sweep, with less work per entry, measured
+    // slower with such lists than with its rows masked to 4: 6.3 against 4.3 ns per particle.)
     std::uint16_t* list[4] = {b.list[0], b.list[1], b.list[2], b.list[3]};
     std::size_t nl[4] = {0, 0, 0, 0};
     for (std::size_t i = 0; i < nb; ++i) {
