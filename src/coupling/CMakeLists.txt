@@ -11,7 +11,7 @@ target_link_libraries(ccdm_coupling PUBLIC ccdm_core)
 target_link_libraries(ccdm_coupling PRIVATE mvec)
 # The vector clones (AVX2, AVX-512F) must give the base clone's doubles: no contraction to FMA
 # (AVX-512F implies FMA).
-set_source_files_properties(coupling.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(coupling.cpp voidage.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # figure9: Feng & Yu (2004) Fig. 9 reconstruction computed with these kernels
 # (tools/figure9.py runs it and plots figure9.png).

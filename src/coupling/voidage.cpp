@@ -8,6 +8,9 @@
 #include <string>
 
 #if defined(__x86_64__) && defined(__GNUC__)
+// GCC 12's intrinsics pass _mm512_undefined_pd() as the unused source of unmasked
+// operations (min, max, roundscale), which -Wmaybe-uninitialized reports at every use.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 #endif
 
@@ -383,7 +386,7 @@ struct WeightBlock {
 
 // The rows of a block from its cuts and corners: arithmetic only (vectorized by the compiler).
 // ha - la is 0 or 1 when the span fits (else `over` > 0 and the row is not used).
-void block_rows(WeightBlock& b, std::size_t nb, double sa, double sb) {
+__attribute__((always_inline)) inline void block_rows_body(WeightBlock& b, std::size_t nb, double sa, double sb) {
   for (std::size_t i = 0; i < nb; ++i) {
     const double da = b.ha[i] - b.la[i], db = b.hb[i] - b.lb[i];
     const double g = b.g[i], w_hl = b.fb[i] - g;
@@ -400,6 +403,14 @@ void block_rows(WeightBlock& b, std::size_t nb, double sa, double sb) {
     b.over[i] = std::max(da, db) - 1.0;
   }
 }
+void block_rows_base(WeightBlock& b, std::size_t nb, double sa, double sb) { block_rows_body(b, nb, sa, sb); }
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx512f"))) void block_rows_avx512(WeightBlock& b, std::size_t nb, double sa, double sb) {
+  block_rows_body(b, nb, sa, sb);
+}
+#else
+void block_rows_avx512(WeightBlock& b, std::size_t nb, double sa, double sb) { block_rows_body(b, nb, sa, sb); }
+#endif
 
 struct BlockAxes {
   double lo[2], h[2], inv_h[2], nm1[2];
@@ -489,6 +500,58 @@ __attribute__((target("avx2"))) void block_cuts_avx2(const BlockAxes& A, WeightB
   block_cuts_scalar(A, b, i, nb);
 }
 
+__attribute__((target("avx512f"))) inline __m512d clamp_cell8(__m512d q, __m512d nm1) {
+  return _mm512_min_pd(_mm512_max_pd(q, _mm512_setzero_pd()), nm1);
+}
+// The same operations eight spheres at a time (AVX-512F; max_pd(v, 0) is 0 for a NaN v).
+__attribute__((target("avx512f"))) void block_cuts_avx512(const BlockAxes& A, WeightBlock& b, std::size_t nb) {
+  const __m512d one = _mm512_set1_pd(1.0), mone = _mm512_set1_pd(-1.0);
+  const __m512d two = _mm512_set1_pd(2.0), quarter = _mm512_set1_pd(0.25);
+  __m512d lo[2], h[2], ih[2], nm1[2];
+  for (int k = 0; k < 2; ++k) {
+    lo[k] = _mm512_set1_pd(A.lo[k]);
+    h[k] = _mm512_set1_pd(A.h[k]);
+    ih[k] = _mm512_set1_pd(A.inv_h[k]);
+    nm1[k] = _mm512_set1_pd(A.nm1[k]);
+  }
+  constexpr int kFloor = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC, kTrunc = _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC;
+  std::size_t i = 0;
+  for (; i + 8 <= nb; i += 8) {
+    const __m512d r = _mm512_loadu_pd(b.r + i), inv_r = _mm512_div_pd(one, r);
+    const __m512d x[2] = {_mm512_loadu_pd(b.xa + i), _mm512_loadu_pd(b.xb + i)};
+    __m512d l[2], hi[2], c[2], t[2], f[2];
+    for (int k = 0; k < 2; ++k) {
+      l[k] = clamp_cell8(
+          _mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(_mm512_sub_pd(x[k], r), lo[k]), ih[k]), kFloor), nm1[k]);
+      hi[k] = clamp_cell8(
+          _mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(x[k], r), lo[k]), ih[k]), kFloor), nm1[k]);
+      const __m512d cc =
+          clamp_cell8(_mm512_roundscale_pd(_mm512_div_pd(_mm512_sub_pd(x[k], lo[k]), h[k]), kTrunc), nm1[k]);
+      const __mmask8 cut = _mm512_cmp_pd_mask(hi[k], l[k], _CMP_GT_OQ);
+      const __m512d tt = _mm512_min_pd(
+          _mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(lo[k], _mm512_mul_pd(hi[k], h[k])), x[k]), inv_r),
+                        mone),
+          one);
+      c[k] = _mm512_mask_blend_pd(cut, l[k], cc);
+      t[k] = _mm512_mask_blend_pd(cut, one, tt);
+      const __m512d t1 = _mm512_add_pd(one, t[k]);
+      f[k] = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(quarter, t1), t1), _mm512_sub_pd(two, t[k]));
+    }
+    _mm512_storeu_pd(b.la + i, l[0]);
+    _mm512_storeu_pd(b.ha + i, hi[0]);
+    _mm512_storeu_pd(b.lb + i, l[1]);
+    _mm512_storeu_pd(b.hb + i, hi[1]);
+    _mm512_storeu_pd(b.ca + i, c[0]);
+    _mm512_storeu_pd(b.cb + i, c[1]);
+    _mm512_storeu_pd(b.ta + i, t[0]);
+    _mm512_storeu_pd(b.tb + i, t[1]);
+    _mm512_storeu_pd(b.fa + i, f[0]);
+    _mm512_storeu_pd(b.fb + i, f[1]);
+    _mm512_storeu_pd(b.g + i, _mm512_mul_pd(f[0], f[1]));
+  }
+  block_cuts_scalar(A, b, i, nb);
+}
+
 // The rows' compaction, four spheres at a time: the kept entries (w > 0) of each sphere's four
 // candidates moved to the front with a permutation looked up by the keep mask, the cells'
 // local indices converted (and gathered from local_of_global) in vector registers. Writes the
@@ -557,7 +620,12 @@ __attribute__((target("avx2"))) std::size_t compact_rows_avx2(const WeightBlock&
 }
 const bool cpu_has_avx2 = detail::batch_math_is_vector();
 bool weights_have_avx2 = cpu_has_avx2;
+const bool cpu_has_avx512 = detail::batch_lanes() == 8;
+bool weights_have_avx512 = cpu_has_avx512;
 #else
+void block_cuts_avx512(const BlockAxes& A, WeightBlock& b, std::size_t nb) { block_cuts_scalar(A, b, 0, nb); }
+constexpr bool cpu_has_avx512 = false;
+bool weights_have_avx512 = false;
 void block_cuts_avx2(const BlockAxes& A, WeightBlock& b, std::size_t nb) { block_cuts_scalar(A, b, 0, nb); }
 std::size_t compact_rows_avx2(const WeightBlock&, std::size_t i, std::size_t, const int*, int*, double*, int*,
                               std::uint32_t*, std::size_t&) {
@@ -607,7 +675,9 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
       b.xb[i] = x[a1];
       b.r[i] = store.radius[p0 + i];
     }
-    if (weights_have_avx2)
+    if (weights_have_avx512)
+      block_cuts_avx512(A, b, nb);
+    else if (weights_have_avx2)
       block_cuts_avx2(A, b, nb);
     else
       block_cuts_scalar(A, b, 0, nb);
@@ -623,7 +693,10 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
     }
     sphere_wedge_fractions(w2a, w2b, w2g, n2);  // four at a time with AVX2
     for (std::size_t k = 0; k < n2; ++k) b.g[twice[k]] = w2g[k];
-    block_rows(b, nb, double(sa), double(sb));
+    if (weights_have_avx512)
+      block_rows_avx512(b, nb, double(sa), double(sb));
+    else
+      block_rows_base(b, nb, double(sa), double(sb));
     for (std::size_t i = 0; i < nb; ++i) {
       if (weights_have_avx2) {  // as many spheres as it can, four at a time
         if (e + 4 * (nb - i) + row_max > cap) {
@@ -670,10 +743,13 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
 
 }  // namespace
 
-bool set_vector_weights(bool enabled) {
-  weights_have_avx2 = enabled && cpu_has_avx2;
-  return weights_have_avx2;
+int set_weight_lanes(int lanes) {
+  weights_have_avx512 = lanes >= 8 && cpu_has_avx512;
+  weights_have_avx2 = lanes >= 4 && cpu_has_avx2;
+  return weights_have_avx512 ? 8 : weights_have_avx2 ? 4 : 1;
 }
+
+bool set_vector_weights(bool enabled) { return set_weight_lanes(enabled ? 8 : 1) > 1; }
 
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out) {
   const std::size_t n = store.n_owned;

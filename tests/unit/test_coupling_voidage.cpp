@@ -290,7 +290,7 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
 }
 
 TEST(CouplingVoidage, VectorAndScalarBlocksAgree) {
-  // The quasi-2D block path: its AVX2 clone and its scalar clone must give the same table,
+  // The quasi-2D block path: its AVX-512F and AVX2 clones and its scalar clone must give the same table,
   // bit for bit (the same IEEE operations, no FMA), on a whole bed and a rank's half of it,
   // with block tails (n not a multiple of 4 or of the block), spheres on edges and at walls.
   const CellGrid g{{0, 0, 0}, {0.065, 0.0081, 0.026}, {20, 1, 8}};
@@ -310,20 +310,25 @@ TEST(CouplingVoidage, VectorAndScalarBlocksAgree) {
     const ParticleStore s = make_store(x, r);
     std::vector<int> lg;
     const CellMap map = test_map({g, {false, false, false}, half}, lg);
-    ParticleWeights vec, sca;
-    const bool have = set_vector_weights(true);
-    compute_weights(s, map, VoidageMethod::divided, vec);
-    set_vector_weights(false);
+    ParticleWeights sca;
+    set_weight_lanes(1);
     compute_weights(s, map, VoidageMethod::divided, sca);
-    set_vector_weights(true);
-    if (!have) GTEST_SKIP() << "this CPU has no AVX2: only the scalar clone runs";
-    EXPECT_EQ(vec.home, sca.home);
-    EXPECT_EQ(vec.offset, sca.offset);
-    EXPECT_EQ(vec.cell, sca.cell);
-    EXPECT_EQ(vec.w, sca.w);
-    EXPECT_EQ(vec.n_folded, sca.n_folded);
+    int tested = 0;
+    for (int lanes : {8, 4}) {  // the AVX-512F and the AVX2 clones, where the CPU has them
+      ParticleWeights vec;
+      if (set_weight_lanes(lanes) != lanes) continue;
+      compute_weights(s, map, VoidageMethod::divided, vec);
+      ++tested;
+      EXPECT_EQ(vec.home, sca.home) << lanes << " lanes";
+      EXPECT_EQ(vec.offset, sca.offset) << lanes << " lanes";
+      EXPECT_EQ(vec.cell, sca.cell) << lanes << " lanes";
+      EXPECT_EQ(vec.w, sca.w) << lanes << " lanes";
+      EXPECT_EQ(vec.n_folded, sca.n_folded) << lanes << " lanes";
+    }
+    set_weight_lanes(8);
+    if (tested == 0) GTEST_SKIP() << "this CPU has neither AVX2 nor AVX-512F: only the scalar clone runs";
     if (half) {
-      EXPECT_GT(vec.n_folded, 0u);
+      EXPECT_GT(sca.n_folded, 0u);
     }
   }
 }

@@ -58,7 +58,12 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
 // agrees with the scalar one to round-off).
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
 
-// Tests: allow (true, the default) or forbid the AVX2 clone; returns whether it is now used.
+// Tests: allow (true, the default) or forbid the vector clones (AVX2, AVX-512F); returns
+// whether one is now used.
 bool set_vector_weights(bool enabled);
+// Tests: the widest clone allowed, 8 (AVX-512F: the cut arithmetic and the rows' arithmetic
+// eight spheres at a time), 4 (AVX2) or 1 (scalar); returns the lanes now used (at most what
+// the CPU has).
+int set_weight_lanes(int lanes);
 
 }  // namespace ccdm::coupling
