@@ -661,7 +661,7 @@ void cell_sweep(const Coupling& c, ParticleStore& store, const CellMap& map, con
                 const Vec3* grad_p, ForceReport& rep) {
   const std::size_t nl = map.n_local;
   // U4, G4, S4 side by side in one 32-byte-aligned scratch array
-  c.scratch_forces.assign(nl * 12 + 4, 0.0);
+  c.scratch_forces.resize(nl * 12 + 4);  // each array read below is written in full first
   double* base = c.scratch_forces.data();
   base += (32 - reinterpret_cast<std::uintptr_t>(base) % 32) % 32 / sizeof(double);
   V4* U4 = reinterpret_cast<V4*>(base);
