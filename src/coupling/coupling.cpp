@@ -203,7 +203,8 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
   Vec3* vv = c.v.data();
   const double eps_min = P.eps_min;
   const std::size_t nc = map.n_local;  // acc and acc_vv: nc cells, then kSinks spare records
-  DragBlock b;                         // ~27 KB on the stack, uninitialised
+  const bool single = c.single_rows;
+  DragBlock b;  // ~27 KB on the stack, uninitialised
   for (std::size_t p0 = 0; p0 < n; p0 += kBlock) {
     const std::size_t nb = std::min(kBlock, n - p0);
     for (std::size_t i = 0; i < nb; ++i) {
@@ -218,7 +219,8 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
         // eps = sum_c eps_c w_ic, u = sum_c u_c w_ic, the four sums lane by lane
         const std::uint32_t e0 = off[p], e1 = off[p + 1];
         V4 g = pf[wcell[e0]].e * ww[e0];  // one cell (weight 1): the cell values themselves
-        if (e1 - e0 <= kFixedRow) {
+        if (single) {                     // every row one entry: g as it is
+        } else if (e1 - e0 <= kFixedRow) {
           // branch-free over kFixedRow entries (the row's length is random): those past the
           // row's end (the next rows' or the padding's, ParticleWeights::kRowPad) weigh 0 and
           // add +-0, which leaves the sum's double unchanged (it is never -0 once it holds a
@@ -414,6 +416,7 @@ void CellMoments::reset(std::size_t n) {
 
 void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev, CellMoments& out) {
   compute_weights(store, map, c.params.voidage, c.weights);
+  c.single_rows = c.params.voidage == VoidageMethod::centroid;  // one entry per row (its home cell)
   const std::size_t n = store.n_owned;
   const std::size_t nc = map.n_local;
   c.k.resize(n);  // every entry is written by the sweep
@@ -584,7 +587,7 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
 // The sweep with cell values (Interpolation::cell): particle_forces_impl's expressions with the
 // cell vectors as 4-double lanes {x, y, z, 0} (U4: u, G4: grad p, S4: u - u_s), the same
 // doubles; the per-cell totals are cell_totals'.
-template <bool ModelA, bool Surface, bool Scheme2>
+template <bool ModelA, bool Surface, bool Scheme2, bool Single>
 __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, ParticleStore& store,
                                                            const CellFields& fields, const V4* U4, const V4* G4,
                                                            const V4* S4, double dv, ForceReport& rep) {
@@ -626,7 +629,9 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
         drag4 += (w * kp) * (U4[cell] - vel4);
       }
     };
-    if (ne <= kFixedRow) {
+    if (Single) {  // every row one entry (centroid voidage): no masked entries
+      entry(0);
+    } else if (ne <= kFixedRow) {
       entry(0);
       entry(1);
       entry(2);
@@ -646,14 +651,20 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
 template <bool ModelA, bool Surface, bool Scheme2>
 void cell_sweep_base(const Coupling& c, ParticleStore& store, const CellFields& fields, const V4* U4, const V4* G4,
                      const V4* S4, double dv, ForceReport& rep) {
-  cell_sweep_body<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+  if (c.single_rows)
+    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, fields, U4, G4, S4, dv, rep);
+  else
+    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, fields, U4, G4, S4, dv, rep);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 template <bool ModelA, bool Surface, bool Scheme2>
 __attribute__((target("avx2"))) void cell_sweep_avx2(const Coupling& c, ParticleStore& store, const CellFields& fields,
                                                      const V4* U4, const V4* G4, const V4* S4, double dv,
                                                      ForceReport& rep) {
-  cell_sweep_body<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+  if (c.single_rows)
+    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, fields, U4, G4, S4, dv, rep);
+  else
+    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, fields, U4, G4, S4, dv, rep);
 }
 #endif
 template <bool ModelA, bool Surface, bool Scheme2>

@@ -143,6 +143,7 @@ struct Coupling {
   std::vector<double> eps_p;  // voidage used for k_i
   std::vector<double> vp;     // particle volume (sphere_volume of the diameter)
   std::vector<Vec3> v;        // particle velocity used for k_i v_i (frozen for the step)
+  bool single_rows = false;   // every weight row has one entry (centroid voidage; set by deposit)
   // Scratch of deposit (kept to avoid allocations per step; no meaning outside deposit).
   std::vector<double> scratch_moments, scratch_ones;
   std::vector<Vec3> scratch_zeros;
