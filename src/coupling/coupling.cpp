@@ -588,19 +588,14 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
 // cell vectors as 4-double lanes {x, y, z, 0} (U4: u, G4: grad p, S4: u - u_s), the same
 // doubles; the per-cell totals are cell_totals'.
 template <bool ModelA, bool Surface, bool Scheme2, bool Single>
-__attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, ParticleStore& store,
-                                                           const CellFields& fields, const V4* U4, const V4* G4,
-                                                           const V4* S4, double dv, ForceReport& rep) {
+__attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, ParticleStore& store, const V4* U4,
+                                                           const V4* G4, const V4* S4, ForceReport& rep) {
   const CouplingParams& P = c.params;
   const ParticleWeights& W = c.weights;
   const std::size_t n = store.n_owned;
   const std::uint32_t* off = W.offset.data();
   const int* wcell = W.cell.data();
   const double* ww = W.w.data();
-  const double* f_sv = fields.solid_volume.data();
-  const double* f_d2 = fields.sum_d2.data();
-  const double* f_count = fields.count.data();
-  const double* f_beta = fields.beta.data();
   const double rho_g = P.rho_g;
   const Vec3 gravity = P.gravity;
   Vec3 sum_drag{}, sum_total{};
@@ -618,13 +613,13 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
     const auto entry = [&](std::uint32_t j) __attribute__((always_inline)) {
       const int cell = wcell[e0 + j];
       const double w = masked(ww[e0 + j], j, ne);
-      if constexpr (Surface) {
-        if (f_d2[cell] > 0.0) press4 += (-w * f_sv[cell] * d * d / f_d2[cell]) * G4[cell];
+      if constexpr (Surface) {  // G4 = (V_s / S) grad p per cell (0 where S = 0)
+        press4 += (-w * d * d) * G4[cell];
       } else if constexpr (ModelA) {
         press4 += (-w * vp) * G4[cell];
       }
-      if constexpr (Scheme2) {
-        if (f_count[cell] > 0.0) drag4 += (w * f_beta[cell] * dv / f_count[cell]) * S4[cell];
+      if constexpr (Scheme2) {  // S4 = (beta dV / N) (u - u_s) per cell (0 where N = 0)
+        drag4 += w * S4[cell];
       } else {
         drag4 += (w * kp) * (U4[cell] - vel4);
       }
@@ -649,22 +644,21 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
   rep.particle_total += sum_total;
 }
 template <bool ModelA, bool Surface, bool Scheme2>
-void cell_sweep_base(const Coupling& c, ParticleStore& store, const CellFields& fields, const V4* U4, const V4* G4,
-                     const V4* S4, double dv, ForceReport& rep) {
+void cell_sweep_base(const Coupling& c, ParticleStore& store, const V4* U4, const V4* G4, const V4* S4,
+                     ForceReport& rep) {
   if (c.single_rows)
-    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, fields, U4, G4, S4, dv, rep);
+    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, U4, G4, S4, rep);
   else
-    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, fields, U4, G4, S4, dv, rep);
+    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, U4, G4, S4, rep);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 template <bool ModelA, bool Surface, bool Scheme2>
-__attribute__((target("avx2"))) void cell_sweep_avx2(const Coupling& c, ParticleStore& store, const CellFields& fields,
-                                                     const V4* U4, const V4* G4, const V4* S4, double dv,
-                                                     ForceReport& rep) {
+__attribute__((target("avx2"))) void cell_sweep_avx2(const Coupling& c, ParticleStore& store, const V4* U4,
+                                                     const V4* G4, const V4* S4, ForceReport& rep) {
   if (c.single_rows)
-    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, fields, U4, G4, S4, dv, rep);
+    cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, U4, G4, S4, rep);
   else
-    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, fields, U4, G4, S4, dv, rep);
+    cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, U4, G4, S4, rep);
 }
 #endif
 template <bool ModelA, bool Surface, bool Scheme2>
@@ -679,21 +673,29 @@ void cell_sweep(const Coupling& c, ParticleStore& store, const CellMap& map, con
   V4* G4 = U4 + nl;
   V4* S4 = G4 + nl;
   for (std::size_t i = 0; i < nl; ++i) U4[i] = V4{u[i].x, u[i].y, u[i].z, 0.0};
-  if constexpr (ModelA || Surface)
+  const double dv = map.grid.cell_volume();
+  // The per-cell factors of the sweep's terms (the divisions once per cell, not per entry):
+  // A-surface's share V_s,c / S_c of the dynamic pressure force, scheme 2's beta_c dV / N_c.
+  if constexpr (Surface)
+    for (std::size_t i = 0; i < nl; ++i) {
+      const double f = fields.sum_d2[i] > 0.0 ? fields.solid_volume[i] / fields.sum_d2[i] : 0.0;
+      G4[i] = f * V4{grad_p[i].x, grad_p[i].y, grad_p[i].z, 0.0};
+    }
+  else if constexpr (ModelA)
     for (std::size_t i = 0; i < nl; ++i) G4[i] = V4{grad_p[i].x, grad_p[i].y, grad_p[i].z, 0.0};
   if constexpr (Scheme2)
     for (std::size_t i = 0; i < nl; ++i) {
       const Vec3 s = u[i] - fields.u_s[i];
-      S4[i] = V4{s.x, s.y, s.z, 0.0};
+      const double f = fields.count[i] > 0.0 ? fields.beta[i] * dv / fields.count[i] : 0.0;
+      S4[i] = f * V4{s.x, s.y, s.z, 0.0};
     }
-  const double dv = map.grid.cell_volume();
 #if defined(__x86_64__) && defined(__GNUC__)
   if (block_avx2) {
-    cell_sweep_avx2<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+    cell_sweep_avx2<ModelA, Surface, Scheme2>(c, store, U4, G4, S4, rep);
     return;
   }
 #endif
-  cell_sweep_base<ModelA, Surface, Scheme2>(c, store, fields, U4, G4, S4, dv, rep);
+  cell_sweep_base<ModelA, Surface, Scheme2>(c, store, U4, G4, S4, rep);
 }
 
 // With cell values (Interpolation::cell) every term of a particle's force from cell c is the
