@@ -4,9 +4,12 @@
 #include <petscksp.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "band_cholesky.hpp"
 #include "ccdm/core/error.hpp"
@@ -116,6 +119,158 @@ PetscErrorCode band_pc_destroy(PC pc) {
   return 0;
 }
 
+// The direct preconditioner of a small grid on several ranks, a PCSHELL: every rank holds the
+// whole matrix (MatCreateSubMatrices of all rows, refreshed at each preconditioner set-up) and
+// its band Cholesky factor in the grid's natural cell order (half bandwidth: the row length,
+// as on one rank; the packed rank-major order of the distributed matrix has a band as wide as
+// a subdomain), and each application gathers the whole vector (VecScatterCreateToAll), solves
+// it there (the same factor on every rank: the preconditioner of the one-rank run) and keeps
+// its own rows. A factor failing (not positive) falls back to PETSc's Cholesky of the whole
+// matrix on every rank, as the one-rank shell does. On the paper's 20 x 1 x 80 grid this leaves
+// CG the one iteration per step of the one-rank run, where GAMG took ~3.3 at several times the
+// cost (docs/performance-gas-coupling.md "Session 18").
+struct RedundantBandPC {
+  BandCholesky band;
+  bool use_band = false;
+  PC inner = nullptr;     // the fallback, on the whole matrix
+  Mat* whole = nullptr;   // the whole matrix on this rank (SeqAIJ, packed numbering)
+  IS all_rows = nullptr;  // 0 .. N - 1 (for MatCreateSubMatrices)
+  VecScatter to_all = nullptr;
+  Vec full = nullptr, full_y = nullptr;  // the whole vector on this rank (packed numbering)
+  std::vector<PetscInt> packed_of_nat;   // packed row of natural (global) cell g
+  std::vector<int> nat_of_packed;        // and back
+  std::vector<int> ptr, col;             // the pattern in natural order
+  std::vector<PetscInt> pos;             // entry k of that pattern: its place in whole's values
+  std::vector<double> val, y;            // natural-order values, work vector
+  PetscInt lo = 0, n = 0;                // this rank's packed rows
+  ~RedundantBandPC() {
+    if (inner) PCDestroy(&inner);
+    if (whole) MatDestroySubMatrices(1, &whole);
+    if (all_rows) ISDestroy(&all_rows);
+    if (to_all) VecScatterDestroy(&to_all);
+    if (full) VecDestroy(&full);
+    if (full_y) VecDestroy(&full_y);
+  }
+};
+
+// The half bandwidth of the grid's natural cell order (i fastest), as the 5- or 7-point
+// pressure stencil gives it: the largest stride of an axis with more than one cell (a periodic
+// axis couples its first and last cells, (n - 1) strides apart).
+std::int64_t natural_bandwidth(const CellGrid& g, const std::array<bool, 3>& periodic) {
+  std::int64_t w = 0, stride = 1;
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t na = g.n[std::size_t(a)];
+    if (na > 1) w = std::max(w, stride * (periodic[std::size_t(a)] && na > 2 ? na - 1 : 1));
+    stride *= na;
+  }
+  return w;
+}
+
+PetscErrorCode redundant_pc_setup(PC pc) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto& s = *static_cast<RedundantBandPC*>(ctx);
+  Mat A = nullptr, P = nullptr;
+  PetscCall(PCGetOperators(pc, &A, &P));
+  const PetscInt N = PetscInt(s.packed_of_nat.size());
+  if (!s.all_rows) PetscCall(ISCreateStride(PETSC_COMM_SELF, N, 0, 1, &s.all_rows));
+  const bool first = s.whole == nullptr;
+  PetscCall(
+      MatCreateSubMatrices(P, 1, &s.all_rows, &s.all_rows, first ? MAT_INITIAL_MATRIX : MAT_REUSE_MATRIX, &s.whole));
+  Mat W = s.whole[0];
+  try {
+    PetscInt nr = 0;
+    const PetscInt *ia = nullptr, *ja = nullptr;
+    PetscBool done = PETSC_FALSE;
+    PetscCall(MatGetRowIJ(W, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+    bool ok = false;
+    if (done && nr == N) {
+      if (s.ptr.empty()) {  // the natural-order pattern, once (the pattern never changes)
+        s.ptr.assign(std::size_t(N) + 1, 0);
+        std::vector<std::pair<int, PetscInt>> row;
+        for (PetscInt g = 0; g < N; ++g) {
+          const PetscInt p = s.packed_of_nat[std::size_t(g)];
+          row.clear();
+          for (PetscInt e = ia[p]; e < ia[p + 1]; ++e) row.emplace_back(s.nat_of_packed[std::size_t(ja[e])], e);
+          std::sort(row.begin(), row.end());
+          for (const auto& [c, e] : row) {
+            s.col.push_back(c);
+            s.pos.push_back(e);
+          }
+          s.ptr[std::size_t(g) + 1] = int(s.col.size());
+        }
+        s.val.resize(s.col.size());
+        s.y.resize(std::size_t(N));
+      }
+      const int w = BandCholesky::bandwidth(int(N), s.ptr.data(), s.col.data());
+      if (w <= kBandMax) {
+        const PetscScalar* a = nullptr;
+        PetscCall(MatSeqAIJGetArrayRead(W, &a));
+        for (std::size_t k = 0; k < s.pos.size(); ++k) s.val[k] = a[s.pos[k]];
+        PetscCall(MatSeqAIJRestoreArrayRead(W, &a));
+        ok = s.band.factor(int(N), w, s.ptr.data(), s.col.data(), s.val.data());
+      }
+    }
+    PetscCall(MatRestoreRowIJ(W, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+    s.use_band = ok;
+  } catch (const std::exception& e) {
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "redundant band Cholesky set-up: %s", e.what());
+  }
+  // every rank holds the same matrix, so every rank takes the same branch
+  if (s.use_band) {
+    PetscCall(PCShellSetName(pc, "ccdm band Cholesky of the whole matrix on every rank (natural ordering)"));
+    return 0;
+  }
+  if (!s.inner) {
+    PetscCall(PCCreate(PETSC_COMM_SELF, &s.inner));
+    PetscCall(PCSetType(s.inner, PCCHOLESKY));
+  }
+  PetscCall(PCShellSetName(pc, "ccdm redundant band Cholesky: not positive, PETSc Cholesky on every rank"));
+  PetscCall(PCSetOperators(s.inner, W, W));
+  PetscCall(PCSetUp(s.inner));
+  PCFailedReason reason = PC_NOERROR;
+  PetscCall(PCGetFailedReason(s.inner, &reason));
+  if (reason != PC_NOERROR) PetscCall(PCSetFailedReason(pc, reason));
+  return 0;
+}
+
+PetscErrorCode redundant_pc_apply(PC pc, Vec x, Vec y) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto& s = *static_cast<RedundantBandPC*>(ctx);
+  if (!s.to_all) {
+    PetscCall(VecScatterCreateToAll(x, &s.to_all, &s.full));
+    PetscCall(VecDuplicate(s.full, &s.full_y));
+  }
+  PetscCall(VecScatterBegin(s.to_all, x, s.full, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(s.to_all, x, s.full, INSERT_VALUES, SCATTER_FORWARD));
+  PetscScalar* py = nullptr;
+  PetscCall(VecGetArray(y, &py));
+  if (s.use_band) {
+    const PetscScalar* pf = nullptr;
+    PetscCall(VecGetArrayRead(s.full, &pf));
+    for (std::size_t g = 0; g < s.y.size(); ++g) s.y[g] = pf[s.packed_of_nat[g]];
+    PetscCall(VecRestoreArrayRead(s.full, &pf));
+    s.band.solve(s.y.data(), s.y.data());
+    for (PetscInt i = 0; i < s.n; ++i) py[i] = s.y[std::size_t(s.nat_of_packed[std::size_t(s.lo + i)])];
+  } else {
+    PetscCall(PCApply(s.inner, s.full, s.full_y));
+    const PetscScalar* pf = nullptr;
+    PetscCall(VecGetArrayRead(s.full_y, &pf));
+    for (PetscInt i = 0; i < s.n; ++i) py[i] = pf[s.lo + i];
+    PetscCall(VecRestoreArrayRead(s.full_y, &pf));
+  }
+  PetscCall(VecRestoreArray(y, &py));
+  return 0;
+}
+
+PetscErrorCode redundant_pc_destroy(PC pc) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  delete static_cast<RedundantBandPC*>(ctx);
+  return 0;
+}
+
 // Whether the options database holds any option of the preconditioner (-[prefix]pc_...): the
 // user has chosen or tuned a PETSc preconditioner, which the band shell must not take over.
 bool user_pc_options(const char* prefix) {
@@ -210,6 +365,26 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
       CCDM_PETSC(PCShellSetDestroy(pc, band_pc_destroy));
       CCDM_PETSC(PCShellSetName(pc, "ccdm band Cholesky"));
     }
+  } else if (halo.size() > 1 && !cfg.singular && halo.n_global() <= kSmallDirect &&
+             natural_bandwidth(halo.grid(), halo.periodic()) <= kBandMax && !user_pc_options(cfg.prefix)) {
+    // several ranks, a small grid of a narrow band: the one-rank direct preconditioner,
+    // redundantly on every rank
+    auto* r = new RedundantBandPC;
+    r->packed_of_nat.resize(std::size_t(N));
+    r->nat_of_packed.resize(std::size_t(N));
+    for (std::int64_t g = 0; g < std::int64_t(N); ++g) {
+      const std::int64_t p = halo.packed_of_global(g);
+      r->packed_of_nat[std::size_t(g)] = PetscInt(p);
+      r->nat_of_packed[std::size_t(p)] = int(g);
+    }
+    r->lo = PetscInt(halo.packed_offset(halo.rank()));
+    r->n = PetscInt(halo.n_owned());
+    CCDM_PETSC(PCSetType(pc, PCSHELL));
+    CCDM_PETSC(PCShellSetContext(pc, r));
+    CCDM_PETSC(PCShellSetSetUp(pc, redundant_pc_setup));
+    CCDM_PETSC(PCShellSetApply(pc, redundant_pc_apply));
+    CCDM_PETSC(PCShellSetDestroy(pc, redundant_pc_destroy));
+    CCDM_PETSC(PCShellSetName(pc, "ccdm band Cholesky of the whole matrix on every rank"));
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));
     // reusing the interpolation makes the preconditioner depend on history; pc_lag = 1 asks for

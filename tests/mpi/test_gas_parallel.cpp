@@ -76,6 +76,35 @@ void compare_with_serial(Formulation f, bool irregular, const CellGrid& grid = k
 }
 
 TEST(GasParallel, SameAnswerAsSerialModelBSlabs) { compare_with_serial(Formulation::B, false); }
+
+// A small grid of a narrow band keeps the one-rank direct preconditioner on any rank count
+// (the band Cholesky of the whole matrix on every rank, in the natural cell order): CG takes
+// the iterations of the serial solve, step by step (GAMG, the default for large grids, takes
+// 2-4 times as many here), for slab and irregular partitions, quasi-2D and 3D.
+void iterations_as_serial(const CellGrid& grid, bool irregular) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
+  const Partition ps = slab_partition(grid, MPI_COMM_SELF);
+  parallel::CellHalo hw(pw, 1, world), hs(ps, 1, MPI_COMM_SELF);
+  GasParams prm = bed_params(Formulation::B, grid);
+  prm.rtol = 1e-8;
+  prm.pc_lag = 10;  // a lagged factor: more than one iteration after the first steps
+  GasSolver gw(prm, hw, world), gs(prm, hs, MPI_COMM_SELF);
+  int total_w = 0, total_s = 0;
+  for (int s = 0; s < 30; ++s) {
+    fill_inputs(gw, hw, s);
+    fill_inputs(gs, hs, s);
+    const auto a = gw.step(2e-4, 1.3), b = gs.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    EXPECT_LE(a.ksp_iterations, b.ksp_iterations + 1) << "step " << s;
+    total_w += a.ksp_iterations;
+    total_s += b.ksp_iterations;
+  }
+  EXPECT_LE(total_w, total_s + 3);
+}
+TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }
+TEST(GasParallel, SmallGridIterationsAsSerialIrregular) { iterations_as_serial(kBed, true); }
+TEST(GasParallel, SmallGridIterationsAsSerial3d) { iterations_as_serial(kBed3d, true); }
 TEST(GasParallel, SameAnswerAsSerialModelAIrregular) { compare_with_serial(Formulation::A, true); }
 TEST(GasParallel, SameAnswerAsSerial3dFreeSlip) {
   compare_with_serial(Formulation::B, true, kBed3d, GasWalls::free_slip);
