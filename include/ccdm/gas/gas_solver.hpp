@@ -35,7 +35,9 @@
 //   nonzero pattern fixed at set-up. Solved with KSP warm started from p^n: default CG + GAMG
 //   (on one rank with a small grid, CG + a Cholesky factor: a band factor stored in float when
 //   the half bandwidth is at most 40, as on the paper's grid, else PETSc's sparse one, which any
-//   -pc_* option also selects); no options prefix,
+//   -pc_* option also selects; on several ranks with a small grid whose natural cell order has a
+//   half bandwidth of at most 40, the same band factor of the whole matrix on every rank, each
+//   application gathering the whole vector); no options prefix,
 //   every option of gas.solver.petsc_options and of the command line honoured (e.g. -pc_type
 //   hypre), unused options reported as an error after the first solve. Converged when the true
 //   residual 2-norm <= rtol * max(||rhs||, ||gross volume flux per cell||). The preconditioner is
