@@ -4,14 +4,15 @@ paper's fluidized bed, state by state (issues 4 and 5).
 
     tools/bench_gas_share.py [--ccdm EXE] [--case cases/feng2004/feng2004-B-1.6-di-felice-original.yaml]
                              [--packing cases/feng2004/feng2004-settled.csv] [--fluidize 0.5]
-                             [--every 0.05] [--steps 1500] [--repeats 3] [--work /tmp/bench_gas_share]
+                             [--every 0.05] [--steps 1500] [--repeats 3] [--ranks 1] [--work /tmp/bench_gas_share]
                              [--out tools/results/gas_share]
 
 1. Fluidizes the stored settled packing (25 000 spheres, 20 x 1 x 80 cells, the gas every DEM
    step as in the paper) for --fluidize seconds on one rank, with a checkpoint every --every
    seconds (the bed at rest, its first lift, its collapse, then bubbling).
 2. From each checkpoint runs --steps steps again (`--restart`, one rank), --repeats times,
-   and reads run.json's timers: gas / DEM and coupling / DEM, DEM = contact + neighbor +
+   (--ranks N: on N ranks) and reads run.json's timers (on several ranks the largest over the
+   ranks): gas / DEM and coupling / DEM, DEM = contact + neighbor +
    integrate (the gas timer is the whole GasSolver::step: input exchange and checks, face
    voidage, predictor, matrix, KSP, correction, the cell fields handed to the coupling).
    Ratios within one run are what count: the machine's speed drifts between runs, the
@@ -53,6 +54,8 @@ def main():
     ap.add_argument("--every", type=float, default=0.05)
     ap.add_argument("--steps", type=int, default=1500)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--ranks", type=int, default=1,
+                    help="ranks of the timed runs (mpirun -np N --bind-to core; the states are made on one rank)")
     ap.add_argument("--work", default="/tmp/bench_gas_share")
     ap.add_argument("--out", default=os.path.join(HERE, "results", "gas_share"))
     a = ap.parse_args()
@@ -101,9 +104,14 @@ def main():
         for r in range(a.repeats):
             out = os.path.join(a.work, f"t{t0:.3f}_r{r}")
             shutil.rmtree(out, ignore_errors=True)
-            run([a.ccdm, "run", a.case, "--out", out, "--quiet", "--restart", ck,
-                 "--set", f"phases=[{{name: fluidize, duration: {t0 + a.steps * dt}, inlet_velocity: {a.velocity}}}]",
-                 "--set", "output.checkpoint_every=0", "--set", "output.snapshot_every=100"], out + ".log")
+            launch = []
+            if a.ranks > 1:
+                launch = ["mpirun", "-np", str(a.ranks), "--bind-to", "core"]
+                if a.ranks > (os.cpu_count() or 1):
+                    launch = ["mpirun", "-np", str(a.ranks), "--oversubscribe", "--bind-to", "none"]
+            run(launch + [a.ccdm, "run", a.case, "--out", out, "--quiet", "--restart", ck,
+                          "--set", f"phases=[{{name: fluidize, duration: {t0 + a.steps * dt}, inlet_velocity: {a.velocity}}}]",
+                          "--set", "output.checkpoint_every=0", "--set", "output.snapshot_every=100"], out + ".log")
             with open(os.path.join(out, "run.json")) as f:
                 j = json.load(f)
             t = j["timers"]
@@ -133,7 +141,7 @@ def main():
     except OSError:
         pass
     head = (f"bench_gas_share: {os.path.basename(a.case)} from the stored packing, {a.steps} steps from each "
-            f"checkpoint, median of {a.repeats}; one rank; CPU {cpu}\n"
+            f"checkpoint, median of {a.repeats}; {'one rank' if a.ranks == 1 else f'{a.ranks} ranks (timers: the largest over the ranks)'}; CPU {cpu}\n"
             f"command: {' '.join(sys.argv)}\n")
     lines = [head, f"{'t [s]':>7} {'gas/DEM':>8} {'coup/DEM':>9} {'DEM ms':>7} {'gas ms':>7} {'KSP its':>8}"]
     for s in states:
