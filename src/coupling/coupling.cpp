@@ -47,7 +47,7 @@ struct alignas(32) PrevCell {
 constexpr std::size_t kBlock = 256;
 
 // Weight rows of up to kFixedRow entries (every row of a quasi-2D grid) are swept without a
-// branch on their length; live(j, n) is 1 for an entry of the row, 0 past its end.
+// branch on their length: kFixedRow entries read, those past the row's end masked.
 constexpr std::uint32_t kFixedRow = 4;
 static_assert(kFixedRow <= ParticleWeights::kRowPad, "the padding covers a fixed row");
 // masked(w, j, n): w for an entry of the row (j < n), +0 past its end; pick(c, sink, j, n): c for
@@ -586,7 +586,9 @@ void particle_forces_impl(const Coupling& c, ParticleStore& store, const CellMap
 
 // The sweep with cell values (Interpolation::cell): particle_forces_impl's expressions with the
 // cell vectors as 4-double lanes {x, y, z, 0} (U4: u, G4: grad p, S4: u - u_s), the same
-// doubles; the per-cell totals are cell_totals'.
+// doubles for models A and B with schemes 1 and 3; for A-surface and scheme 2 the cell's factor
+// (V_s / S, beta dV / N) is folded into G4, S4 once per cell (the same terms to round-off). The
+// per-cell totals are cell_totals'.
 template <bool ModelA, bool Surface, bool Scheme2, bool Single>
 __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, ParticleStore& store, const V4* U4,
                                                            const V4* G4, const V4* S4, ForceReport& rep) {

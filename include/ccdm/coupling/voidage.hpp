@@ -53,7 +53,8 @@ void sphere_weights_lattice(const CellMap& map, const Vec3& x, double r, Particl
 
 // Weights of the owned particles of `store`. On a non-periodic grid with one cell through an
 // axis (a quasi-2D bed) the divided rows of blocks of spheres are computed in vector loops (an
-// AVX2 clone when the CPU has it, else the scalar one: the same doubles either way; the
+// AVX-512F or AVX2 clone when the CPU has it, else the scalar one: the same doubles either way,
+// CCDM_COUPLING_LANES=avx2|0 caps the lanes; the
 // wedges of spheres cut along both axes go through sphere_wedge_fractions, whose AVX2 form
 // agrees with the scalar one to round-off).
 void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMethod method, ParticleWeights& out);
