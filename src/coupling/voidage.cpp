@@ -741,6 +741,73 @@ void compute_weights_quasi2d(const ParticleStore& store, const Axes& g, Particle
   pad_rows(out, e);
 }
 
+// Centroid rows on a non-periodic grid: one entry (the home cell, weight 1) per sphere. The home
+// indices of a block in a plain loop (Axes::home_index's expression: the division, the
+// truncating conversion, the clamp), which the AVX-512F and AVX2 clones vectorize with the
+// scalar code's results (cvttpd2dq gives INT_MIN for NaN or out of range as cvttsd2si does);
+// a home off this rank goes through sphere_weights_impl (which reports it).
+constexpr std::size_t kCBlock = 256;
+__attribute__((always_inline)) inline void centroid_homes_body(const Axes& g, const Vec3* x, std::size_t nb,
+                                                               std::int64_t* gi) {
+  const double lo0 = g.lo[0], lo1 = g.lo[1], lo2 = g.lo[2], h0 = g.h[0], h1 = g.h[1], h2 = g.h[2];
+  const int m0 = g.n[0] - 1, m1 = g.n[1] - 1, m2 = g.n[2] - 1;
+  const std::int64_t s1 = g.n[0], s2 = std::int64_t(g.n[0]) * g.n[1];
+  for (std::size_t i = 0; i < nb; ++i) {
+    const int a = std::clamp(int((x[i].x - lo0) / h0), 0, m0);
+    const int b = std::clamp(int((x[i].y - lo1) / h1), 0, m1);
+    const int c = std::clamp(int((x[i].z - lo2) / h2), 0, m2);
+    gi[i] = a + s1 * b + s2 * c;
+  }
+}
+void centroid_homes_base(const Axes& g, const Vec3* x, std::size_t nb, std::int64_t* gi) {
+  centroid_homes_body(g, x, nb, gi);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void centroid_homes_avx2(const Axes& g, const Vec3* x, std::size_t nb,
+                                                         std::int64_t* gi) {
+  centroid_homes_body(g, x, nb, gi);
+}
+__attribute__((target("avx512f"))) void centroid_homes_avx512(const Axes& g, const Vec3* x, std::size_t nb,
+                                                              std::int64_t* gi) {
+  centroid_homes_body(g, x, nb, gi);
+}
+#endif
+
+void compute_weights_centroid(const ParticleStore& store, const Axes& g, ParticleWeights& out) {
+  const std::size_t n = store.n_owned;
+  out.n_folded = 0;
+  out.home.resize(n);
+  out.offset.resize(n + 1);
+  out.cell.resize(n + ParticleWeights::kRowPad);
+  out.w.resize(n + ParticleWeights::kRowPad);
+  out.offset[0] = 0;
+  std::int64_t gi[kCBlock];
+  for (std::size_t p0 = 0; p0 < n; p0 += kCBlock) {
+    const std::size_t nb = std::min(kCBlock, n - p0);
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (weights_have_avx512)
+      centroid_homes_avx512(g, store.x.data() + p0, nb, gi);
+    else if (weights_have_avx2)
+      centroid_homes_avx2(g, store.x.data() + p0, nb, gi);
+    else
+#endif
+      centroid_homes_base(g, store.x.data() + p0, nb, gi);
+    for (std::size_t i = 0; i < nb; ++i) {
+      const std::size_t p = p0 + i;
+      const int home = g.local_of_global ? g.local_of_global[gi[i]] : int(gi[i]);
+      if (home < 0) {  // not a cell of this rank: the general path says so
+        ParticleWeights one;
+        sphere_weights_impl(g, VoidageMethod::centroid, store.x[p], store.radius[p], one);
+      }
+      out.home[p] = home;
+      out.cell[p] = home;
+      out.w[p] = 1.0;
+      out.offset[p + 1] = std::uint32_t(p + 1);
+    }
+  }
+  pad_rows(out, n);
+}
+
 }  // namespace
 
 int set_weight_lanes(int lanes) {
@@ -763,6 +830,7 @@ void compute_weights(const ParticleStore& store, const CellMap& map, VoidageMeth
     return;
   }
   if (method == VoidageMethod::divided && axes.n[axes.drop_pref] == 1) return compute_weights_quasi2d(store, axes, out);
+  if (method == VoidageMethod::centroid) return compute_weights_centroid(store, axes, out);
   // Rows written in place; the arrays grow when fewer than a whole row's worst case is left
   // (not cleared first: resizing from the previous step's size fills only the difference).
   constexpr std::size_t row_max = std::size_t(max_span) * max_span * max_span;

@@ -280,6 +280,7 @@ TEST(CouplingVoidage, BatchEqualsSphereBySphere) {
         if (m == VoidageMethod::centroid) {  // one cell of weight 1: bit for bit
           EXPECT_EQ(std::vector<int>(batch.cell.begin(), batch.cell.begin() + std::ptrdiff_t(ne)), ref.cell);
           EXPECT_EQ(batch.offset, ref.offset);
+          EXPECT_EQ(batch.home, ref.home);
         }
         if (gr.half && m == VoidageMethod::divided) {
           EXPECT_GT(ref.n_folded, 0u);
@@ -310,25 +311,27 @@ TEST(CouplingVoidage, VectorAndScalarBlocksAgree) {
     const ParticleStore s = make_store(x, r);
     std::vector<int> lg;
     const CellMap map = test_map({g, {false, false, false}, half}, lg);
-    ParticleWeights sca;
-    set_weight_lanes(1);
-    compute_weights(s, map, VoidageMethod::divided, sca);
     int tested = 0;
-    for (int lanes : {8, 4}) {  // the AVX-512F and the AVX2 clones, where the CPU has them
-      ParticleWeights vec;
-      if (set_weight_lanes(lanes) != lanes) continue;
-      compute_weights(s, map, VoidageMethod::divided, vec);
-      ++tested;
-      EXPECT_EQ(vec.home, sca.home) << lanes << " lanes";
-      EXPECT_EQ(vec.offset, sca.offset) << lanes << " lanes";
-      EXPECT_EQ(vec.cell, sca.cell) << lanes << " lanes";
-      EXPECT_EQ(vec.w, sca.w) << lanes << " lanes";
-      EXPECT_EQ(vec.n_folded, sca.n_folded) << lanes << " lanes";
+    for (VoidageMethod m : {VoidageMethod::divided, VoidageMethod::centroid}) {
+      ParticleWeights sca;
+      set_weight_lanes(1);
+      compute_weights(s, map, m, sca);
+      for (int lanes : {8, 4}) {  // the AVX-512F and the AVX2 clones, where the CPU has them
+        ParticleWeights vec;
+        if (set_weight_lanes(lanes) != lanes) continue;
+        compute_weights(s, map, m, vec);
+        ++tested;
+        EXPECT_EQ(vec.home, sca.home) << lanes << " lanes";
+        EXPECT_EQ(vec.offset, sca.offset) << lanes << " lanes";
+        EXPECT_EQ(vec.cell, sca.cell) << lanes << " lanes";
+        EXPECT_EQ(vec.w, sca.w) << lanes << " lanes";
+        EXPECT_EQ(vec.n_folded, sca.n_folded) << lanes << " lanes";
+      }
+      if (half && m == VoidageMethod::divided) {
+        EXPECT_GT(sca.n_folded, 0u);
+      }
     }
     set_weight_lanes(8);
     if (tested == 0) GTEST_SKIP() << "this CPU has neither AVX2 nor AVX-512F: only the scalar clone runs";
-    if (half) {
-      EXPECT_GT(sca.n_folded, 0u);
-    }
   }
 }
