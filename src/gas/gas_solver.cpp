@@ -6,12 +6,20 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <type_traits>
 #include <utility>
 
 #include "ccdm/core/error.hpp"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// GCC 12's intrinsics pass _mm512_undefined_pd() as the unused source of unmasked
+// operations, which -Wmaybe-uninitialized reports at every use.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#endif
 #include "pressure_solver.hpp"
 
 namespace ccdm::gas {
@@ -46,6 +54,173 @@ template <class F>
 inline void with_active_xy(bool x, bool y, F&& f) {
   with_flags(x, y, std::forward<F>(f));
 }
+
+// Eight interior faces of one axis whose cells are consecutive (c0 .. c0 + 7) and whose
+// neighbours sit at the same offsets from their cells (a row of a structured grid): the
+// predictor's vector kernel loads them as contiguous lanes.
+struct FaceGroup {
+  int c0;
+  int dN, dM, dcp[2], dcm[2], dnp[2], dnm[2];
+};
+
+// The inputs and outputs of the kernel: the step's fields component by component (SoA copies:
+// X[k] is component k of the Vec3 field X), the scalar fields as they are.
+struct PredictData {
+  const double *e, *bt, *dv;
+  const double *U[3], *F[3], *US[3], *S[3], *FE[3];
+  Vec3 *D, *UST;
+  double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
+  double mu_bb[3], mu_ab[3];
+};
+
+#if defined(__x86_64__) && defined(__GNUC__)
+typedef __m512d V8d;
+struct Lanes8 {
+  V8d diag, r, kn[6];
+};
+__attribute__((target("avx512f"), always_inline)) inline V8d at(const double* x, int c0, int off) {
+  return _mm512_loadu_pd(x + c0 + off);
+}
+template <int a, int b, int j>
+__attribute__((target("avx512f"), always_inline)) inline void conv_edges8(const FaceGroup& g, const PredictData& P,
+                                                                          Lanes8& L) {
+  const V8d zero = _mm512_setzero_pd(), conv = _mm512_set1_pd(P.conv), nconv = _mm512_set1_pd(-P.conv);
+  const double* Fb = P.F[b];
+  {  // +b edge
+    const V8d k = _mm512_mul_pd(nconv, _mm512_min_pd(_mm512_add_pd(at(Fb, g.c0, 0), at(Fb, g.c0, g.dN)), zero));
+    L.diag = _mm512_add_pd(L.diag, k);
+    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
+  }
+  {  // -b edge
+    const V8d k =
+        _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(at(Fb, g.c0, g.dcm[j]), at(Fb, g.c0, g.dnm[j])), zero));
+    L.diag = _mm512_add_pd(L.diag, k);
+    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
+  }
+}
+template <int a, int b, int j>
+__attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const FaceGroup& g, const PredictData& P,
+                                                                          V8d ec, V8d eN, Lanes8& L) {
+  const V8d quarter = _mm512_set1_pd(0.25);
+  const V8d mu_bb = _mm512_set1_pd(P.mu_bb[b]), mu_ab = _mm512_set1_pd(P.mu_ab[b]);
+  const double* Ub = P.U[b];
+  {  // s = 0: the -b edge
+    const V8d ee = _mm512_mul_pd(
+        quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcm[j])), at(P.e, g.c0, g.dnm[j])));
+    const V8d k = _mm512_mul_pd(ee, mu_bb);
+    L.diag = _mm512_add_pd(L.diag, k);
+    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
+    L.r = _mm512_sub_pd(
+        L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dnm[j]), at(Ub, g.c0, g.dcm[j]))));
+  }
+  {  // s = 1: the +b edge
+    const V8d ee = _mm512_mul_pd(
+        quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcp[j])), at(P.e, g.c0, g.dnp[j])));
+    const V8d k = _mm512_mul_pd(ee, mu_bb);
+    L.diag = _mm512_add_pd(L.diag, k);
+    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
+    L.r =
+        _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))));
+  }
+}
+template <int a, int b, int j>
+__attribute__((target("avx512f"), always_inline)) inline void lag_edges8(const FaceGroup& g, const PredictData& P,
+                                                                         Lanes8& L) {
+  const double* Ua = P.U[a];
+  L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * b], at(Ua, g.c0, g.dcm[j])));
+  L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * b + 1], at(Ua, g.c0, g.dcp[j])));
+}
+
+// predict_faces' interior loop (lagged neighbours) for groups of eight faces in a row: the
+// scalar loop's IEEE operations in its order, lane by lane (the file has no FMA contraction),
+// the upwind selections as max / min (an outflow face adds k = +-0, which leaves diag (> 0) and
+// kn (+0) as they are: the scalar loop's doubles). B0 / B1: the other axes b0 < b1 of a are
+// active.
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA>
+__attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGroup>& groups, const PredictData& P) {
+  constexpr int b0 = a == 0 ? 1 : 0, b1 = a == 2 ? 1 : 2;
+  const V8d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5);
+  const V8d one = _mm512_set1_pd(1.0), two3 = _mm512_set1_pd(2.0 / 3.0);
+  const V8d rho_dt = _mm512_set1_pd(P.rho_dt), conv = _mm512_set1_pd(P.conv), nconv = _mm512_set1_pd(-P.conv);
+  const V8d mu = _mm512_set1_pd(P.mu), mu_aa = _mm512_set1_pd(P.mu_aa), inv_ha = _mm512_set1_pd(P.inv_ha);
+  const V8d Ga = _mm512_set1_pd(P.Ga);
+  const double *Ua = P.U[a], *Fa = P.F[a];
+  alignas(64) double dout[8], uout[8];
+  for (const FaceGroup& g : groups) {
+    const int c0 = g.c0;
+    const V8d uo = at(Ua, c0, 0);
+    const V8d ef = at(P.FE[a], c0, 0);
+    const V8d ec = at(P.e, c0, 0), eN = at(P.e, c0, g.dN);
+    const V8d bf = _mm512_mul_pd(half, _mm512_add_pd(at(P.bt, c0, 0), at(P.bt, c0, g.dN)));
+    const V8d usf = _mm512_mul_pd(half, _mm512_add_pd(at(P.US[a], c0, 0), at(P.US[a], c0, g.dN)));
+    const V8d sf = _mm512_mul_pd(half, _mm512_add_pd(at(P.S[a], c0, 0), at(P.S[a], c0, g.dN)));
+    const V8d th = ModelA ? ef : one;
+    Lanes8 L;
+    L.diag = _mm512_add_pd(_mm512_mul_pd(rho_dt, ef), bf);
+    L.r = _mm512_add_pd(
+        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(rho_dt, ef), uo), _mm512_mul_pd(bf, usf)), sf),
+        _mm512_mul_pd(th, Ga));
+    for (int d = 0; d < 6; ++d) L.kn[d] = zero;
+    {  // convection, back face: inflow when q > 0
+      const V8d k = _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(at(Fa, c0, g.dM), at(Fa, c0, 0)), zero));
+      L.diag = _mm512_add_pd(L.diag, k);
+      L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], k);
+    }
+    {  // front face: inflow when q < 0
+      const V8d k = _mm512_mul_pd(nconv, _mm512_min_pd(_mm512_add_pd(at(Fa, c0, 0), at(Fa, c0, g.dN)), zero));
+      L.diag = _mm512_add_pd(L.diag, k);
+      L.kn[2 * a + 1] = _mm512_add_pd(L.kn[2 * a + 1], k);
+    }
+    if constexpr (B0) conv_edges8<a, b0, 0>(g, P, L);
+    if constexpr (B1) conv_edges8<a, b1, 1>(g, P, L);
+    if constexpr (Viscous) {
+      const V8d kc = _mm512_mul_pd(ec, mu_aa);
+      L.diag = _mm512_add_pd(L.diag, kc);
+      L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], kc);
+      const V8d dudx_c = _mm512_mul_pd(_mm512_sub_pd(uo, at(Ua, c0, g.dM)), inv_ha);
+      const V8d tau_c =
+          _mm512_mul_pd(_mm512_mul_pd(ec, mu), _mm512_sub_pd(dudx_c, _mm512_mul_pd(two3, at(P.dv, c0, 0))));
+      const V8d uNN = at(Ua, c0, g.dN);
+      const V8d kN = _mm512_mul_pd(eN, mu_aa);
+      L.diag = _mm512_add_pd(L.diag, kN);
+      L.kn[2 * a + 1] = _mm512_add_pd(L.kn[2 * a + 1], kN);
+      const V8d tau_N = _mm512_mul_pd(
+          _mm512_mul_pd(eN, mu),
+          _mm512_sub_pd(_mm512_mul_pd(_mm512_sub_pd(uNN, uo), inv_ha), _mm512_mul_pd(two3, at(P.dv, c0, g.dN))));
+      L.r = _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_sub_pd(tau_N, tau_c), inv_ha));
+      if constexpr (B0) visc_edges8<a, b0, 0>(g, P, ec, eN, L);
+      if constexpr (B1) visc_edges8<a, b1, 1>(g, P, ec, eN, L);
+    }
+    const V8d inv_diag = _mm512_div_pd(one, L.diag);
+    _mm512_store_pd(dout, _mm512_mul_pd(th, inv_diag));
+    // the lagged neighbours in the order d = 0..5
+    if constexpr (B0 && b0 < a) lag_edges8<a, b0, 0>(g, P, L);
+    if constexpr (B1 && b1 < a) lag_edges8<a, b1, 1>(g, P, L);
+    L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a], at(Ua, c0, g.dM)));
+    L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a + 1], at(Ua, c0, g.dN)));
+    if constexpr (B0 && b0 > a) lag_edges8<a, b0, 0>(g, P, L);
+    if constexpr (B1 && b1 > a) lag_edges8<a, b1, 1>(g, P, L);
+    _mm512_store_pd(uout, _mm512_mul_pd(L.r, inv_diag));
+    for (int k = 0; k < 8; ++k) {
+      P.D[c0 + k][a] = dout[k];
+      P.UST[c0 + k][a] = uout[k];
+    }
+  }
+}
+const bool cpu_avx512 = [] {
+  __builtin_cpu_init();
+  return bool(__builtin_cpu_supports("avx512f"));
+}();
+bool predict_avx512 = [] {
+  const char* v = std::getenv("CCDM_GAS_LANES");
+  return cpu_avx512 && !(v && (std::string(v) == "0" || std::string(v) == "scalar"));
+}();
+#else
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA>
+void predict_groups8(const std::vector<FaceGroup>&, const PredictData&) {}
+constexpr bool cpu_avx512 = false;
+bool predict_avx512 = false;
+#endif
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -85,7 +260,12 @@ struct GasSolver::Impl {
     int cp[2], cm[2], np[2], nm[2];  // +b / -b neighbours of c and of N along other axis j
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
-  std::array<std::vector<int>, 3> slow_faces;  // the other owned cells (their high a-face)
+  // The vector kernel's share of fast_faces (groups of 8 faces in a row) and the rest (indices
+  // into fast_faces); the step's fields component by component for it (predict()).
+  std::array<std::vector<FaceGroup>, 3> face_groups;
+  std::array<std::vector<int>, 3> rest_faces;
+  std::array<std::array<std::vector<double>, 3>, 5> soa;  // U, F, US, S, FE
+  std::array<std::vector<int>, 3> slow_faces;             // the other owned cells (their high a-face)
   // Owned cells whose low and high neighbours along every active axis are local cells (no wall,
   // inlet or outlet next to them): the per-cell loops of correct(), update_flux() and outputs()
   // take them without boundary branches, the other owned cells (edge_cells) the general code.
@@ -247,6 +427,48 @@ void GasSolver::Impl::setup() {
         fast_faces[std::size_t(a)].push_back(f);
       else
         slow_faces[std::size_t(a)].push_back(c);
+    }
+    // groups of 8 consecutive cells whose stencil offsets agree: the runs of such faces (rows of
+    // the grid) cut into groups of 8, the last group of a run shifted back to end with it (its
+    // first faces are also in the group before: computed twice, the same doubles); runs
+    // shorter than 8 go to the scalar loop
+    const auto& ff = fast_faces[std::size_t(a)];
+    auto& groups = face_groups[std::size_t(a)];
+    auto& rest = rest_faces[std::size_t(a)];
+    groups.clear();
+    rest.clear();
+    const bool other_active[2] = {active[std::size_t(a == 0 ? 1 : 0)], active[std::size_t(a == 2 ? 1 : 2)]};
+    const auto same_offsets = [&](const FaceStencil& f0, const FaceStencil& fk) {
+      bool ok = fk.N - fk.c == f0.N - f0.c && fk.M - fk.c == f0.M - f0.c;
+      for (int j = 0; j < 2 && ok; ++j)  // the stencil of an inactive axis is not set
+        ok = !other_active[j] || (fk.cp[j] - fk.c == f0.cp[j] - f0.c && fk.cm[j] - fk.c == f0.cm[j] - f0.c &&
+                                  fk.np[j] - fk.c == f0.np[j] - f0.c && fk.nm[j] - fk.c == f0.nm[j] - f0.c);
+      return ok;
+    };
+    const auto group_at = [&](std::size_t k) {
+      const FaceStencil& f0 = ff[k];
+      FaceGroup g{};
+      g.c0 = f0.c;
+      g.dN = f0.N - f0.c;
+      g.dM = f0.M - f0.c;
+      for (int j = 0; j < 2; ++j) {
+        g.dcp[j] = f0.cp[j] - f0.c;
+        g.dcm[j] = f0.cm[j] - f0.c;
+        g.dnp[j] = f0.np[j] - f0.c;
+        g.dnm[j] = f0.nm[j] - f0.c;
+      }
+      groups.push_back(g);
+    };
+    for (std::size_t s0 = 0; s0 < ff.size();) {
+      std::size_t e = s0 + 1;
+      while (e < ff.size() && ff[e].c == ff[e - 1].c + 1 && same_offsets(ff[s0], ff[e])) ++e;
+      if (e - s0 >= 8) {
+        for (std::size_t k = s0; k + 8 <= e; k += 8) group_at(k);
+        if ((e - s0) % 8 != 0) group_at(e - 8);
+      } else {
+        for (std::size_t k = s0; k < e; ++k) rest.push_back(int(k));
+      }
+      s0 = e;
     }
   }
   inner_cells.clear();
@@ -623,7 +845,43 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     const Vec3* FE = feps.data();
     Vec3* D = dcoef.data();
     Vec3* UST = ustar.data();
-    for (const FaceStencil& f : fast_faces[std::size_t(a)]) {
+    const std::vector<FaceStencil>& faces = fast_faces[std::size_t(a)];
+    const bool vec = lagged && predict_avx512 && !face_groups[std::size_t(a)].empty();
+    if (vec) {
+      PredictData P{};
+      P.e = e;
+      P.bt = bt;
+      P.dv = dv;
+      for (int k = 0; k < 3; ++k) {
+        P.U[k] = soa[0][std::size_t(k)].data();
+        P.F[k] = soa[1][std::size_t(k)].data();
+        P.US[k] = soa[2][std::size_t(k)].data();
+        P.S[k] = soa[3][std::size_t(k)].data();
+        P.FE[k] = soa[4][std::size_t(k)].data();
+        P.mu_bb[k] = k_mu_bb[std::size_t(k)];
+        P.mu_ab[k] = k_mu_ab[std::size_t(k)];
+      }
+      P.D = D;
+      P.UST = UST;
+      P.rho_dt = k_rho_dt;
+      P.conv = k_conv;
+      P.mu = k_mu;
+      P.mu_aa = k_mu_aa;
+      P.inv_ha = k_inv_ha;
+      P.Ga = k_Ga;
+      const auto& groups = face_groups[std::size_t(a)];
+      if (viscous && k_model_a)
+        predict_groups8<a, B0, B1, true, true>(groups, P);
+      else if (viscous)
+        predict_groups8<a, B0, B1, true, false>(groups, P);
+      else if (k_model_a)
+        predict_groups8<a, B0, B1, false, true>(groups, P);
+      else
+        predict_groups8<a, B0, B1, false, false>(groups, P);
+    }
+    const std::size_t n_scalar = vec ? rest_faces[std::size_t(a)].size() : faces.size();
+    for (std::size_t fi = 0; fi < n_scalar; ++fi) {
+      const FaceStencil& f = faces[vec ? std::size_t(rest_faces[std::size_t(a)][fi]) : fi];
       const int c = f.c, N = f.N, M = f.M;
       double kloc[6] = {0, 0, 0, 0, 0, 0};
       double* kn = lagged ? kloc : &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
@@ -766,6 +1024,21 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     });
     for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
+  }
+  if (!prm.implicit_momentum && predict_avx512) {
+    // the vector kernel's fields component by component (the active components)
+    const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
+    for (int f = 0; f < 5; ++f)
+      for (int k = 0; k < 3; ++k) {
+        auto& v = soa[std::size_t(f)][std::size_t(k)];
+        if (!active[std::size_t(k)]) {
+          v.clear();
+          continue;
+        }
+        v.resize(std::size_t(nl));
+        const Vec3* x = src3[f];
+        for (int c = 0; c < nl; ++c) v[std::size_t(c)] = x[c][k];
+      }
   }
   if (prm.implicit_momentum) {
     predict_faces<0, false>(dt, uin_new);
@@ -1209,6 +1482,11 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   st.inlet_velocity = uin_new;
   std::copy(m.eps.begin(), m.eps.end(), m.eps_old.begin());
   return st;
+}
+
+bool detail::set_predict_lanes(bool vector) {
+  predict_avx512 = vector && cpu_avx512;
+  return predict_avx512;
 }
 
 double GasSolver::pressure_drop() const {

@@ -102,6 +102,41 @@ void iterations_as_serial(const CellGrid& grid, bool irregular) {
   }
   EXPECT_LE(total_w, total_s + 3);
 }
+// The predictor's AVX-512F kernel (interior faces in rows of 8) gives the scalar loop's
+// doubles: the same problem stepped with and without it, every field bit for bit, model A and B,
+// quasi-2D (two active axes) and 3D (three), on every rank count and partition shape.
+void vector_predictor_as_scalar(Formulation f, const CellGrid& grid, bool irregular) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
+  parallel::CellHalo h(pw, 1, world);
+  const GasParams prm = bed_params(f, grid);
+  if (!detail::set_predict_lanes(true)) GTEST_SKIP() << "this CPU has no AVX-512F";
+  GasSolver gv(prm, h, world);
+  detail::set_predict_lanes(false);
+  GasSolver gs(prm, h, world);
+  for (int s = 0; s < 20; ++s) {
+    fill_inputs(gv, h, s);
+    fill_inputs(gs, h, s);
+    detail::set_predict_lanes(true);
+    const auto a = gv.step(2e-4, 1.3);
+    detail::set_predict_lanes(false);
+    const auto b = gs.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
+  }
+  detail::set_predict_lanes(true);
+  for (int c = 0; c < h.n_local(); ++c) {
+    ASSERT_EQ(gv.pressure()[std::size_t(c)], gs.pressure()[std::size_t(c)]) << "cell " << c;
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(gv.face_velocity()[std::size_t(c)][k], gs.face_velocity()[std::size_t(c)][k]) << "cell " << c;
+  }
+}
+TEST(GasParallel, VectorPredictorAsScalarModelB) { vector_predictor_as_scalar(Formulation::B, kBed, false); }
+TEST(GasParallel, VectorPredictorAsScalarModelAIrregular) { vector_predictor_as_scalar(Formulation::A, kBed, true); }
+TEST(GasParallel, VectorPredictorAsScalar3d) {  // rows of 20 cells: groups of 8 faces in 3D
+  vector_predictor_as_scalar(Formulation::A, make_grid({0, 0, 0}, {0.065, 0.013, 0.13}, {20, 4, 40}), false);
+}
+
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }
 TEST(GasParallel, SmallGridIterationsAsSerialIrregular) { iterations_as_serial(kBed, true); }
 TEST(GasParallel, SmallGridIterationsAsSerial3d) { iterations_as_serial(kBed3d, true); }

@@ -185,4 +185,11 @@ class GasSolver {
 void petsc_initialize(const std::vector<std::string>& args = {});
 void petsc_finalize();
 
+namespace detail {
+// Tests: allow (true, the default unless CCDM_GAS_LANES=0) or forbid the predictor's AVX-512F
+// kernel for the interior faces in rows of the grid (the scalar loop's doubles either way);
+// returns whether it is now used.
+bool set_predict_lanes(bool vector);
+}  // namespace detail
+
 }  // namespace ccdm::gas
