@@ -49,6 +49,22 @@ struct BandPC {
   }
 };
 
+// The shells' fallback: PETSc's Cholesky of (A, P) in the inner PC (made on first use), named
+// in the shell; its failure is the shell's.
+PetscErrorCode inner_cholesky_setup(PC pc, PC& inner, Mat A, Mat P, const char* name) {
+  if (!inner) {
+    PetscCall(PCCreate(PETSC_COMM_SELF, &inner));
+    PetscCall(PCSetType(inner, PCCHOLESKY));
+  }
+  PetscCall(PCShellSetName(pc, name));
+  PetscCall(PCSetOperators(inner, A, P));
+  PetscCall(PCSetUp(inner));
+  PCFailedReason reason = PC_NOERROR;
+  PetscCall(PCGetFailedReason(inner, &reason));
+  if (reason != PC_NOERROR) PetscCall(PCSetFailedReason(pc, reason));
+  return 0;
+}
+
 PetscErrorCode band_pc_setup(PC pc) {
   void* ctx = nullptr;
   PetscCall(PCShellGetContext(pc, &ctx));
@@ -84,17 +100,7 @@ PetscErrorCode band_pc_setup(PC pc) {
     PetscCall(PCShellSetName(pc, "ccdm band Cholesky (natural ordering)"));
     return 0;
   }
-  if (!s.inner) {
-    PetscCall(PCCreate(PETSC_COMM_SELF, &s.inner));
-    PetscCall(PCSetType(s.inner, PCCHOLESKY));
-  }
-  PetscCall(PCShellSetName(pc, "ccdm band Cholesky: band too wide or not positive, PETSc Cholesky"));
-  PetscCall(PCSetOperators(s.inner, A, P));
-  PetscCall(PCSetUp(s.inner));
-  PCFailedReason reason = PC_NOERROR;
-  PetscCall(PCGetFailedReason(s.inner, &reason));
-  if (reason != PC_NOERROR) PetscCall(PCSetFailedReason(pc, reason));
-  return 0;
+  return inner_cholesky_setup(pc, s.inner, A, P, "ccdm band Cholesky: band too wide or not positive, PETSc Cholesky");
 }
 
 PetscErrorCode band_pc_apply(PC pc, Vec x, Vec y) {
@@ -221,17 +227,8 @@ PetscErrorCode redundant_pc_setup(PC pc) {
     PetscCall(PCShellSetName(pc, "ccdm band Cholesky of the whole matrix on every rank (natural ordering)"));
     return 0;
   }
-  if (!s.inner) {
-    PetscCall(PCCreate(PETSC_COMM_SELF, &s.inner));
-    PetscCall(PCSetType(s.inner, PCCHOLESKY));
-  }
-  PetscCall(PCShellSetName(pc, "ccdm redundant band Cholesky: not positive, PETSc Cholesky on every rank"));
-  PetscCall(PCSetOperators(s.inner, W, W));
-  PetscCall(PCSetUp(s.inner));
-  PCFailedReason reason = PC_NOERROR;
-  PetscCall(PCGetFailedReason(s.inner, &reason));
-  if (reason != PC_NOERROR) PetscCall(PCSetFailedReason(pc, reason));
-  return 0;
+  return inner_cholesky_setup(pc, s.inner, W, W,
+                              "ccdm redundant band Cholesky: not positive, PETSc Cholesky on every rank");
 }
 
 PetscErrorCode redundant_pc_apply(PC pc, Vec x, Vec y) {

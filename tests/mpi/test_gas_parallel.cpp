@@ -109,7 +109,10 @@ void vector_predictor_as_scalar(Formulation f, const CellGrid& grid, bool irregu
   MPI_Comm world = MPI_COMM_WORLD;
   const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
   parallel::CellHalo h(pw, 1, world);
-  const GasParams prm = bed_params(f, grid);
+  GasParams prm = bed_params(f, grid);
+  // a deterministic preconditioner on every rank count (GAMG's set-up is not reproducible
+  // between two solver instances: the pressures would agree to the tolerance, not bit for bit)
+  prm.petsc_options = "-pc_type jacobi";
   if (!detail::set_predict_lanes(true)) GTEST_SKIP() << "this CPU has no AVX-512F";
   GasSolver gv(prm, h, world);
   detail::set_predict_lanes(false);
