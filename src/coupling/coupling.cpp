@@ -203,7 +203,7 @@ __attribute__((always_inline)) inline void deposit_body(const Law& law, Coupling
   Vec3* vv = c.v.data();
   const double eps_min = P.eps_min;
   const std::size_t nc = map.n_local;  // acc and acc_vv: nc cells, then kSinks spare records
-  const bool single = c.single_rows;
+  const bool single = c.single_rows();
   DragBlock b;  // ~27 KB on the stack, uninitialised
   for (std::size_t p0 = 0; p0 < n; p0 += kBlock) {
     const std::size_t nb = std::min(kBlock, n - p0);
@@ -416,7 +416,6 @@ void CellMoments::reset(std::size_t n) {
 
 void deposit(Coupling& c, const ParticleStore& store, const CellMap& map, const PreviousField& prev, CellMoments& out) {
   compute_weights(store, map, c.params.voidage, c.weights);
-  c.single_rows = c.params.voidage == VoidageMethod::centroid;  // one entry per row (its home cell)
   const std::size_t n = store.n_owned;
   const std::size_t nc = map.n_local;
   c.k.resize(n);  // every entry is written by the sweep
@@ -626,7 +625,7 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
         drag4 += (w * kp) * (U4[cell] - vel4);
       }
     };
-    if (Single) {  // every row one entry (centroid voidage): no masked entries
+    if (Single) {  // every row one entry (Coupling::single_rows): no masked entries
       entry(0);
     } else if (ne <= kFixedRow) {
       entry(0);
@@ -648,7 +647,7 @@ __attribute__((always_inline)) inline void cell_sweep_body(const Coupling& c, Pa
 template <bool ModelA, bool Surface, bool Scheme2>
 void cell_sweep_base(const Coupling& c, ParticleStore& store, const V4* U4, const V4* G4, const V4* S4,
                      ForceReport& rep) {
-  if (c.single_rows)
+  if (c.single_rows())
     cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, U4, G4, S4, rep);
   else
     cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, U4, G4, S4, rep);
@@ -657,7 +656,7 @@ void cell_sweep_base(const Coupling& c, ParticleStore& store, const V4* U4, cons
 template <bool ModelA, bool Surface, bool Scheme2>
 __attribute__((target("avx2"))) void cell_sweep_avx2(const Coupling& c, ParticleStore& store, const V4* U4,
                                                      const V4* G4, const V4* S4, ForceReport& rep) {
-  if (c.single_rows)
+  if (c.single_rows())
     cell_sweep_body<ModelA, Surface, Scheme2, true>(c, store, U4, G4, S4, rep);
   else
     cell_sweep_body<ModelA, Surface, Scheme2, false>(c, store, U4, G4, S4, rep);

@@ -1025,7 +1025,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
-  if (!prm.implicit_momentum && predict_avx512) {
+  const bool any_groups = !face_groups[0].empty() || !face_groups[1].empty() || !face_groups[2].empty();
+  if (!prm.implicit_momentum && predict_avx512 && any_groups) {
     // the vector kernel's fields component by component (the active components)
     const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
     for (int f = 0; f < 5; ++f)

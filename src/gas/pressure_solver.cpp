@@ -146,6 +146,7 @@ struct RedundantBandPC {
   std::vector<PetscInt> packed_of_nat;   // packed row of natural (global) cell g
   std::vector<int> nat_of_packed;        // and back
   std::vector<int> ptr, col;             // the pattern in natural order
+  int w = 0;                             // its half bandwidth
   std::vector<PetscInt> pos;             // entry k of that pattern: its place in whole's values
   std::vector<double> val, y;            // natural-order values, work vector
   PetscInt lo = 0, n = 0;                // this rank's packed rows
@@ -207,8 +208,9 @@ PetscErrorCode redundant_pc_setup(PC pc) {
         }
         s.val.resize(s.col.size());
         s.y.resize(std::size_t(N));
+        s.w = BandCholesky::bandwidth(int(N), s.ptr.data(), s.col.data());
       }
-      const int w = BandCholesky::bandwidth(int(N), s.ptr.data(), s.col.data());
+      const int w = s.w;
       if (w <= kBandMax) {
         const PetscScalar* a = nullptr;
         PetscCall(MatSeqAIJGetArrayRead(W, &a));

@@ -143,7 +143,6 @@ struct Coupling {
   std::vector<double> eps_p;  // voidage used for k_i
   std::vector<double> vp;     // particle volume (sphere_volume of the diameter)
   std::vector<Vec3> v;        // particle velocity used for k_i v_i (frozen for the step)
-  bool single_rows = false;   // every weight row has one entry (centroid voidage; set by deposit)
   // Scratch of deposit (kept to avoid allocations per step; no meaning outside deposit).
   std::vector<double> scratch_moments, scratch_ones;
   std::vector<Vec3> scratch_zeros;
@@ -152,6 +151,8 @@ struct Coupling {
   Coupling(const CouplingParams& p, const DragLawVariant& l) : params(p), law(l) {}
   explicit Coupling(const Case& c);
   bool model_b() const { return params.formulation == Formulation::B; }
+  // Every weight row has one entry (its home cell): centroid voidage.
+  bool single_rows() const { return params.voidage == VoidageMethod::centroid; }
 };
 
 // (i) particles -> cells. Resets and fills `out` (local cells).
