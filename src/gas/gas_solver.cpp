@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -221,6 +222,103 @@ void predict_groups8(const std::vector<FaceGroup>&, const PredictData&) {}
 constexpr bool cpu_avx512 = false;
 bool predict_avx512 = false;
 #endif
+
+// The checks of the step's inputs and results over flat arrays of doubles, eight values at a
+// time (GCC vector types: one AVX-512 register where the CPU has it, else narrower registers),
+// with the answers of the element-by-element loops they replace: a sum of x - x is 0 exactly
+// when every x is finite (the order of the sum cannot change that), and minima / maxima of
+// finite values do not depend on the order.
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are checked as doubles");
+// (the helpers are inlined into their clones: no V8 crosses a call, whatever the ABI)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+using V8 = double __attribute__((vector_size(64)));
+using M8 = long long __attribute__((vector_size(64)));
+inline __attribute__((always_inline)) V8 load8(const double* x) {
+  V8 v;
+  std::memcpy(&v, x, sizeof v);
+  return v;
+}
+inline __attribute__((always_inline)) double lanes_sum(V8 v) {
+  double s = 0;
+  for (int k = 0; k < 8; ++k) s += v[k];
+  return s;
+}
+// sum of x - x over x[0..n) (0: all finite; NaN otherwise)
+inline __attribute__((always_inline)) double nonfinite_probe_body(const double* x, std::size_t n) {
+  V8 acc{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const V8 v = load8(x + i);
+    acc += v - v;
+  }
+  double s = lanes_sum(acc);
+  for (; i < n; ++i) s += x[i] - x[i];
+  return s;
+}
+// whether lo < x <= hi for every x of x[0..n) (false for NaN)
+inline __attribute__((always_inline)) bool all_in_body(const double* x, std::size_t n, double lo, double hi) {
+  M8 ok = ~M8{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const V8 v = load8(x + i);
+    ok &= (v > lo) & (v <= hi);
+  }
+  bool r = true;
+  for (int k = 0; k < 8; ++k) r &= ok[k] != 0;
+  for (; i < n; ++i) r &= (x[i] > lo) & (x[i] <= hi);
+  return r;
+}
+// whether x >= 0 for every x of x[0..n) (false for NaN)
+inline __attribute__((always_inline)) bool all_nonnegative_body(const double* x, std::size_t n) {
+  M8 ok = ~M8{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) ok &= load8(x + i) >= 0.0;
+  bool r = true;
+  for (int k = 0; k < 8; ++k) r &= ok[k] != 0;
+  for (; i < n; ++i) r &= x[i] >= 0.0;
+  return r;
+}
+// max over x[0..n) of |x[i]| w[i % 3] (w: three weights; with w = {1, 1, 1} the largest |x|),
+// for finite x (a NaN may be dropped: the callers probe for them first)
+inline __attribute__((always_inline)) double max_abs3_body(const double* x, std::size_t n, const double* w) {
+  V8 m0{}, m1{}, m2{};
+  V8 w0, w1, w2;  // the weights of elements 0..23 of a block of 24
+  for (int k = 0; k < 8; ++k) {
+    w0[k] = w[k % 3];
+    w1[k] = w[(k + 8) % 3];
+    w2[k] = w[(k + 16) % 3];
+  }
+  const M8 mag = ~M8(-V8{});  // all bits but the sign
+  std::size_t i = 0;
+  for (; i + 24 <= n; i += 24) {
+    const V8 a0 = V8(M8(load8(x + i)) & mag) * w0;
+    const V8 a1 = V8(M8(load8(x + i + 8)) & mag) * w1;
+    const V8 a2 = V8(M8(load8(x + i + 16)) & mag) * w2;
+    m0 = a0 > m0 ? a0 : m0;
+    m1 = a1 > m1 ? a1 : m1;
+    m2 = a2 > m2 ? a2 : m2;
+  }
+  double r = 0;
+  for (int k = 0; k < 8; ++k) r = std::max(r, std::max(m0[k], std::max(m1[k], m2[k])));
+  for (; i < n; ++i) r = std::max(r, std::abs(x[i]) * w[i % 3]);
+  return r;
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CCDM_GAS_CHECK_CLONES(name, ret, params, args)                                     \
+  __attribute__((target("avx512f"))) ret name##_avx512 params { return name##_body args; } \
+  ret name##_base params { return name##_body args; }                                      \
+  ret name params { return cpu_avx512 ? name##_avx512 args : name##_base args; }
+#else
+#define CCDM_GAS_CHECK_CLONES(name, ret, params, args) \
+  ret name params { return name##_body args; }
+#endif
+CCDM_GAS_CHECK_CLONES(nonfinite_probe, double, (const double* x, std::size_t n), (x, n))
+CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
+CCDM_GAS_CHECK_CLONES(all_nonnegative, bool, (const double* x, std::size_t n), (x, n))
+CCDM_GAS_CHECK_CLONES(max_abs3, double, (const double* x, std::size_t n, const double* w), (x, n, w))
+#undef CCDM_GAS_CHECK_CLONES
+#pragma GCC diagnostic pop
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -281,6 +379,7 @@ struct GasSolver::Impl {
   std::vector<Vec3> feps;                        // voidage on the high faces of the local cells during the step
   std::vector<std::array<double, 3>> fcoef, fq;  // build_rows: per high face ef A d / h, ef A u**
   std::vector<int> slot;                         // per owned cell and direction: entry of that neighbour in its row
+  std::vector<int> diag_slot;                    // per owned cell: entry of the diagonal in its row
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
   double ramp_time = -1;  // of the ramp in progress; < 0: prm.inlet_ramp_time
   bool first_step = true;
@@ -498,25 +597,35 @@ void GasSolver::Impl::setup() {
   xbuf.assign(std::size_t(no), 0.0);
   rhs.assign(std::size_t(no), 0.0);
   mass_res.assign(std::size_t(no), 0.0);
-  // Pressure-matrix pattern: diagonal, then each existing neighbour cell (merged duplicates).
+  // Pressure-matrix pattern: the diagonal and each existing neighbour cell (merged duplicates),
+  // each row's columns in increasing order (the order of PETSc's AIJ rows: on one rank the
+  // values go to the matrix as one copy).
   rows = {};
   slot.assign(std::size_t(no) * 6, -1);
+  diag_slot.assign(std::size_t(no), -1);
   for (int c = 0; c < no; ++c) {
     const std::int64_t self = halo.packed_of_global(halo.global_of_local(c));
-    const std::size_t row_start = rows.col.size();
-    rows.col.push_back(self);
-    for (int a = 0; a < 3; ++a) {
-      if (!active[std::size_t(a)]) continue;
-      for (int s = 0; s < 2; ++s) {
-        const int q = nbr(2 * a + s, c);
-        CCDM_CHECK(q != kMissing, "GasSolver: a neighbour cell is missing from the halo");
-        if (q < 0) continue;
-        const std::int64_t col = halo.packed_of_global(halo.global_of_local(q));
-        auto it = std::find(rows.col.begin() + std::ptrdiff_t(row_start), rows.col.end(), col);
-        slot[std::size_t(c) * 6 + std::size_t(2 * a + s)] = int(it - rows.col.begin());
-        if (it == rows.col.end()) rows.col.push_back(col);
-      }
+    std::int64_t dcol[6];
+    std::int64_t cols[7];
+    int nc = 0;
+    cols[nc++] = self;
+    for (int d = 0; d < 6; ++d) {
+      dcol[d] = -1;
+      if (!active[std::size_t(d / 2)]) continue;
+      const int q = nbr(d, c);
+      CCDM_CHECK(q != kMissing, "GasSolver: a neighbour cell is missing from the halo");
+      if (q < 0) continue;
+      dcol[d] = halo.packed_of_global(halo.global_of_local(q));
+      if (std::find(cols, cols + nc, dcol[d]) == cols + nc) cols[nc++] = dcol[d];
     }
+    for (int i = 1; i < nc; ++i)  // insertion sort of the few columns
+      for (int j = i; j > 0 && cols[j] < cols[j - 1]; --j) std::swap(cols[j], cols[j - 1]);
+    const int row_start = int(rows.col.size());
+    rows.col.insert(rows.col.end(), cols, cols + nc);
+    const auto at = [&](std::int64_t col) { return row_start + int(std::find(cols, cols + nc, col) - cols); };
+    diag_slot[std::size_t(c)] = at(self);
+    for (int d = 0; d < 6; ++d)
+      if (dcol[d] >= 0) slot[std::size_t(c) * 6 + std::size_t(d)] = at(dcol[d]);
     rows.ptr.push_back(int(rows.col.size()));
   }
   rows.val.assign(rows.col.size(), 0.0);
@@ -615,16 +724,10 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
 void GasSolver::Impl::check_inputs() const {
   // A branch-free pass first: x - x is 0 for every finite x and NaN otherwise, and the range
   // tests are false for NaN; only a rank that finds something looks for the first bad cell.
-  double probe = 0;
-  bool in_range = true;
-  for (int c = 0; c < no; ++c) {
-    const double e = eps[std::size_t(c)], b = beta[std::size_t(c)];
-    const Vec3& v = us[std::size_t(c)];
-    const Vec3& f = src[std::size_t(c)];
-    probe +=
-        ((e - e) + (b - b)) + ((v.x - v.x) + (v.y - v.y) + (v.z - v.z)) + ((f.x - f.x) + (f.y - f.y) + (f.z - f.z));
-    in_range &= (e > 0) & (e <= 1 + 1e-12) & (b >= 0);
-  }
+  const std::size_t nc = std::size_t(no);
+  const double probe = nonfinite_probe(eps.data(), nc) + nonfinite_probe(beta.data(), nc) +
+                       nonfinite_probe(&us.data()->x, 3 * nc) + nonfinite_probe(&src.data()->x, 3 * nc);
+  const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_nonnegative(beta.data(), nc);
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
     for (int c = 0; c < no && bad < 0; ++c) {
@@ -1073,7 +1176,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       std::fill(rw.val.begin(), rw.val.end(), 0.0);
       for (int c = 0; c < no; ++c) {
         const double* kn = &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
-        rw.val[std::size_t(rw.ptr[std::size_t(c)])] = adiag[std::size_t(c)][a];
+        rw.val[std::size_t(diag_slot[std::size_t(c)])] = adiag[std::size_t(c)][a];
         for (int d = 0; d < 6; ++d)
           if (kn[d] != 0.0) rw.val[std::size_t(slot[std::size_t(c) * 6 + std::size_t(d)])] -= kn[d];
         const int N = nbr(2 * a + 1, c);
@@ -1131,7 +1234,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       }
     const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
     const int* SL = slot.data();
-    const int* PTR = rows.ptr.data();
+    const int* DS = diag_slot.data();
     const double* E = eps.data();
     const double* EO = eps_old.data();
     double* V = next_vals.data();
@@ -1171,7 +1274,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           gross += std::abs(uin_new * Aa);
         }
       }
-      V[PTR[c]] = dsum;
+      V[DS[c]] = dsum;
       RHS[c] = b;
       g2 += gross * gross;
     }
@@ -1185,12 +1288,12 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
   gross_norm = std::sqrt(glob[1]);
   rhs_norm = std::sqrt(glob[2]);
-  const int any = glob[0] > 0 ? 1 : 0;
+  const bool any = glob[0] > 0;
   if (any) {
     rows.val.swap(next_vals);
     rows_given = true;
   }
-  return any != 0;
+  return any;
 }
 
 void GasSolver::Impl::correct(double dt, double uin_new) {
@@ -1446,17 +1549,11 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     const double* P = m.p.data();
     const double* MR = m.mass_res.data();
     const Vec3* U = m.uf.data();
-    const double A0 = m.area[0], A1 = m.area[1], A2 = m.area[2];
-    double probe = 0, mr = 0, mu = 0;
-    for (int c = 0; c < m.no; ++c) {
-      const Vec3 u = U[c];
-      const double r = MR[c];
-      probe += ((P[c] - P[c]) + (r - r)) + ((u.x - u.x) + (u.y - u.y) + (u.z - u.z));
-      mr = std::max(mr, std::abs(r));
-      mu = std::max(mu, std::max(std::max(std::abs(u.x) * A0, std::abs(u.y) * A1), std::abs(u.z) * A2));
-    }
-    loc[0] = mr;
-    loc[1] = mu;
+    const std::size_t n = std::size_t(m.no);
+    const double probe = nonfinite_probe(P, n) + nonfinite_probe(MR, n) + nonfinite_probe(&U->x, 3 * n);
+    const double ones[3] = {1, 1, 1}, areas[3] = {m.area[0], m.area[1], m.area[2]};
+    loc[0] = max_abs3(MR, n, ones);
+    loc[1] = max_abs3(&U->x, 3 * n, areas);
     if (!(probe == 0)) {
       loc[0] = loc[1] = 0;
       for (int c = 0; c < m.no; ++c) {

@@ -296,6 +296,7 @@ struct PressureSolver::Impl {
   std::vector<PetscInt> aij_pos;
   PetscInt aij_nz = 0;
   bool aij_one_to_one = false;  // each AIJ value receives exactly one entry
+  bool aij_in_order = false;    // entry e is AIJ value e (rows in the AIJ order: sorted columns)
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -468,7 +469,9 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     // set-up sees a new matrix.)
     PetscScalar* a = nullptr;
     CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
-    if (m.aij_one_to_one) {  // every AIJ value is one entry: a plain scatter
+    if (m.aij_in_order) {  // the entries are the AIJ values in their order: one copy
+      std::copy(rows.val.begin(), rows.val.end(), a);
+    } else if (m.aij_one_to_one) {  // every AIJ value is one entry: a plain scatter
       for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] = rows.val[e];
     } else {
       std::fill(a, a + m.aij_nz, PetscScalar(0));
@@ -502,6 +505,9 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
           bool bijective = PetscInt(m.coo_nnz) == ia[n];
           for (std::size_t e = 0; e < m.coo_nnz && bijective; ++e) bijective = hit[std::size_t(pos[e])]++ == 0;
           m.aij_one_to_one = bijective;
+          bool in_order = bijective;
+          for (std::size_t e = 0; e < m.coo_nnz && in_order; ++e) in_order = pos[e] == PetscInt(e);
+          m.aij_in_order = in_order;
           m.aij_pos = std::move(pos);
           m.aij_nz = ia[n];
         }
