@@ -81,32 +81,53 @@ __attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c
 #endif
 
 struct SolveData {
-  int n, ng, nq;
-  V4* y;          // nq zero groups, ng groups, nq zero groups
-  const F4* blk;  // (ng + nq) x nq blocks of 4 columns (see factor)
+  int n, ng, nq;  // nq: column groups of the band (blocks q = 2..nq stored)
+  V4* y;          // max(nq, 1) zero groups, ng groups, max(nq, 1) zero groups
+  const F4* blk;  // (ng + nq) x (nq - 1) blocks of 4 columns (see factor)
   const F4* tri;  // per group 8 columns: L_gg^-1, then L_gg^-T (see factor)
+  const F4* nb;   // per group 8 columns: L_gg^-1 L_g,g-1, then L_gg^-T L_g+1,g^T (see factor)
 };
 
+// Four floats of the factor as four doubles. GCC 12 lowers __builtin_convertvector from 4
+// floats to 4 doubles as two 2-wide conversions and an insert even where AVX is enabled; the
+// AVX kernels take the one instruction (the conversion is exact either way).
+// (-Wpsabi: these helpers are inlined, no V4 crosses a call; GCC reports at the end of the file)
+#pragma GCC diagnostic ignored "-Wpsabi"
+template <bool Avx>
+inline __attribute__((always_inline)) V4 cvt(const F4& f) {
+#ifdef CCDM_BAND_AVX2
+  if constexpr (Avx) {
+    V4 r;
+    asm("vcvtps2pd %1, %0" : "=x"(r) : "m"(f));
+    return r;
+  }
+#endif
+  return __builtin_convertvector(f, V4);
+}
+
+template <bool Avx>
 inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, const double* b, double* x) {
   using I4 = long long __attribute__((vector_size(32)));
   const int n = sd.n, ng = sd.ng, nq = sd.nq;
-  V4* __restrict y = sd.y + nq;
+  V4* __restrict y = sd.y + std::max(nq, 1);
+  const std::size_t nb1 = nq > 1 ? std::size_t(nq - 1) : 0;  // stored blocks per row group
   const F4* __restrict blk = sd.blk;
   const F4* __restrict tri = sd.tri;
-  // L y = b, four rows at a time: the older column groups' part as 4-wide multiply-adds (four
-  // partial sums, the newest group last: only it waits for the previous rows), then the group's
-  // own 4 x 4 triangle as a product with its inverse (four independent columns, not a chain
-  // of four dependent rows).
+  const F4* __restrict nb = sd.nb;
+  // L y = b, four rows at a time: y_g = L_gg^-1 (b_g - sum_{q >= 2} L_g,g-q y_g-q) - M_g y_g-1
+  // with M_g = L_gg^-1 L_g,g-1 (from the factor): the older column groups' part and the
+  // group's own triangle (as a product with its inverse: four independent columns) do not wait
+  // for the previous group, whose part is one 4 x 4 product (the critical path between groups).
   for (int g = 0; g < ng; ++g) {
     V4 a0{}, a1{}, a2{}, a3{};
-    const F4* f = blk + std::size_t(g) * std::size_t(nq) * 4;
-    for (int q = nq; q >= 1; --q) {
-      const F4* c = f + std::size_t(q - 1) * 4;
+    const F4* f = blk + std::size_t(g) * nb1 * 4;
+    for (int q = nq; q >= 2; --q) {
+      const F4* c = f + std::size_t(q - 2) * 4;
       const V4 yq = y[g - q];
-      a0 += __builtin_convertvector(c[0], V4) * yq[0];
-      a1 += __builtin_convertvector(c[1], V4) * yq[1];
-      a2 += __builtin_convertvector(c[2], V4) * yq[2];
-      a3 += __builtin_convertvector(c[3], V4) * yq[3];
+      a0 += cvt<Avx>(c[0]) * yq[0];
+      a1 += cvt<Avx>(c[1]) * yq[1];
+      a2 += cvt<Avx>(c[2]) * yq[2];
+      a3 += cvt<Avx>(c[3]) * yq[3];
     }
     const V4 s = (a0 + a1) + (a2 + a3);
     const int i = 4 * g;
@@ -114,21 +135,25 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
                             : V4{i < n ? b[i] : 0.0, i + 1 < n ? b[i + 1] : 0.0, i + 2 < n ? b[i + 2] : 0.0, 0.0};
     const V4 z = bz - s;
     const F4* m = tri + std::size_t(g) * 8;
-    y[g] = (__builtin_convertvector(m[0], V4) * z[0] + __builtin_convertvector(m[1], V4) * z[1]) +
-           (__builtin_convertvector(m[2], V4) * z[2] + __builtin_convertvector(m[3], V4) * z[3]);
+    const V4 cz = (cvt<Avx>(m[0]) * z[0] + cvt<Avx>(m[1]) * z[1]) + (cvt<Avx>(m[2]) * z[2] + cvt<Avx>(m[3]) * z[3]);
+    const F4* mg = nb + std::size_t(g) * 8;
+    const V4 yp = y[g - 1];
+    y[g] = cz -
+           ((cvt<Avx>(mg[0]) * yp[0] + cvt<Avx>(mg[1]) * yp[1]) + (cvt<Avx>(mg[2]) * yp[2] + cvt<Avx>(mg[3]) * yp[3]));
   }
-  // L^T x = y, from the last group up: column u of group g meets the rows of group g + q in
-  // block q of row group g + q (the same blocks, read by column): one 4-wide partial sum per
-  // column, summed across at the end; then the transposed triangle, again by its inverse.
+  // L^T x = y, from the last group up: x_g = L_gg^-T (y_g - sum_{q >= 2} L_g+q,g^T x_g+q) - N_g x_g+1
+  // with N_g = L_gg^-T L_g+1,g^T. Column u of group g meets the rows of group g + q in block q
+  // of row group g + q (the same blocks, read by column): one 4-wide partial sum per column,
+  // summed across at the end.
   for (int g = ng - 1; g >= 0; --g) {
     V4 a0{}, a1{}, a2{}, a3{};
-    for (int q = nq; q >= 1; --q) {
-      const F4* c = blk + (std::size_t(g + q) * std::size_t(nq) + std::size_t(q - 1)) * 4;
+    for (int q = nq; q >= 2; --q) {
+      const F4* c = blk + (std::size_t(g + q) * nb1 + std::size_t(q - 2)) * 4;
       const V4 xq = y[g + q];
-      a0 += __builtin_convertvector(c[0], V4) * xq;
-      a1 += __builtin_convertvector(c[1], V4) * xq;
-      a2 += __builtin_convertvector(c[2], V4) * xq;
-      a3 += __builtin_convertvector(c[3], V4) * xq;
+      a0 += cvt<Avx>(c[0]) * xq;
+      a1 += cvt<Avx>(c[1]) * xq;
+      a2 += cvt<Avx>(c[2]) * xq;
+      a3 += cvt<Avx>(c[3]) * xq;
     }
     // {sum a0, sum a1, sum a2, sum a3}, each as (a[0] + a[1]) + (a[2] + a[3])
     // (p, r: lanes {a[0] + a[1], b[0] + b[1], a[2] + a[3], b[2] + b[3]} of (a0, a1), (a2, a3))
@@ -137,16 +162,19 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
     const V4 h = __builtin_shuffle(p, r, I4{0, 1, 4, 5}) + __builtin_shuffle(p, r, I4{2, 3, 6, 7});
     const V4 w = y[g] - h;
     const F4* m = tri + std::size_t(g) * 8 + 4;
-    y[g] = (__builtin_convertvector(m[0], V4) * w[0] + __builtin_convertvector(m[1], V4) * w[1]) +
-           (__builtin_convertvector(m[2], V4) * w[2] + __builtin_convertvector(m[3], V4) * w[3]);
+    const V4 cw = (cvt<Avx>(m[0]) * w[0] + cvt<Avx>(m[1]) * w[1]) + (cvt<Avx>(m[2]) * w[2] + cvt<Avx>(m[3]) * w[3]);
+    const F4* ng4 = nb + std::size_t(g) * 8 + 4;
+    const V4 xn = y[g + 1];
+    y[g] = cw - ((cvt<Avx>(ng4[0]) * xn[0] + cvt<Avx>(ng4[1]) * xn[1]) +
+                 (cvt<Avx>(ng4[2]) * xn[2] + cvt<Avx>(ng4[3]) * xn[3]));
   }
   for (int g = 0; g < ng; ++g)
     for (int t = 0; t < 4 && 4 * g + t < n; ++t) x[4 * g + t] = y[g][t];
 }
-void solve_generic(const SolveData& sd, const double* b, double* x) { solve_groups(sd, b, x); }
+void solve_generic(const SolveData& sd, const double* b, double* x) { solve_groups<false>(sd, b, x); }
 #ifdef CCDM_BAND_AVX2
 __attribute__((target("avx2"))) void solve_avx2(const SolveData& sd, const double* b, double* x) {
-  solve_groups(sd, b, x);
+  solve_groups<true>(sd, b, x);
 }
 #endif
 }  // namespace
@@ -187,12 +215,14 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
 #endif
   if (!ok) return false;
   // The solves' layout: groups of four rows. Row group g's entries in the column groups
-  // g-1 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks of floats, one 4-vector per column (lane = row;
+  // g-2 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks of floats, one 4-vector per column (lane = row;
   // the forward solve reads them by column, the backward one takes the same vectors' dot
-  // products), Q zero groups of blocks past the last; the group's own 4 x 4 block below. Rows
-  // past n (the last group's padding) are the identity.
+  // products), Q zero groups of blocks past the last; the group's own 4 x 4 block and its block
+  // in column group g-1 below (as T^-1, T^-T, M_g and N_g-1). Rows past n (the last group's
+  // padding) are the identity.
   const int ng = (n + 3) / 4, q_max = (w + 3) / 4;
-  F4* blk4 = blocks(assign_blocks(blk_, (std::size_t(ng) + std::size_t(q_max)) * std::size_t(q_max)).data());
+  const std::size_t nb1 = q_max > 1 ? std::size_t(q_max - 1) : 0;  // blocks q = 2..q_max of a row group
+  F4* blk4 = blocks(assign_blocks(blk_, (std::size_t(ng) + std::size_t(q_max)) * nb1).data());
   // The group's own 4 x 4 lower triangle T (in double), inverted, and stored in float as the
   // columns of T^-1 and then those of T^-T: per group 8 vectors of 4 floats.
   std::vector<double> tg(std::size_t(ng) * 16, 0.0);  // T(t, u) at [16 g + 4 t + u]
@@ -205,38 +235,59 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
       if (q == 0) {
         tg[std::size_t(g) * 16 + std::size_t(t) * 4 + std::size_t(u)] = cj[k];
       } else {
-        const std::size_t blk = (std::size_t(g) * std::size_t(q_max) + std::size_t(q - 1)) * 4;
+        if (q == 1) continue;  // the previous group's block: in M_g and N_g-1 (below)
+        const std::size_t blk = (std::size_t(g) * nb1 + std::size_t(q - 2)) * 4;
         blk4[blk + std::size_t(u)][t] = float(cj[k]);  // L(row 4g+t, col 4(g-q)+u)
       }
     }
   }
   for (int i = n; i < 4 * ng; ++i) tg[std::size_t(i / 4) * 16 + std::size_t(i % 4) * 5] = 1.0;  // padding rows
   F4* tri4 = blocks(assign_blocks(tri_, 2 * std::size_t(ng)).data());
+  F4* nb4 = blocks(assign_blocks(nb_, 2 * std::size_t(ng)).data());
+  // L(i, j) of the factor (0 outside the band and past the last row)
+  const auto lij = [&](int i, int j) {
+    return i < n && j >= 0 && i - j <= w && i >= j ? c[std::size_t(j) * ld + std::size_t(i - j)] : 0.0;
+  };
+  std::vector<double> invs(std::size_t(ng) * 16);  // inv[t][u] of every group at [16 g + 4 t + u]
   for (int g = 0; g < ng; ++g) {
     const double* T = tg.data() + std::size_t(g) * 16;
-    double inv[4][4] = {};  // inv[t][u] = (T^-1)(t, u), by forward substitution of each e_u
+    double* inv = invs.data() + std::size_t(g) * 16;  // (T^-1)(t, u), by forward substitution of each e_u
     for (int u = 0; u < 4; ++u)
       for (int t = u; t < 4; ++t) {
         double z = t == u ? 1.0 : 0.0;
-        for (int k = u; k < t; ++k) z -= T[4 * t + k] * inv[k][u];
-        inv[t][u] = z / T[5 * t];
+        for (int k = u; k < t; ++k) z -= T[4 * t + k] * inv[4 * k + u];
+        inv[4 * t + u] = z / T[5 * t];
       }
     for (int u = 0; u < 4; ++u)
       for (int t = 0; t < 4; ++t) {
-        tri4[std::size_t(g) * 8 + std::size_t(u)][t] = float(inv[t][u]);      // column u of T^-1
-        tri4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(inv[u][t]);  // column u of T^-T
+        tri4[std::size_t(g) * 8 + std::size_t(u)][t] = float(inv[4 * t + u]);      // column u of T^-1
+        tri4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(inv[4 * u + t]);  // column u of T^-T
+      }
+  }
+  // M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T (in double, stored in float by columns)
+  for (int g = 0; g < ng; ++g) {
+    const double* inv = invs.data() + std::size_t(g) * 16;
+    for (int u = 0; u < 4; ++u)
+      for (int t = 0; t < 4; ++t) {
+        double mv = 0, nv = 0;
+        for (int k = 0; k < 4; ++k) {
+          mv += inv[4 * t + k] * lij(4 * g + k, 4 * (g - 1) + u);  // (T^-1)(t, k) L(4g + k, 4(g - 1) + u)
+          nv += inv[4 * k + t] * lij(4 * (g + 1) + u, 4 * g + k);  // (T^-T)(t, k) L(4(g + 1) + u, 4g + k)
+        }
+        nb4[std::size_t(g) * 8 + std::size_t(u)][t] = float(mv);
+        nb4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(nv);
       }
   }
   n_ = n;
   w_ = w;
   ng_ = ng;
   q_ = q_max;
-  assign_groups(y_, std::size_t(ng) + 2 * std::size_t(q_max));
+  assign_groups(y_, std::size_t(ng) + 2 * std::size_t(std::max(q_max, 1)));
   return true;
 }
 
 void BandCholesky::solve(const double* b, double* x) const {
-  const SolveData sd{n_, ng_, q_, groups(y_.data()), blocks(blk_.data()), blocks(tri_.data())};
+  const SolveData sd{n_, ng_, q_, groups(y_.data()), blocks(blk_.data()), blocks(tri_.data()), blocks(nb_.data())};
 #ifdef CCDM_BAND_AVX2
   if (band_avx2()) return solve_avx2(sd, b, x);
 #endif

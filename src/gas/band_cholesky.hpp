@@ -8,8 +8,10 @@
 // work, so its cost is the bytes it reads: n (w + 1) floats (128 KB on the paper's grid)
 // against ~12.6 n doubles and their indices for PETSc's nested-dissection factor there
 // (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off
-// the critical path, which is then the small triangle of each group: a product with its
-// inverse, four independent columns, instead of four dependent rows. A float factor makes
+// the critical path, which is then one 4 x 4 product per group: the previous group's block
+// premultiplied by the inverse of the group's own triangle (M_g = L_gg^-1 L_g,g-1, and
+// N_g = L_gg^-T L_g+1,g^T for the back substitution), applied after that inverse (a product,
+// four independent columns) has taken the older groups' part. A float factor makes
 // F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations it took with
 // the exact factor (one per step in the fluidized bed). Used as the gas pressure
 // preconditioner (PressureSolver, PCSHELL) when the band is narrow; see
@@ -43,12 +45,18 @@ class BandCholesky {
 
  private:
   int n_ = 0, w_ = 0, ng_ = 0, q_ = 0;  // ng_ groups of 4 rows; q_ = ceil(w_/4) column groups
-  // Per row group g (and q_ zero groups past the last), q_ 4 x 4 blocks: block q holds
-  // L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary.
+  // Per row group g (and q_ zero groups past the last), q_ - 1 4 x 4 blocks: block q = 2..q_
+  // holds L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary (the
+  // block q = 1 lives on in M_g and N_g-1).
   std::vector<float> blk_;
   // per row group, 8 x 4 floats from the first 16-byte boundary: the columns of the inverse of
   // the group's own 4 x 4 triangle of L, then those of its transpose
   std::vector<float> tri_;
+  // per row group, 8 x 4 floats from the first 16-byte boundary: the columns of
+  // L_gg^-1 L_g,g-1 (zero for the first group), then those of L_gg^-T L_g+1,g^T (zero for the
+  // last): the previous group's part of the forward solve and the next group's of the backward
+  // one, applied after the group's own triangle
+  std::vector<float> nb_;
   // the solves' work vector, groups of 4 doubles from the first 32-byte boundary: q_ zero
   // groups, the ng_ groups of unknowns, q_ zero groups
   mutable std::vector<double> y_;
