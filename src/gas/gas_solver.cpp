@@ -56,6 +56,24 @@ inline void with_active_xy(bool x, bool y, F&& f) {
   with_flags(x, y, std::forward<F>(f));
 }
 
+// 0 + n[a] / h[a] summed over the active axes in increasing order (z always active), the
+// quotients of two axes as one 2-lane division (the same IEEE quotients as one at a time).
+using V2 = double __attribute__((vector_size(16)));
+template <bool X, bool Y>
+inline double sum_of_quotients(const double* n, const double* h) {
+  double d = 0;
+  if constexpr (X || Y) {
+    constexpr int a = X ? 0 : 1, b = X && Y ? 1 : 2;
+    const V2 q = V2{n[a], n[b]} / V2{h[a], h[b]};
+    d += q[0];
+    d += q[1];
+    if constexpr (X && Y) d += n[2] / h[2];
+  } else {
+    d += n[2] / h[2];
+  }
+  return d;
+}
+
 // Eight interior faces of one axis whose cells are consecutive (c0 .. c0 + 7) and whose
 // neighbours sit at the same offsets from their cells (a row of a structured grid): the
 // predictor's vector kernel loads them as contiguous lanes.
@@ -1118,11 +1136,11 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       constexpr bool on[3] = {X, Y, true};
       const Vec3* U = uf.data();
       const double H[3] = {h[0], h[1], h[2]};
+      double num[3] = {0, 0, 0};
       for (const int c : inner_cells) {
-        double d = 0;
         for (int a = 0; a < 3; ++a)
-          if (on[a]) d += (U[c][a] - U[nb[std::size_t(2 * a)][std::size_t(c)]][a]) / H[a];
-        D[std::size_t(c)] = d;
+          if (on[a]) num[a] = U[c][a] - U[nb[std::size_t(2 * a)][std::size_t(c)]][a];
+        D[std::size_t(c)] = sum_of_quotients<X, Y>(num, H);
       }
     });
     for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
@@ -1225,13 +1243,24 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     std::array<double, 3>* FQ = fq.data();
     const double A3[3] = {area[0], area[1], area[2]}, H3[3] = {h[0], h[1], h[2]};
     const double k_vol = vol;
-    for (int c = 0; c < nl; ++c)
+    for (int c = 0; c < nl; ++c) {
+      double num[3];
       for (int a = 0; a < 3; ++a) {
         if (!act[a]) continue;
         const double efA = FE[c][a] * A3[a];
-        FC[c][std::size_t(a)] = efA * D[c][a] / H3[a];
+        num[a] = efA * D[c][a];
         FQ[c][std::size_t(a)] = efA * UST[c][a];
       }
+      if constexpr (X != Y) {  // two active axes: their quotients in one 2-lane division
+        constexpr int a = X ? 0 : 1;
+        const V2 q = V2{num[a], num[2]} / V2{H3[a], H3[2]};
+        FC[c][std::size_t(a)] = q[0];
+        FC[c][2] = q[1];
+      } else {
+        for (int a = 0; a < 3; ++a)
+          if (act[a]) FC[c][std::size_t(a)] = num[a] / H3[a];
+      }
+    }
     const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
     const int* SL = slot.data();
     const int* DS = diag_slot.data();
