@@ -2,6 +2,9 @@
 #include "pressure_solver.hpp"
 
 #include <petscksp.h>
+// PetscObjectStateIncrease (with the implementation headers): a matrix whose values were written
+// into its blocks directly must show a new state to its preconditioner
+#include <petsc/private/petscimpl.h>
 
 #include <algorithm>
 #include <array>
@@ -270,6 +273,49 @@ PetscErrorCode redundant_pc_destroy(PC pc) {
   return 0;
 }
 
+// The place of each entry (row-major, global columns) in the blocks of an assembled MPIAIJ
+// matrix: >= 0 in the diagonal block's values, -(place + 1) in the off-diagonal block's. Empty
+// unless every value of both blocks is exactly one entry.
+std::vector<PetscInt> mpi_positions(Mat A, const PressureRows& rows, std::int64_t lo, std::size_t nnz) {
+  Mat Ad = nullptr, Ao = nullptr;
+  const PetscInt* garray = nullptr;
+  if (MatMPIAIJGetSeqAIJ(A, &Ad, &Ao, &garray) != 0) return {};
+  PetscInt cstart = 0, cend = 0;
+  if (MatGetOwnershipRangeColumn(A, &cstart, &cend) != 0) return {};
+  PetscInt nd = 0, no = 0;
+  const PetscInt *id = nullptr, *jd = nullptr, *io = nullptr, *jo = nullptr;
+  PetscBool dd = PETSC_FALSE, od = PETSC_FALSE;
+  std::vector<PetscInt> pos(nnz);
+  bool ok = MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_FALSE, &nd, &id, &jd, &dd) == 0 && dd;
+  ok = MatGetRowIJ(Ao, 0, PETSC_FALSE, PETSC_FALSE, &no, &io, &jo, &od) == 0 && od && ok;
+  const std::size_t n = rows.ptr.size() - 1;
+  ok = ok && nd == PetscInt(n) && no == PetscInt(n) && PetscInt(lo) == cstart;
+  if (ok) {
+    std::vector<char> hit_d(static_cast<std::size_t>(id[n]), 0), hit_o(static_cast<std::size_t>(io[n]), 0);
+    ok = std::size_t(id[n] + io[n]) == nnz;
+    for (std::size_t i = 0; i < n && ok; ++i)
+      for (int p = rows.ptr[i]; p < rows.ptr[i + 1] && ok; ++p) {
+        const PetscInt j = PetscInt(rows.col[std::size_t(p)]);
+        PetscInt q = -1;
+        if (j >= cstart && j < cend) {
+          for (PetscInt k = id[i]; k < id[i + 1]; ++k)
+            if (jd[k] == j - cstart) q = k;
+          ok = q >= 0 && hit_d[std::size_t(q)]++ == 0;
+          pos[std::size_t(p)] = q;
+        } else {
+          for (PetscInt k = io[i]; k < io[i + 1]; ++k)
+            if (garray[jo[k]] == j) q = k;
+          ok = q >= 0 && hit_o[std::size_t(q)]++ == 0;
+          pos[std::size_t(p)] = -q - 1;
+        }
+      }
+  }
+  if (dd) MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_FALSE, &nd, &id, &jd, &dd);
+  if (od) MatRestoreRowIJ(Ao, 0, PETSC_FALSE, PETSC_FALSE, &no, &io, &jo, &od);
+  if (!ok) pos.clear();
+  return pos;
+}
+
 // Whether the options database holds any option of the preconditioner (-[prefix]pc_...): the
 // user has chosen or tuned a PETSc preconditioner, which the band shell must not take over.
 bool user_pc_options(const char* prefix) {
@@ -297,6 +343,11 @@ struct PressureSolver::Impl {
   PetscInt aij_nz = 0;
   bool aij_one_to_one = false;  // each AIJ value receives exactly one entry
   bool aij_in_order = false;    // entry e is AIJ value e (rows in the AIJ order: sorted columns)
+  // On several ranks (MATMPIAIJ): entry e's place in the diagonal block's values (>= 0) or,
+  // as -(place + 1), in the off-diagonal block's, used when mpi_direct (on every rank or on
+  // none); else MatSetValuesCOO
+  std::vector<PetscInt> mpi_pos;
+  bool mpi_direct = false;
   bool options_checked = false;
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
@@ -478,8 +529,40 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
       for (std::size_t e = 0; e < m.coo_nnz; ++e) a[m.aij_pos[e]] += rows.val[e];
     }
     CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  } else if (m.mpi_direct) {
+    // Several ranks: the values straight into the diagonal and off-diagonal blocks of the
+    // MPIAIJ matrix (each value one entry; positions found on the first call), then a new
+    // state for the whole matrix (the blocks' Restore raises only theirs).
+    Mat Ad = nullptr, Ao = nullptr;
+    const PetscInt* garray = nullptr;
+    CCDM_PETSC(MatMPIAIJGetSeqAIJ(m.A, &Ad, &Ao, &garray));
+    PetscScalar *ad = nullptr, *ao = nullptr;
+    CCDM_PETSC(MatSeqAIJGetArray(Ad, &ad));
+    CCDM_PETSC(MatSeqAIJGetArray(Ao, &ao));
+    for (std::size_t e = 0; e < m.coo_nnz; ++e) {
+      const PetscInt q = m.mpi_pos[e];
+      if (q >= 0)
+        ad[q] = rows.val[e];
+      else
+        ao[-q - 1] = rows.val[e];
+    }
+    CCDM_PETSC(MatSeqAIJRestoreArray(Ao, &ao));
+    CCDM_PETSC(MatSeqAIJRestoreArray(Ad, &ad));
+    CCDM_PETSC(PetscObjectStateIncrease(reinterpret_cast<PetscObject>(m.A)));
   } else {
     CCDM_PETSC(MatSetValuesCOO(m.A, rows.val.data(), INSERT_VALUES));
+    PetscBool mpi = PETSC_FALSE;
+    CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(m.A), MATMPIAIJ, &mpi));
+    if (mpi && !m.have_matrix) {
+      // the direct writes on every rank or on none (MatSetValuesCOO is collective)
+      auto pos = mpi_positions(m.A, rows, lo, m.coo_nnz);
+      int ok = pos.size() == m.coo_nnz ? 1 : 0, all = 0;
+      MPI_Allreduce(&ok, &all, 1, MPI_INT, MPI_MIN, halo.comm());
+      if (all) {
+        m.mpi_pos = std::move(pos);
+        m.mpi_direct = true;
+      }
+    }
     PetscBool seq = PETSC_FALSE;
     CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(m.A), MATSEQAIJ, &seq));
     if (seq && !m.have_matrix) {  // find each entry's place in the assembled AIJ rows
