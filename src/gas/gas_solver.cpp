@@ -415,6 +415,10 @@ struct GasSolver::Impl {
   // (rows.val always holds the values the solver was last given; no copy per step).
   std::vector<double> next_vals;
   bool rows_given = false;
+  // The pressure equation solved for the step's change of p from zero (saves KSP the product
+  // of its initial residual: build_rows forms b - A p^n as it makes the rows); not with a
+  // singular matrix (no outlet), whose tolerance is relative to the projected right-hand side.
+  bool delta_form = false;
   double rhs_norm = 0;    // 2-norm of the pressure right-hand side
   double gross_norm = 0;  // 2-norm over cells of the gross (absolute) volume flux per cell
   std::unique_ptr<detail::PressureSolver> psolver;
@@ -651,6 +655,7 @@ void GasSolver::Impl::setup() {
   detail::LinearSolverConfig pc;
   pc.symmetric = true;
   pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
+  delta_form = !prm.periodic[2];
   pc.rtol = prm.rtol;
   pc.atol = prm.atol;
   pc.pc_lag = prm.pc_lag;
@@ -1232,7 +1237,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   fcoef.resize(std::size_t(nl));
   fq.resize(std::size_t(nl));
   next_vals.assign(rows.val.size(), 0.0);
-  double gross2 = 0;
+  double gross2 = 0, b2 = 0;
   // The axes' activity compile-time (X, Y, Z), the arrays as local pointers.
   const auto assemble = [&]<bool X, bool Y, bool Z>() {
     constexpr bool act[3] = {X, Y, Z};
@@ -1268,12 +1273,15 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const double* EO = eps_old.data();
     double* V = next_vals.data();
     double* RHS = rhs.data();
-    double g2 = 0;
+    const double* P = p.data();
+    const bool delta = delta_form;
+    double g2 = 0, bb = 0;
     for (int c = 0; c < no; ++c) {
       const int* sl = SL + std::size_t(c) * 6;
       double b = -k_vol * (E[c] - EO[c]) / dt;
       double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
       double dsum = 0;
+      double ap = 0;  // sum of cf p over the neighbour cells (the row's product with p^n)
       for (int a = 0; a < 3; ++a) {
         if (!act[a]) continue;
         const double Aa = A3[a];
@@ -1286,6 +1294,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           if (N >= 0) {
             dsum += cf;
             V[sl[2 * a + 1]] -= cf;
+            ap += cf * P[N];
           } else {
             dsum += 2.0 * cf;
           }
@@ -1298,21 +1307,22 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           gross += std::abs(q);
           dsum += cf;
           V[sl[2 * a]] -= cf;
+          ap += cf * P[M];
         } else if (M == kInlet) {
           b += uin_new * Aa;
           gross += std::abs(uin_new * Aa);
         }
       }
       V[DS[c]] = dsum;
-      RHS[c] = b;
+      RHS[c] = delta ? b - (dsum * P[c] - ap) : b;
       g2 += gross * gross;
+      bb += b * b;
     }
     gross2 = g2;
+    b2 = bb;
   };
   // z is always active (setup: the inlet axis has more than one cell)
   with_active_xy(active[0], active[1], [&]<bool X, bool Y>() { assemble.template operator()<X, Y, true>(); });
-  double b2 = 0;
-  for (int c = 0; c < no; ++c) b2 += rhs[std::size_t(c)] * rhs[std::size_t(c)];
   double loc[3] = {!rows_given || next_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
   gross_norm = std::sqrt(glob[1]);
@@ -1544,10 +1554,15 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
   if (st.matrix_rebuilt || m.force_matrix) m.psolver->set_matrix(m.rows);
   m.force_matrix = false;
-  std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
-  // Mass-balance tolerance relative to the throughput: ||r|| <= rtol max(||b||, ||gross flux||).
-  const auto res =
-      m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm, m.prm.periodic[2] ? -1.0 : m.rhs_norm);
+  // The change of the pressure over the step (delta form: A dp = b - A p^n, from dp = 0), or the
+  // pressure itself from p^n. Mass-balance tolerance relative to the throughput:
+  // ||r|| <= rtol max(||b||, ||gross flux||), r the residual of A p = b either way.
+  if (m.delta_form)
+    std::fill(m.xbuf.begin(), m.xbuf.end(), 0.0);
+  else
+    std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
+  const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
+                                    m.prm.periodic[2] ? -1.0 : m.rhs_norm, m.delta_form);
   st.ksp_iterations = res.iterations;
   st.ksp_reason = res.reason;
   st.residual_norm = res.residual_norm;
@@ -1567,7 +1582,10 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
                                    sci(res.residual_norm) + ", largest cell residual " + sci(res.worst_residual) +
                                    " m^3/s)");
   }
-  std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
+  if (m.delta_form)
+    for (int c = 0; c < m.no; ++c) m.p[std::size_t(c)] += m.xbuf[std::size_t(c)];
+  else
+    std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
   m.correct(dt, uin_new);
   // NaN guard on the new state and the mass-balance diagnostics, in one reduction; the first
   // bad cell is carried as -(global index) under MPI_MAX.

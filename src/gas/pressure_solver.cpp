@@ -349,6 +349,7 @@ struct PressureSolver::Impl {
   std::vector<PetscInt> mpi_pos;
   bool mpi_direct = false;
   bool options_checked = false;
+  bool zero_guess = false;   // the KSP starts from x = 0 (else from the given x)
   int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
   int since_rebuild = 0;     // matrix updates since the last rebuild
   int base_iterations = -1;  // KSP iterations of the first solve after a rebuild
@@ -612,9 +613,22 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
 }
 
-PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol, double rhs_norm) {
+PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol, double rhs_norm, bool zero_guess) {
   auto& m = *impl_;
-  if (atol >= 0) CCDM_PETSC(KSPSetTolerances(m.ksp, m.rtol, PetscReal(std::max(atol, m.atol)), m.dtol, PETSC_DEFAULT));
+  CCDM_CHECK(!zero_guess || rhs_norm >= 0, "pressure solve from zero: the unshifted right-hand side's norm is needed");
+  if (zero_guess) {
+    // the relative test against the unshifted ||b0||, as an absolute one
+    const double at = std::max({atol, m.atol, m.rtol * rhs_norm});
+    CCDM_PETSC(KSPSetTolerances(m.ksp, 0.0, PetscReal(at), m.dtol, PETSC_DEFAULT));
+  } else if (atol >= 0) {
+    CCDM_PETSC(KSPSetTolerances(m.ksp, m.rtol, PetscReal(std::max(atol, m.atol)), m.dtol, PETSC_DEFAULT));
+  } else if (m.zero_guess) {  // back from a solve from zero: the configured tolerances
+    CCDM_PETSC(KSPSetTolerances(m.ksp, m.rtol, m.atol, m.dtol, PETSC_DEFAULT));
+  }
+  if (zero_guess != m.zero_guess) {
+    CCDM_PETSC(KSPSetInitialGuessNonzero(m.ksp, zero_guess ? PETSC_FALSE : PETSC_TRUE));
+    m.zero_guess = zero_guess;
+  }
   CCDM_CHECK(m.have_matrix, "pressure solve before the matrix was set");
   const PetscInt n = m.halo.n_owned();
   PetscScalar* pb = nullptr;
@@ -622,9 +636,11 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   CCDM_PETSC(VecGetArray(m.b, &pb));
   std::copy(b, b + n, pb);
   CCDM_PETSC(VecRestoreArray(m.b, &pb));
-  CCDM_PETSC(VecGetArray(m.x, &px));
-  std::copy(x, x + n, px);
-  CCDM_PETSC(VecRestoreArray(m.x, &px));
+  if (!zero_guess) {
+    CCDM_PETSC(VecGetArray(m.x, &px));
+    std::copy(x, x + n, px);
+    CCDM_PETSC(VecRestoreArray(m.x, &px));
+  }
   if (m.nullspace) CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
 
   CCDM_PETSC(KSPSolve(m.ksp, m.b, m.x));

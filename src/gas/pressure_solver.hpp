@@ -54,7 +54,11 @@ class PressureSolver {
   // Converged when ||b - A x|| <= max(rtol ||b||, atol); atol < 0 keeps the configured one.
   // rhs_norm: ||b|| if the caller knows it (saves a reduction), else < 0. The reported residual
   // is the KSP's own (true for CG); the true residual is computed only on failure.
-  PressureSolveResult solve(const double* b, double* x, double atol = -1, double rhs_norm = -1);
+  // zero_guess: start from x = 0 (x is not read) with b the residual of a system the caller
+  // shifted, A dx = b0 - A x0; rhs_norm must then be ||b0|| (>= 0), and the test is
+  // ||b - A dx|| <= max(rtol ||b0||, atol), that of A x = b0 with x = x0 + dx.
+  PressureSolveResult solve(const double* b, double* x, double atol = -1, double rhs_norm = -1,
+                            bool zero_guess = false);
 
  private:
   struct Impl;
