@@ -247,6 +247,8 @@ bool predict_avx512 = false;
 // when every x is finite (the order of the sum cannot change that), and minima / maxima of
 // finite values do not depend on the order.
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 arrays are checked as doubles");
+// a Vec3 array as its doubles (no member access: the array of a rank without cells may be null)
+inline const double* as_doubles(const Vec3* v) { return reinterpret_cast<const double*>(v); }
 // (the helpers are inlined into their clones: no V8 crosses a call, whatever the ABI)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -749,7 +751,7 @@ void GasSolver::Impl::check_inputs() const {
   // tests are false for NaN; only a rank that finds something looks for the first bad cell.
   const std::size_t nc = std::size_t(no);
   const double probe = nonfinite_probe(eps.data(), nc) + nonfinite_probe(beta.data(), nc) +
-                       nonfinite_probe(&us.data()->x, 3 * nc) + nonfinite_probe(&src.data()->x, 3 * nc);
+                       nonfinite_probe(as_doubles(us.data()), 3 * nc) + nonfinite_probe(as_doubles(src.data()), 3 * nc);
   const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_nonnegative(beta.data(), nc);
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
@@ -1597,10 +1599,10 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     const double* MR = m.mass_res.data();
     const Vec3* U = m.uf.data();
     const std::size_t n = std::size_t(m.no);
-    const double probe = nonfinite_probe(P, n) + nonfinite_probe(MR, n) + nonfinite_probe(&U->x, 3 * n);
+    const double probe = nonfinite_probe(P, n) + nonfinite_probe(MR, n) + nonfinite_probe(as_doubles(U), 3 * n);
     const double ones[3] = {1, 1, 1}, areas[3] = {m.area[0], m.area[1], m.area[2]};
     loc[0] = max_abs3(MR, n, ones);
-    loc[1] = max_abs3(&U->x, 3 * n, areas);
+    loc[1] = max_abs3(as_doubles(U), 3 * n, areas);
     if (!(probe == 0)) {
       loc[0] = loc[1] = 0;
       for (int c = 0; c < m.no; ++c) {
