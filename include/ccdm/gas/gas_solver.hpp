@@ -32,7 +32,10 @@
 //     V (eps^{n+1} - eps^n)/dt + sum_faces eps_f A_f u_f^{n+1} (outward) = 0,
 //   gives one SPD system for p^{n+1} (coefficient eps_f A_f theta_f / (a_f h)): one PETSc MPIAIJ
 //   matrix, rows = the partition's cells in the halo's rank-contiguous ("packed") numbering,
-//   nonzero pattern fixed at set-up. Solved with KSP warm started from p^n: default CG + GAMG
+//   nonzero pattern fixed at set-up. Solved with KSP for the change p^{n+1} - p^n from zero
+//   (A dp = b - A p^n, the rows' product with p^n formed as they are built: warm started from
+//   p^n without KSP's initial-residual product; with no outlet, the singular system for p^{n+1}
+//   itself from p^n): default CG + GAMG
 //   (on one rank with a small grid, CG + a Cholesky factor: a band factor stored in float when
 //   the half bandwidth is at most 40, as on the paper's grid, else PETSc's sparse one, which any
 //   -pc_* option also selects; on several ranks with a small grid whose natural cell order has a
