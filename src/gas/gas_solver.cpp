@@ -324,6 +324,31 @@ inline __attribute__((always_inline)) double max_abs3_body(const double* x, std:
   for (; i < n; ++i) r = std::max(r, std::abs(x[i]) * w[i % 3]);
   return r;
 }
+// The components of n Vec3 (x: their 3n doubles) into separate arrays (o_k[i] = x[3 i + k];
+// a null o_k is skipped): eight Vec3 (three vectors) at a time by two two-vector shuffles per
+// component (vpermt2pd with AVX-512F). Copies: the same doubles as element by element.
+inline __attribute__((always_inline)) void store8(double* x, V8 v) { std::memcpy(x, &v, sizeof v); }
+inline __attribute__((always_inline)) void deinterleave3_body(const double* x, std::size_t n, double* o0, double* o1,
+                                                              double* o2) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const V8 a = load8(x + 3 * i), b = load8(x + 3 * i + 8), c = load8(x + 3 * i + 16);
+    if (o0)
+      store8(o0 + i,
+             __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), c, M8{0, 1, 2, 3, 4, 5, 10, 13}));
+    if (o1)
+      store8(o1 + i,
+             __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), c, M8{0, 1, 2, 3, 4, 8, 11, 14}));
+    if (o2)
+      store8(o2 + i,
+             __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), c, M8{0, 1, 2, 3, 4, 9, 12, 15}));
+  }
+  for (; i < n; ++i) {
+    if (o0) o0[i] = x[3 * i];
+    if (o1) o1[i] = x[3 * i + 1];
+    if (o2) o2[i] = x[3 * i + 2];
+  }
+}
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_GAS_CHECK_CLONES(name, ret, params, args)                                     \
   __attribute__((target("avx512f"))) ret name##_avx512 params { return name##_body args; } \
@@ -337,6 +362,8 @@ CCDM_GAS_CHECK_CLONES(nonfinite_probe, double, (const double* x, std::size_t n),
 CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
 CCDM_GAS_CHECK_CLONES(all_nonnegative, bool, (const double* x, std::size_t n), (x, n))
 CCDM_GAS_CHECK_CLONES(max_abs3, double, (const double* x, std::size_t n, const double* w), (x, n, w))
+CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
+                      (x, n, o0, o1, o2))
 #undef CCDM_GAS_CHECK_CLONES
 #pragma GCC diagnostic pop
 }  // namespace
@@ -1157,7 +1184,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
   if (!prm.implicit_momentum && predict_avx512 && any_groups) {
     // the vector kernel's fields component by component (the active components)
     const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
-    for (int f = 0; f < 5; ++f)
+    for (int f = 0; f < 5; ++f) {
+      double* o[3] = {nullptr, nullptr, nullptr};
       for (int k = 0; k < 3; ++k) {
         auto& v = soa[std::size_t(f)][std::size_t(k)];
         if (!active[std::size_t(k)]) {
@@ -1165,9 +1193,10 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
           continue;
         }
         v.resize(std::size_t(nl));
-        const Vec3* x = src3[f];
-        for (int c = 0; c < nl; ++c) v[std::size_t(c)] = x[c][k];
+        o[k] = v.data();
       }
+      deinterleave3(as_doubles(src3[f]), std::size_t(nl), o[0], o[1], o[2]);
+    }
   }
   if (prm.implicit_momentum) {
     predict_faces<0, false>(dt, uin_new);
