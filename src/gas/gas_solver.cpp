@@ -266,13 +266,20 @@ inline __attribute__((always_inline)) double lanes_sum(V8 v) {
 }
 // sum of x - x over x[0..n) (0: all finite; NaN otherwise)
 inline __attribute__((always_inline)) double nonfinite_probe_body(const double* x, std::size_t n) {
-  V8 acc{};
+  V8 acc{}, acc1{}, acc2{}, acc3{};  // four sums: no chain of dependent additions
   std::size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16), v3 = load8(x + i + 24);
+    acc += v0 - v0;
+    acc1 += v1 - v1;
+    acc2 += v2 - v2;
+    acc3 += v3 - v3;
+  }
   for (; i + 8 <= n; i += 8) {
     const V8 v = load8(x + i);
     acc += v - v;
   }
-  double s = lanes_sum(acc);
+  double s = lanes_sum((acc + acc1) + (acc2 + acc3));
   for (; i < n; ++i) s += x[i] - x[i];
   return s;
 }
@@ -359,7 +366,28 @@ inline __attribute__((always_inline)) void deinterleave3_body(const double* x, s
   ret name params { return name##_body args; }
 #endif
 CCDM_GAS_CHECK_CLONES(nonfinite_probe, double, (const double* x, std::size_t n), (x, n))
+#if defined(__x86_64__) && defined(__GNUC__)
+// all_in with AVX-512F masks (GCC 12 compares the lanes of all_in_body's AVX-512 clone one by
+// one, ~6 cycles per value): the same answer, false for NaN (ordered, non-signalling compares)
+__attribute__((target("avx512f"))) bool all_in_avx512(const double* x, std::size_t n, double lo, double hi) {
+  const __m512d L = _mm512_set1_pd(lo), H = _mm512_set1_pd(hi);
+  __mmask8 ok = 0xff;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m512d v = _mm512_loadu_pd(x + i);
+    ok &= __mmask8(_mm512_cmp_pd_mask(v, L, _CMP_GT_OQ) & _mm512_cmp_pd_mask(v, H, _CMP_LE_OQ));
+  }
+  bool r = ok == 0xff;
+  for (; i < n; ++i) r &= (x[i] > lo) & (x[i] <= hi);
+  return r;
+}
+bool all_in_base(const double* x, std::size_t n, double lo, double hi) { return all_in_body(x, n, lo, hi); }
+bool all_in(const double* x, std::size_t n, double lo, double hi) {
+  return cpu_avx512 ? all_in_avx512(x, n, lo, hi) : all_in_base(x, n, lo, hi);
+}
+#else
 CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
+#endif
 CCDM_GAS_CHECK_CLONES(all_nonnegative, bool, (const double* x, std::size_t n), (x, n))
 CCDM_GAS_CHECK_CLONES(max_abs3, double, (const double* x, std::size_t n, const double* w), (x, n, w))
 CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
@@ -775,10 +803,11 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
 
 void GasSolver::Impl::check_inputs() const {
   // A branch-free pass first: x - x is 0 for every finite x and NaN otherwise, and the range
-  // tests are false for NaN; only a rank that finds something looks for the first bad cell.
+  // tests are false for NaN (eps's range test is false for +-inf too: it needs no probe); only a
+  // rank that finds something looks for the first bad cell.
   const std::size_t nc = std::size_t(no);
-  const double probe = nonfinite_probe(eps.data(), nc) + nonfinite_probe(beta.data(), nc) +
-                       nonfinite_probe(as_doubles(us.data()), 3 * nc) + nonfinite_probe(as_doubles(src.data()), 3 * nc);
+  const double probe = nonfinite_probe(beta.data(), nc) + nonfinite_probe(as_doubles(us.data()), 3 * nc) +
+                       nonfinite_probe(as_doubles(src.data()), 3 * nc);
   const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_nonnegative(beta.data(), nc);
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
