@@ -394,6 +394,132 @@ CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, doub
                       (x, n, o0, o1, o2))
 #undef CCDM_GAS_CHECK_CLONES
 #pragma GCC diagnostic pop
+
+// Owned cells whose neighbours along every active axis are local cells, as runs of consecutive
+// cells whose neighbours sit at the same offsets (the rows of the structured grid, on a slab of
+// it): the per-cell kernels below index c + lo[a] / c + hi[a] instead of loading neighbour
+// indices, so that the compiler vectorizes them; each cell gets the operations of the general
+// loops it replaces, in their order (the same doubles; -ffp-contract=off for this file).
+struct CellRun {
+  int c0, n;
+  int lo[3], hi[3];  // offset of the low / high neighbour along each axis (0 on an inactive axis)
+};
+// X, Y: the x and y axes active (z always is)
+#define CCDM_GAS_RUN_LOOP(...)                                \
+  constexpr bool on[3] = {X, Y, true};                        \
+  for (std::size_t k = 0; k < nr; ++k) {                      \
+    const CellRun& run = R[k];                                \
+    for (int c = run.c0; c < run.c0 + run.n; ++c) __VA_ARGS__ \
+  }
+// u^{n+1} = u** - d (p_N - p_c) / h (correct())
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
+                                                               const Vec3* UST, const Vec3* D, const double* IH,
+                                                               Vec3* U) {
+  CCDM_GAS_RUN_LOOP({
+    for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
+  })
+}
+// the discrete continuity residual of a cell (correct())
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
+                                                              const double* EO, const Vec3* FE, const Vec3* U,
+                                                              const double* A3, double k_vol, double dt, double* MR) {
+  CCDM_GAS_RUN_LOOP({
+    double r = k_vol * (E[c] - EO[c]) / dt;
+    for (int a = 0; a < 3; ++a) {
+      if (!on[a]) continue;
+      const double Aa = A3[a];
+      const int M = c + run.lo[a];
+      r += FE[c][a] * Aa * U[c][a];
+      r -= FE[M][a] * Aa * U[M][a];
+    }
+    MR[c] = r;
+  })
+}
+// the volume fluxes eps_f u A of the high faces (update_flux())
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std::size_t nr, const Vec3* FE,
+                                                          const Vec3* U, const double* A3, Vec3* FL) {
+  CCDM_GAS_RUN_LOOP({
+    for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+  })
+}
+// the cell-centre velocity and pressure gradient handed to the coupling (outputs())
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* R, std::size_t nr, const Vec3* U,
+                                                                 const double* P, const double* IH, Vec3 G, Vec3* UC,
+                                                                 Vec3* GP) {
+  CCDM_GAS_RUN_LOOP({
+    Vec3 u{}, g{};
+    for (int a = 0; a < 3; ++a) {
+      if (!on[a]) continue;
+      const int N = c + run.hi[a], M = c + run.lo[a];
+      u[a] = 0.5 * (U[c][a] + U[M][a]);
+      double sum = 0;
+      sum += P[N] - P[c];
+      sum += P[c] - P[M];
+      g[a] = sum * (0.5 * IH[a]);
+    }
+    UC[c] = u;
+    GP[c] = g - G;
+  })
+}
+// div u at the cell centre (predict())
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std::size_t nr, const Vec3* U,
+                                                           const double* H, double* D) {
+  CCDM_GAS_RUN_LOOP({
+    double num[3] = {0, 0, 0};
+    for (int a = 0; a < 3; ++a)
+      if (on[a]) num[a] = U[c][a] - U[c + run.lo[a]][a];
+    D[c] = sum_of_quotients<X, Y>(num, H);
+  })
+}
+#undef CCDM_GAS_RUN_LOOP
+// Each kernel in an AVX-512F clone and a base one, chosen by the CPU: name<X, Y>(...)
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CCDM_GAS_RUN_CLONES(name, params, args)                  \
+  template <bool X, bool Y>                                      \
+  __attribute__((target("avx512f"))) void name##_avx512 params { \
+    name##_body<X, Y> args;                                      \
+  }                                                              \
+  template <bool X, bool Y>                                      \
+  void name##_base params {                                      \
+    name##_body<X, Y> args;                                      \
+  }                                                              \
+  template <bool X, bool Y>                                      \
+  void name params {                                             \
+    if (cpu_avx512)                                              \
+      name##_avx512<X, Y> args;                                  \
+    else                                                         \
+      name##_base<X, Y> args;                                    \
+  }
+#else
+#define CCDM_GAS_RUN_CLONES(name, params, args) \
+  template <bool X, bool Y>                     \
+  void name params {                            \
+    name##_body<X, Y> args;                     \
+  }
+#endif
+CCDM_GAS_RUN_CLONES(runs_correct_u,
+                    (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
+                     const double* IH, Vec3* U),
+                    (R, nr, P, UST, D, IH, U))
+CCDM_GAS_RUN_CLONES(runs_mass_res,
+                    (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FE, const Vec3* U,
+                     const double* A3, double k_vol, double dt, double* MR),
+                    (R, nr, E, EO, FE, U, A3, k_vol, dt, MR))
+CCDM_GAS_RUN_CLONES(runs_flux,
+                    (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL),
+                    (R, nr, FE, U, A3, FL))
+CCDM_GAS_RUN_CLONES(runs_cell_fields,
+                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* P, const double* IH, Vec3 G,
+                     Vec3* UC, Vec3* GP),
+                    (R, nr, U, P, IH, G, UC, GP))
+CCDM_GAS_RUN_CLONES(runs_div_u, (const CellRun* R, std::size_t nr, const Vec3* U, const double* H, double* D),
+                    (R, nr, U, H, D))
+#undef CCDM_GAS_RUN_CLONES
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -443,6 +569,9 @@ struct GasSolver::Impl {
   // inlet or outlet next to them): the per-cell loops of correct(), update_flux() and outputs()
   // take them without boundary branches, the other owned cells (edge_cells) the general code.
   std::vector<int> inner_cells, edge_cells;
+  // inner_cells as runs of consecutive cells whose neighbours sit at the same offsets (the
+  // per-cell kernels above)
+  std::vector<CellRun> inner_runs;
 
   // inputs
   std::vector<double> eps, beta;
@@ -656,6 +785,23 @@ void GasSolver::Impl::setup() {
     for (int a = 0; a < 3; ++a)
       inner = inner && (!active[std::size_t(a)] || (nbr(2 * a, c) >= 0 && nbr(2 * a + 1, c) >= 0));
     (inner ? inner_cells : edge_cells).push_back(c);
+  }
+  inner_runs.clear();
+  for (const int c : inner_cells) {
+    CellRun r{c, 1, {0, 0, 0}, {0, 0, 0}};
+    for (int a = 0; a < 3; ++a)
+      if (active[std::size_t(a)]) {
+        r.lo[a] = nbr(2 * a, c) - c;
+        r.hi[a] = nbr(2 * a + 1, c) - c;
+      }
+    if (!inner_runs.empty()) {
+      CellRun& q = inner_runs.back();
+      if (q.c0 + q.n == c && std::equal(q.lo, q.lo + 3, r.lo) && std::equal(q.hi, q.hi + 3, r.hi)) {
+        ++q.n;
+        continue;
+      }
+    }
+    inner_runs.push_back(r);
   }
   eps.assign(std::size_t(nl), 1.0);
   beta.assign(std::size_t(nl), 0.0);
@@ -1195,16 +1341,9 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     divu.resize(std::size_t(nl));
     // inner cells: div_u's terms with the low face a cell (the same operations); the rest as is
     std::vector<double>& D = divu;
+    const double H[3] = {h[0], h[1], h[2]};
     with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
-      constexpr bool on[3] = {X, Y, true};
-      const Vec3* U = uf.data();
-      const double H[3] = {h[0], h[1], h[2]};
-      double num[3] = {0, 0, 0};
-      for (const int c : inner_cells) {
-        for (int a = 0; a < 3; ++a)
-          if (on[a]) num[a] = U[c][a] - U[nb[std::size_t(2 * a)][std::size_t(c)]][a];
-        D[std::size_t(c)] = sum_of_quotients<X, Y>(num, H);
-      }
+      runs_div_u<X, Y>(inner_runs.data(), inner_runs.size(), uf.data(), H, D.data());
     });
     for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
@@ -1406,10 +1545,8 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     const Vec3* UST = ustar.data();
     const Vec3* D = dcoef.data();
     Vec3* U = uf.data();
-    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
-      constexpr bool on[3] = {X, Y, true};
-      for (const int c : inner_cells)  // every active neighbour a cell
-        for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[NB[2 * a + 1][c]] - P[c]) * IH[a] : 0.0;
+    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
+      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, IH, U);
     });
     for (const int c : edge_cells)
       for (int a = 0; a < 3; ++a) {
@@ -1432,19 +1569,8 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   double* MR = mass_res.data();
   const double A3[3] = {area[0], area[1], area[2]};
   const double k_vol = vol;
-  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
-    constexpr bool on[3] = {X, Y, true};
-    for (const int c : inner_cells) {  // the same terms in the same order as below
-      double r = k_vol * (E[c] - EO[c]) / dt;
-      for (int a = 0; a < 3; ++a) {
-        if (!on[a]) continue;
-        const double Aa = A3[a];
-        const int M = NB[2 * a][c];
-        r += FE[c][a] * Aa * U[c][a];
-        r -= FE[M][a] * Aa * U[M][a];
-      }
-      MR[c] = r;
-    }
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // the same terms in the same order as below
+    runs_mass_res<X, Y>(inner_runs.data(), inner_runs.size(), E, EO, FE, U, A3, k_vol, dt, MR);
   });
   for (const int c : edge_cells) {
     double r = k_vol * (E[c] - EO[c]) / dt;
@@ -1472,11 +1598,8 @@ void GasSolver::Impl::update_flux(bool exchange) {
   const Vec3* FE = feps.data();
   const Vec3* U = uf.data();
   Vec3* FL = flux.data();
-  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
-    constexpr bool on[3] = {X, Y, true};
-    for (const int c : inner_cells)
-      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
-  });
+  with_active_xy(act[0], act[1],
+                 [&]<bool X, bool Y>() { runs_flux<X, Y>(inner_runs.data(), inner_runs.size(), FE, U, A3, FL); });
   for (const int c : edge_cells)
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
@@ -1495,22 +1618,8 @@ void GasSolver::Impl::outputs(double uin_new) {
   const Vec3* U = uf.data();
   Vec3* UC = ucell.data();
   Vec3* GP = gradp.data();
-  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
-    constexpr bool on[3] = {X, Y, true};
-    for (const int c : inner_cells) {  // both neighbours cells along every active axis: as below
-      Vec3 u{}, g{};
-      for (int a = 0; a < 3; ++a) {
-        if (!on[a]) continue;
-        const int N = NB[2 * a + 1][c], M = NB[2 * a][c];
-        u[a] = 0.5 * (U[c][a] + U[M][a]);
-        double sum = 0;
-        sum += P[N] - P[c];
-        sum += P[c] - P[M];
-        g[a] = sum * (0.5 * IH[a]);
-      }
-      UC[c] = u;
-      GP[c] = g - G;
-    }
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // both neighbours cells along every active axis: as below
+    runs_cell_fields<X, Y>(inner_runs.data(), inner_runs.size(), U, P, IH, G, UC, GP);
   });
   for (const int c : edge_cells) {
     Vec3 u{}, g{};
