@@ -397,86 +397,189 @@ CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, doub
 
 // Owned cells whose neighbours along every active axis are local cells, as runs of consecutive
 // cells whose neighbours sit at the same offsets (the rows of the structured grid, on a slab of
-// it): the per-cell kernels below index c + lo[a] / c + hi[a] instead of loading neighbour
-// indices, so that the compiler vectorizes them; each cell gets the operations of the general
-// loops it replaces, in their order (the same doubles; -ffp-contract=off for this file).
+// it): the per-cell kernels below take eight cells of a run at a time (c + lo[a] / c + hi[a]
+// instead of loaded neighbour indices, the Vec3 fields' components by two-vector shuffles), the
+// rest of a run one by one; each cell gets the operations of the general loops they replace, in
+// their order (the same doubles; -ffp-contract=off for this file).
 struct CellRun {
   int c0, n;
   int lo[3], hi[3];  // offset of the low / high neighbour along each axis (0 on an inactive axis)
 };
-// X, Y: the x and y axes active (z always is)
-#define CCDM_GAS_RUN_LOOP(...)                                \
-  constexpr bool on[3] = {X, Y, true};                        \
-  for (std::size_t k = 0; k < nr; ++k) {                      \
-    const CellRun& run = R[k];                                \
-    for (int c = run.c0; c < run.c0 + run.n; ++c) __VA_ARGS__ \
-  }
+// (-Wpsabi for the rest of the file: these helpers are inlined, no V8 crosses a call; GCC reports
+// the warning at the end of the file, past any pop)
+#pragma GCC diagnostic ignored "-Wpsabi"
+// component k of v[c .. c + 7]
+inline __attribute__((always_inline)) V8 comp8(const Vec3* v, int c, int k) {
+  const double* x = as_doubles(v) + 3 * std::ptrdiff_t(c);
+  const V8 a = load8(x), b = load8(x + 8), d = load8(x + 16);
+  if (k == 0)
+    return __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), d, M8{0, 1, 2, 3, 4, 5, 10, 13});
+  if (k == 1)
+    return __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 8, 11, 14});
+  return __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 9, 12, 15});
+}
+// v[c .. c + 7] = the components w[0..2]
+inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {
+  double* x = reinterpret_cast<double*>(v) + 3 * std::ptrdiff_t(c);
+  store8(x, __builtin_shuffle(__builtin_shuffle(w[0], w[1], M8{0, 8, 0, 1, 9, 0, 2, 10}), w[2],
+                              M8{0, 1, 8, 3, 4, 9, 6, 7}));
+  store8(x + 8, __builtin_shuffle(__builtin_shuffle(w[0], w[1], M8{0, 3, 11, 0, 4, 12, 0, 5}), w[2],
+                                  M8{10, 1, 2, 11, 4, 5, 12, 7}));
+  store8(x + 16, __builtin_shuffle(__builtin_shuffle(w[0], w[1], M8{13, 0, 6, 14, 0, 7, 15, 0}), w[2],
+                                   M8{0, 13, 2, 3, 14, 5, 6, 15}));
+}
+// X, Y: the x and y axes active (z always is); each kernel takes eight cells of a run at a time,
+// then the run's last cells one by one.
 // u^{n+1} = u** - d (p_N - p_c) / h (correct())
 template <bool X, bool Y>
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
                                                                const Vec3* UST, const Vec3* D, const double* IH,
                                                                Vec3* U) {
-  CCDM_GAS_RUN_LOOP({
-    for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
-  })
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; c + 8 <= end; c += 8) {
+      V8 u[3] = {V8{}, V8{}, V8{}};
+      const V8 pc = load8(P + c);
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) u[a] = comp8(UST, c, a) - comp8(D, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
+      put8(U, c, u);
+    }
+    for (; c < end; ++c) {
+      for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
+    }
+  }
 }
 // the discrete continuity residual of a cell (correct())
 template <bool X, bool Y>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
                                                               const double* EO, const Vec3* FE, const Vec3* U,
                                                               const double* A3, double k_vol, double dt, double* MR) {
-  CCDM_GAS_RUN_LOOP({
-    double r = k_vol * (E[c] - EO[c]) / dt;
-    for (int a = 0; a < 3; ++a) {
-      if (!on[a]) continue;
-      const double Aa = A3[a];
-      const int M = c + run.lo[a];
-      r += FE[c][a] * Aa * U[c][a];
-      r -= FE[M][a] * Aa * U[M][a];
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; c + 8 <= end; c += 8) {
+      V8 r = k_vol * (load8(E + c) - load8(EO + c)) / dt;
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const double Aa = A3[a];
+        const int M = c + run.lo[a];
+        r += comp8(FE, c, a) * Aa * comp8(U, c, a);
+        r -= comp8(FE, M, a) * Aa * comp8(U, M, a);
+      }
+      store8(MR + c, r);
     }
-    MR[c] = r;
-  })
+    for (; c < end; ++c) {
+      double r = k_vol * (E[c] - EO[c]) / dt;
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const double Aa = A3[a];
+        const int M = c + run.lo[a];
+        r += FE[c][a] * Aa * U[c][a];
+        r -= FE[M][a] * Aa * U[M][a];
+      }
+      MR[c] = r;
+    }
+  }
 }
 // the volume fluxes eps_f u A of the high faces (update_flux())
 template <bool X, bool Y>
 inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std::size_t nr, const Vec3* FE,
                                                           const Vec3* U, const double* A3, Vec3* FL) {
-  CCDM_GAS_RUN_LOOP({
-    for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
-  })
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; c + 8 <= end; c += 8) {
+      V8 f[3] = {V8{}, V8{}, V8{}};
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) f[a] = comp8(FE, c, a) * comp8(U, c, a) * A3[a];
+      put8(FL, c, f);
+    }
+    for (; c < end; ++c) {
+      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+    }
+  }
 }
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
 template <bool X, bool Y>
 inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* R, std::size_t nr, const Vec3* U,
                                                                  const double* P, const double* IH, Vec3 G, Vec3* UC,
                                                                  Vec3* GP) {
-  CCDM_GAS_RUN_LOOP({
-    Vec3 u{}, g{};
-    for (int a = 0; a < 3; ++a) {
-      if (!on[a]) continue;
-      const int N = c + run.hi[a], M = c + run.lo[a];
-      u[a] = 0.5 * (U[c][a] + U[M][a]);
-      double sum = 0;
-      sum += P[N] - P[c];
-      sum += P[c] - P[M];
-      g[a] = sum * (0.5 * IH[a]);
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; c + 8 <= end; c += 8) {
+      V8 u[3] = {V8{}, V8{}, V8{}}, g[3] = {V8{}, V8{}, V8{}};
+      const V8 pc = load8(P + c);
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const int N = c + run.hi[a], M = c + run.lo[a];
+        u[a] = 0.5 * (comp8(U, c, a) + comp8(U, M, a));
+        V8 sum = V8{};
+        sum += load8(P + N) - pc;
+        sum += pc - load8(P + M);
+        g[a] = sum * (0.5 * IH[a]);
+      }
+      for (int a = 0; a < 3; ++a) g[a] = g[a] - G[a];
+      put8(UC, c, u);
+      put8(GP, c, g);
     }
-    UC[c] = u;
-    GP[c] = g - G;
-  })
+    for (; c < end; ++c) {
+      Vec3 u{}, g{};
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) continue;
+        const int N = c + run.hi[a], M = c + run.lo[a];
+        u[a] = 0.5 * (U[c][a] + U[M][a]);
+        double sum = 0;
+        sum += P[N] - P[c];
+        sum += P[c] - P[M];
+        g[a] = sum * (0.5 * IH[a]);
+      }
+      UC[c] = u;
+      GP[c] = g - G;
+    }
+  }
 }
-// div u at the cell centre (predict())
+// div u at the cell centre (predict()): sum_of_quotients' operations lane by lane
 template <bool X, bool Y>
 inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std::size_t nr, const Vec3* U,
                                                            const double* H, double* D) {
-  CCDM_GAS_RUN_LOOP({
-    double num[3] = {0, 0, 0};
-    for (int a = 0; a < 3; ++a)
-      if (on[a]) num[a] = U[c][a] - U[c + run.lo[a]][a];
-    D[c] = sum_of_quotients<X, Y>(num, H);
-  })
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; c + 8 <= end; c += 8) {
+      V8 num[3] = {V8{}, V8{}, V8{}};
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) num[a] = comp8(U, c, a) - comp8(U, c + run.lo[a], a);
+      V8 d = V8{};
+      if constexpr (X || Y) {
+        constexpr int a = X ? 0 : 1, b = X && Y ? 1 : 2;
+        d += num[a] / H[a];
+        d += num[b] / H[b];
+        if constexpr (X && Y) d += num[2] / H[2];
+      } else {
+        d += num[2] / H[2];
+      }
+      store8(D + c, d);
+    }
+    for (; c < end; ++c) {
+      double num[3] = {0, 0, 0};
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) num[a] = U[c][a] - U[c + run.lo[a]][a];
+      D[c] = sum_of_quotients<X, Y>(num, H);
+    }
+  }
 }
-#undef CCDM_GAS_RUN_LOOP
 // Each kernel in an AVX-512F clone and a base one, chosen by the CPU: name<X, Y>(...)
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_GAS_RUN_CLONES(name, params, args)                  \
