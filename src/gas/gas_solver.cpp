@@ -431,7 +431,7 @@ inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {
 // X, Y: the x and y axes active (z always is); each kernel takes eight cells of a run at a time,
 // then the run's last cells one by one.
 // u^{n+1} = u** - d (p_N - p_c) / h (correct())
-template <bool X, bool Y>
+template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
                                                                const Vec3* UST, const Vec3* D, const double* IH,
                                                                Vec3* U) {
@@ -440,7 +440,7 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
-    for (; c + 8 <= end; c += 8) {
+    for (; Vec && c + 8 <= end; c += 8) {
       V8 u[3] = {V8{}, V8{}, V8{}};
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a)
@@ -453,7 +453,7 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
   }
 }
 // the discrete continuity residual of a cell (correct())
-template <bool X, bool Y>
+template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
                                                               const double* EO, const Vec3* FE, const Vec3* U,
                                                               const double* A3, double k_vol, double dt, double* MR) {
@@ -462,7 +462,7 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
-    for (; c + 8 <= end; c += 8) {
+    for (; Vec && c + 8 <= end; c += 8) {
       V8 r = k_vol * (load8(E + c) - load8(EO + c)) / dt;
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
@@ -487,7 +487,7 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
   }
 }
 // the volume fluxes eps_f u A of the high faces (update_flux())
-template <bool X, bool Y>
+template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std::size_t nr, const Vec3* FE,
                                                           const Vec3* U, const double* A3, Vec3* FL) {
   constexpr bool on[3] = {X, Y, true};
@@ -495,7 +495,7 @@ inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std:
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
-    for (; c + 8 <= end; c += 8) {
+    for (; Vec && c + 8 <= end; c += 8) {
       V8 f[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
         if (on[a]) f[a] = comp8(FE, c, a) * comp8(U, c, a) * A3[a];
@@ -507,7 +507,7 @@ inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std:
   }
 }
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
-template <bool X, bool Y>
+template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* R, std::size_t nr, const Vec3* U,
                                                                  const double* P, const double* IH, Vec3 G, Vec3* UC,
                                                                  Vec3* GP) {
@@ -516,7 +516,7 @@ inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* 
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
-    for (; c + 8 <= end; c += 8) {
+    for (; Vec && c + 8 <= end; c += 8) {
       V8 u[3] = {V8{}, V8{}, V8{}}, g[3] = {V8{}, V8{}, V8{}};
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a) {
@@ -549,7 +549,7 @@ inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* 
   }
 }
 // div u at the cell centre (predict()): sum_of_quotients' operations lane by lane
-template <bool X, bool Y>
+template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std::size_t nr, const Vec3* U,
                                                            const double* H, double* D) {
   constexpr bool on[3] = {X, Y, true};
@@ -557,7 +557,7 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
-    for (; c + 8 <= end; c += 8) {
+    for (; Vec && c + 8 <= end; c += 8) {
       V8 num[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
         if (on[a]) num[a] = comp8(U, c, a) - comp8(U, c + run.lo[a], a);
@@ -580,20 +580,21 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
     }
   }
 }
-// Each kernel in an AVX-512F clone and a base one, chosen by the CPU: name<X, Y>(...)
+// Each kernel in an AVX-512F clone (eight cells at a time) and a base one (every cell one by one),
+// chosen as the predictor's kernel is (predict_avx512: the CPU, CCDM_GAS_LANES, set_predict_lanes): name<X, Y>(...)
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_GAS_RUN_CLONES(name, params, args)                  \
   template <bool X, bool Y>                                      \
   __attribute__((target("avx512f"))) void name##_avx512 params { \
-    name##_body<X, Y> args;                                      \
+    name##_body<X, Y, true> args;                                \
   }                                                              \
   template <bool X, bool Y>                                      \
   void name##_base params {                                      \
-    name##_body<X, Y> args;                                      \
+    name##_body<X, Y, false> args;                               \
   }                                                              \
   template <bool X, bool Y>                                      \
   void name params {                                             \
-    if (cpu_avx512)                                              \
+    if (predict_avx512)                                          \
       name##_avx512<X, Y> args;                                  \
     else                                                         \
       name##_base<X, Y> args;                                    \
@@ -602,7 +603,7 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 #define CCDM_GAS_RUN_CLONES(name, params, args) \
   template <bool X, bool Y>                     \
   void name params {                            \
-    name##_body<X, Y> args;                     \
+    name##_body<X, Y, false> args;              \
   }
 #endif
 CCDM_GAS_RUN_CLONES(runs_correct_u,

@@ -102,8 +102,9 @@ void iterations_as_serial(const CellGrid& grid, bool irregular) {
   }
   EXPECT_LE(total_w, total_s + 3);
 }
-// The predictor's AVX-512F kernel (interior faces in rows of 8) gives the scalar loop's
-// doubles: the same problem stepped with and without it, every field bit for bit, model A and B,
+// The gas step's AVX-512F kernels (the predictor's interior faces in rows of 8, the per-cell
+// loops over runs of interior cells 8 cells at a time) give the scalar loops' doubles: the same
+// problem stepped with and without them, every field bit for bit, model A and B,
 // quasi-2D (two active axes) and 3D (three), on every rank count and partition shape.
 void vector_predictor_as_scalar(Formulation f, const CellGrid& grid, bool irregular) {
   MPI_Comm world = MPI_COMM_WORLD;
@@ -130,9 +131,14 @@ void vector_predictor_as_scalar(Formulation f, const CellGrid& grid, bool irregu
   detail::set_predict_lanes(true);
   for (int c = 0; c < h.n_local(); ++c) {
     ASSERT_EQ(gv.pressure()[std::size_t(c)], gs.pressure()[std::size_t(c)]) << "cell " << c;
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3; ++k) {
       ASSERT_EQ(gv.face_velocity()[std::size_t(c)][k], gs.face_velocity()[std::size_t(c)][k]) << "cell " << c;
+      ASSERT_EQ(gv.cell_velocity()[std::size_t(c)][k], gs.cell_velocity()[std::size_t(c)][k]) << "cell " << c;
+      ASSERT_EQ(gv.pressure_gradient()[std::size_t(c)][k], gs.pressure_gradient()[std::size_t(c)][k]) << "cell " << c;
+    }
   }
+  for (int c = 0; c < h.n_owned(); ++c)
+    ASSERT_EQ(gv.mass_residual()[std::size_t(c)], gs.mass_residual()[std::size_t(c)]) << "cell " << c;
 }
 TEST(GasParallel, VectorPredictorAsScalarModelB) { vector_predictor_as_scalar(Formulation::B, kBed, false); }
 TEST(GasParallel, VectorPredictorAsScalarModelAIrregular) { vector_predictor_as_scalar(Formulation::A, kBed, true); }

@@ -189,9 +189,10 @@ void petsc_initialize(const std::vector<std::string>& args = {});
 void petsc_finalize();
 
 namespace detail {
-// Tests: allow (true, the default unless CCDM_GAS_LANES=0) or forbid the predictor's AVX-512F
-// kernel for the interior faces in rows of the grid (the scalar loop's doubles either way);
-// returns whether it is now used.
+// Tests: allow (true, the default unless CCDM_GAS_LANES=0) or forbid the gas step's AVX-512F
+// kernels: the predictor's for the interior faces in rows of the grid, and the per-cell ones
+// (correction, mass residual, fluxes, cell fields, div u) for runs of interior cells (the scalar
+// loops' doubles either way); returns whether they are now used.
 bool set_predict_lanes(bool vector);
 }  // namespace detail
 
