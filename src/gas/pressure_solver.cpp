@@ -2,19 +2,24 @@
 #include "pressure_solver.hpp"
 
 #include <petscksp.h>
-// PetscObjectStateIncrease (with the implementation headers): a matrix whose values were written
-// into its blocks directly must show a new state to its preconditioner
+// PETSc's implementation headers (shipped in Debian's petsc-dev): PetscObjectStateIncrease (a
+// matrix whose values were written into its blocks directly must show a new state to its
+// preconditioner), the KSP's work vectors and a vector's operations (use_lane_reductions)
+#include <petsc/private/kspimpl.h>
 #include <petsc/private/petscimpl.h>
+#include <petsc/private/vecimpl.h>
 
 #include <algorithm>
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "band_cholesky.hpp"
+#include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
 
 namespace ccdm::gas::detail {
@@ -327,6 +332,101 @@ bool user_pc_options(const char* prefix) {
 }
 }  // namespace
 
+namespace {
+// The vector reductions of the Krylov iteration (dot products, 2-norms) with the local sums in
+// vector lanes (use_lane_reductions): Debian's PETSc calls the reference BLAS ddot_, one chain of
+// dependent additions (~1 us per call on the paper's 1 600 cells, four calls per CG iteration).
+// The same reduction over the ranks as PETSc's VecDot_MPI / VecNorm_MPI (one MPI_Allreduce of
+// the local sum); the local sum in another order (32 partial sums): results move at round-off.
+using V8r = double __attribute__((vector_size(64)));
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+inline __attribute__((always_inline)) V8r ld(const double* p) {
+  V8r v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline __attribute__((always_inline)) double local_dot_body(const double* x, const double* y, std::size_t n) {
+  V8r a0{}, a1{}, a2{}, a3{};
+  std::size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    a0 += ld(x + i) * ld(y + i);
+    a1 += ld(x + i + 8) * ld(y + i + 8);
+    a2 += ld(x + i + 16) * ld(y + i + 16);
+    a3 += ld(x + i + 24) * ld(y + i + 24);
+  }
+  for (; i + 8 <= n; i += 8) a0 += ld(x + i) * ld(y + i);
+  const V8r a = (a0 + a1) + (a2 + a3);
+  double s = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+  for (; i < n; ++i) s += x[i] * y[i];
+  return s;
+}
+#pragma GCC diagnostic pop
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx512f"))) double local_dot_avx512(const double* x, const double* y, std::size_t n) {
+  return local_dot_body(x, y, n);
+}
+#endif
+double local_dot(const double* x, const double* y, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (cpu_has_avx512f()) return local_dot_avx512(x, y, n);
+#endif
+  return local_dot_body(x, y, n);
+}
+// the norms of PETSc's MPI and sequential vectors (the other norm types go there)
+PetscErrorCode (*petsc_norm[2])(Vec, NormType, PetscReal*) = {nullptr, nullptr};
+int type_index(Vec v) {  // 0: VECMPI, 1: VECSEQ, -1: another type
+  PetscBool is = PETSC_FALSE;
+  PetscObjectTypeCompare((PetscObject)v, VECMPI, &is);
+  if (is) return 0;
+  PetscObjectTypeCompare((PetscObject)v, VECSEQ, &is);
+  return is ? 1 : -1;
+}
+PetscErrorCode global_dot(Vec x, Vec y, double* out) {
+  PetscFunctionBeginUser;
+  PetscInt n = 0;
+  const PetscScalar *xa = nullptr, *ya = nullptr;
+  PetscCall(VecGetLocalSize(x, &n));
+  PetscCall(VecGetArrayRead(x, &xa));
+  if (y != x) PetscCall(VecGetArrayRead(y, &ya));
+  const double loc = local_dot(xa, y != x ? ya : xa, std::size_t(n));
+  PetscCall(VecRestoreArrayRead(x, &xa));
+  if (y != x) PetscCall(VecRestoreArrayRead(y, &ya));
+  PetscCall(PetscLogFlops(n > 0 ? 2.0 * PetscLogDouble(n) - 1 : 0.0));
+  PetscCallMPI(MPI_Allreduce(&loc, out, 1, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)x)));
+  PetscFunctionReturn(0);
+}
+PetscErrorCode fast_dot(Vec x, Vec y, PetscScalar* z) {
+  PetscFunctionBeginUser;
+  double d = 0;
+  PetscCall(global_dot(x, y, &d));
+  *z = d;
+  PetscFunctionReturn(0);
+}
+PetscErrorCode fast_norm(Vec x, NormType type, PetscReal* z) {
+  PetscFunctionBeginUser;
+  if (type != NORM_2) {
+    PetscCall(petsc_norm[type_index(x)](x, type, z));
+    PetscFunctionReturn(0);
+  }
+  double d = 0;
+  PetscCall(global_dot(x, x, &d));
+  *z = std::sqrt(d);
+  PetscFunctionReturn(0);
+}
+}  // namespace
+
+void use_lane_reductions(Vec v) {
+  if (!v || v->ops->dot == fast_dot) return;
+  const int t = type_index(v);
+  if (t < 0) return;
+  if (!petsc_norm[t]) petsc_norm[t] = v->ops->norm;
+  if (v->ops->norm != petsc_norm[t]) return;  // not the norm this replaces
+  v->ops->dot = fast_dot;
+  v->ops->tdot = fast_dot;
+  v->ops->norm = fast_norm;
+}
+
 struct PressureSolver::Impl {
   const parallel::CellHalo& halo;
   bool singular = false;
@@ -349,10 +449,11 @@ struct PressureSolver::Impl {
   std::vector<PetscInt> mpi_pos;
   bool mpi_direct = false;
   bool options_checked = false;
-  bool zero_guess = false;   // the KSP starts from x = 0 (else from the given x)
-  int pc_lag = 1;            // max matrix updates between preconditioner rebuilds
-  int since_rebuild = 0;     // matrix updates since the last rebuild
-  int base_iterations = -1;  // KSP iterations of the first solve after a rebuild
+  bool reductions_set = false;  // use_lane_reductions applied to the KSP's vectors
+  bool zero_guess = false;      // the KSP starts from x = 0 (else from the given x)
+  int pc_lag = 1;               // max matrix updates between preconditioner rebuilds
+  int since_rebuild = 0;        // matrix updates since the last rebuild
+  int base_iterations = -1;     // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
   double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
   std::vector<std::string> inserted;  // option names this solver put into the database
@@ -643,6 +744,13 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   }
   if (m.nullspace) CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
 
+  if (!m.reductions_set) {  // the KSP's work vectors exist after its first set-up
+    CCDM_PETSC(KSPSetUp(m.ksp));
+    use_lane_reductions(m.b);
+    use_lane_reductions(m.x);
+    for (PetscInt i = 0; i < m.ksp->nwork; ++i) use_lane_reductions(m.ksp->work[i]);
+    m.reductions_set = true;
+  }
   CCDM_PETSC(KSPSolve(m.ksp, m.b, m.x));
 
   if (!m.options_checked) {

@@ -12,7 +12,15 @@
 
 #include "ccdm/parallel/cell_halo.hpp"
 
+struct _p_Vec;  // PETSc's Vec is a _p_Vec*
+
 namespace ccdm::gas::detail {
+
+// v's dot products and 2-norm (VecDot, VecTDot, VecNorm NORM_2) with the local sums in vector
+// lanes instead of the BLAS's ddot_, the same global sum over v's communicator; the other norms
+// as before. For vectors of PETSc's standard MPI or sequential type (others are left alone);
+// PressureSolver applies it to its KSP's vectors. Results differ from PETSc's at round-off.
+void use_lane_reductions(_p_Vec* v);
 
 // Rows of the owned cells: row r has entries ptr[r] .. ptr[r+1] of (col, val); col is a packed
 // index (CellHalo::packed_of_global). The pattern must not change between calls.

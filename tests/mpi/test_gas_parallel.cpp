@@ -1,9 +1,12 @@
 // Gas solver in parallel: the same answers on any rank count and partition shape (against a
 // serial solve of the same problem on each rank), checkpoint state round trip, PETSc options
 // honoured and misspelled options reported.
+#include <petscvec.h>
+
 #include <cmath>
 #include <limits>
 
+#include "../../src/gas/pressure_solver.hpp"
 #include "ccdm/core/error.hpp"
 #include "test_gas_common.hpp"
 
@@ -144,6 +147,64 @@ TEST(GasParallel, VectorPredictorAsScalarModelB) { vector_predictor_as_scalar(Fo
 TEST(GasParallel, VectorPredictorAsScalarModelAIrregular) { vector_predictor_as_scalar(Formulation::A, kBed, true); }
 TEST(GasParallel, VectorPredictorAsScalar3d) {  // rows of 20 cells: groups of 8 faces in 3D
   vector_predictor_as_scalar(Formulation::A, make_grid({0, 0, 0}, {0.065, 0.013, 0.13}, {20, 4, 40}), false);
+}
+
+// The KSP's reductions in vector lanes (detail::use_lane_reductions) against PETSc's own on
+// the same distributed vectors: dot products and 2-norms to round-off (the local sums' order
+// differs), the 1- and max-norms unchanged; local sizes of 0 (a rank without cells), below one
+// vector, odd and the paper's grid.
+TEST(GasParallel, LaneReductionsAsPetscs) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  for (const PetscInt n_local : {PetscInt(1600), PetscInt(37), PetscInt(rank % 2 == 0 ? 0 : 5)}) {
+    Vec x = nullptr, y = nullptr, xl = nullptr, yl = nullptr;
+    ASSERT_EQ(VecCreateMPI(MPI_COMM_WORLD, n_local, PETSC_DETERMINE, &x), 0);
+    ASSERT_EQ(VecDuplicate(x, &y), 0);
+    PetscScalar *xa = nullptr, *ya = nullptr;
+    VecGetArray(x, &xa);
+    VecGetArray(y, &ya);
+    for (PetscInt i = 0; i < n_local; ++i) {  // values of mixed signs and magnitudes
+      xa[i] = std::sin(1.7 * double(i + 1) + rank) * std::exp(std::cos(0.3 * double(i)));
+      ya[i] = std::cos(0.9 * double(i) - rank) - 0.25;
+    }
+    VecRestoreArray(x, &xa);
+    VecRestoreArray(y, &ya);
+    ASSERT_EQ(VecDuplicate(x, &xl), 0);
+    ASSERT_EQ(VecDuplicate(y, &yl), 0);
+    VecCopy(x, xl);
+    VecCopy(y, yl);
+    detail::use_lane_reductions(xl);
+    detail::use_lane_reductions(yl);
+    PetscScalar d0 = 0, d1 = 0, t0 = 0, t1 = 0;
+    VecDot(x, y, &d0);
+    VecDot(xl, yl, &d1);
+    VecTDot(x, y, &t0);
+    VecTDot(xl, yl, &t1);
+    PetscReal sum_abs = 0;  // sum |x_i y_i|: the scale of the dot product's rounding
+    {
+      Vec w = nullptr;
+      VecDuplicate(x, &w);
+      VecPointwiseMult(w, x, y);
+      VecNorm(w, NORM_1, &sum_abs);
+      VecDestroy(&w);
+    }
+    EXPECT_NEAR(d1, d0, 1e-14 * sum_abs) << "local size " << n_local;
+    EXPECT_NEAR(t1, t0, 1e-14 * sum_abs) << "local size " << n_local;
+    for (const NormType t : {NORM_1, NORM_2, NORM_INFINITY}) {
+      PetscReal a = 0, b = 0;
+      VecNorm(x, t, &a);
+      VecNorm(xl, t, &b);
+      if (t == NORM_2)
+        EXPECT_NEAR(b, a, 1e-14 * a) << "local size " << n_local;
+      else
+        EXPECT_EQ(b, a) << "norm type " << int(t) << ", local size " << n_local;
+    }
+    PetscReal n12[2] = {0, 0}, a2 = 0;
+    VecNorm(xl, NORM_1_AND_2, n12);
+    VecNorm(x, NORM_2, &a2);
+    EXPECT_NEAR(n12[1], a2, 1e-14 * a2);
+    for (Vec* v : {&x, &y, &xl, &yl}) VecDestroy(v);
+  }
 }
 
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }
