@@ -19,6 +19,10 @@ paper's fluidized bed, state by state (issues 4 and 5).
    ratio much less.
 Writes a table (OUT.txt) and the numbers (OUT.json): per state the median of the repeats,
 and the largest and the median over the states.
+The default 0.5 s is the bed's start-up (at rest, first lift as a plug, collapse); the
+developed bubbling bed's DEM step also varies 2x from state to state, so for a bed-wide view
+use e.g. --fluidize 3.0 --every 0.1 (30 states; about 25 minutes to make them on one core,
+kept in --work for later runs; tools/results/gas_share_3s.txt).
 """
 import argparse
 import glob
