@@ -331,24 +331,26 @@ inline __attribute__((always_inline)) double max_abs3_body(const double* x, std:
   for (; i < n; ++i) r = std::max(r, std::abs(x[i]) * w[i % 3]);
   return r;
 }
-// The components of n Vec3 (x: their 3n doubles) into separate arrays (o_k[i] = x[3 i + k];
-// a null o_k is skipped): eight Vec3 (three vectors) at a time by two two-vector shuffles per
-// component (vpermt2pd with AVX-512F). Copies: the same doubles as element by element.
 inline __attribute__((always_inline)) void store8(double* x, V8 v) { std::memcpy(x, &v, sizeof v); }
+// Component k of eight Vec3 (x: their 24 doubles) by two two-vector shuffles (vpermt2pd with
+// AVX-512F).
+inline __attribute__((always_inline)) V8 comp8_of(const double* x, int k) {
+  const V8 a = load8(x), b = load8(x + 8), d = load8(x + 16);
+  if (k == 0)
+    return __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), d, M8{0, 1, 2, 3, 4, 5, 10, 13});
+  if (k == 1)
+    return __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 8, 11, 14});
+  return __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 9, 12, 15});
+}
+// The components of n Vec3 (x: their 3n doubles) into separate arrays (o_k[i] = x[3 i + k];
+// a null o_k is skipped), eight Vec3 at a time. Copies: the same doubles as element by element.
 inline __attribute__((always_inline)) void deinterleave3_body(const double* x, std::size_t n, double* o0, double* o1,
                                                               double* o2) {
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    const V8 a = load8(x + 3 * i), b = load8(x + 3 * i + 8), c = load8(x + 3 * i + 16);
-    if (o0)
-      store8(o0 + i,
-             __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), c, M8{0, 1, 2, 3, 4, 5, 10, 13}));
-    if (o1)
-      store8(o1 + i,
-             __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), c, M8{0, 1, 2, 3, 4, 8, 11, 14}));
-    if (o2)
-      store8(o2 + i,
-             __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), c, M8{0, 1, 2, 3, 4, 9, 12, 15}));
+    if (o0) store8(o0 + i, comp8_of(x + 3 * i, 0));
+    if (o1) store8(o1 + i, comp8_of(x + 3 * i, 1));
+    if (o2) store8(o2 + i, comp8_of(x + 3 * i, 2));
   }
   for (; i < n; ++i) {
     if (o0) o0[i] = x[3 * i];
@@ -410,13 +412,7 @@ struct CellRun {
 #pragma GCC diagnostic ignored "-Wpsabi"
 // component k of v[c .. c + 7]
 inline __attribute__((always_inline)) V8 comp8(const Vec3* v, int c, int k) {
-  const double* x = as_doubles(v) + 3 * std::ptrdiff_t(c);
-  const V8 a = load8(x), b = load8(x + 8), d = load8(x + 16);
-  if (k == 0)
-    return __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), d, M8{0, 1, 2, 3, 4, 5, 10, 13});
-  if (k == 1)
-    return __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 8, 11, 14});
-  return __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 9, 12, 15});
+  return comp8_of(as_doubles(v) + 3 * std::ptrdiff_t(c), k);
 }
 // v[c .. c + 7] = the components w[0..2]
 inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {

@@ -199,10 +199,19 @@ TEST(GasParallel, LaneReductionsAsPetscs) {
       else
         EXPECT_EQ(b, a) << "norm type " << int(t) << ", local size " << n_local;
     }
-    PetscReal n12[2] = {0, 0}, a2 = 0;
-    VecNorm(xl, NORM_1_AND_2, n12);
-    VecNorm(x, NORM_2, &a2);
-    EXPECT_NEAR(n12[1], a2, 1e-14 * a2);
+    {  // NORM_1_AND_2 goes to PETSc's own norm: on a fresh copy (no cached norms to answer it)
+      Vec z = nullptr;
+      VecDuplicate(xl, &z);
+      VecCopy(x, z);
+      detail::use_lane_reductions(z);
+      PetscReal n12[2] = {0, 0}, a1 = 0, a2 = 0;
+      VecNorm(z, NORM_1_AND_2, n12);
+      VecNorm(x, NORM_1, &a1);
+      VecNorm(x, NORM_2, &a2);
+      EXPECT_EQ(n12[0], a1) << "local size " << n_local;
+      EXPECT_NEAR(n12[1], a2, 1e-14 * a2) << "local size " << n_local;  // PETSc's two 2-norm paths
+      VecDestroy(&z);
+    }
     for (Vec* v : {&x, &y, &xl, &yl}) VecDestroy(v);
   }
 }
