@@ -1,5 +1,6 @@
 // bench_gas: cost per gas step and KSP iterations of ccdm::gas::GasSolver.
-//   bench_gas [--out FILE] [--max-cells N] [--steps S] [PETSc options...]
+//   bench_gas [--out FILE] [--max-cells N] [--steps S] [--dt DT] [PETSc options...]
+// (--dt: only the paper's grid at that gas step, no 3D boxes; for profiling one case)
 // 1. The paper's 20 x 1 x 80 bed (0.065 x 0.0081 x 0.26 m): lower 0.08 m packed at eps ~ 0.4
 //    with the Ergun beta of 2 mm particles (model B), voidage perturbed every step so the
 //    pressure matrix changes every step as in a fluidized bed; U = 1.3 m/s; gas steps 2.5e-6,
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
   std::string out = "bench_gas.txt";
   long max_cells = 1000000;
   int steps = 400;
+  double only_dt = 0;
   std::vector<std::string> petsc_args;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
@@ -109,6 +111,8 @@ int main(int argc, char** argv) {
       max_cells = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
       steps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--dt") && i + 1 < argc)
+      only_dt = std::atof(argv[++i]);
     else
       petsc_args.push_back(argv[i]);
   }
@@ -132,10 +136,13 @@ int main(int argc, char** argv) {
       if (rank == 0) std::fputs(line, stdout), std::fflush(stdout);
     };
     for (double dt : {2.5e-6, 1e-4, 1e-3}) {
+      if (only_dt > 0) dt = only_dt;
       const auto r = run({20, 1, 80}, {0.065, 0.0081, 0.26}, 0.08, dt, steps, MPI_COMM_WORLD);
       emit("20x1x80", 1600, dt, steps, r);
+      if (only_dt > 0) break;
     }
     for (int nn : {20, 50, 100}) {
+      if (only_dt > 0) break;
       const long cells = long(nn) * nn * nn;
       if (cells > max_cells) break;
       const int s3 = nn <= 20 ? 50 : (nn <= 50 ? 12 : 6);

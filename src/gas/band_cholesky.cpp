@@ -118,6 +118,7 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
   // with M_g = L_gg^-1 L_g,g-1 (from the factor): the older column groups' part and the
   // group's own triangle (as a product with its inverse: four independent columns) do not wait
   // for the previous group, whose part is one 4 x 4 product (the critical path between groups).
+  V4 yp = y[-1];  // the previous group's unknowns (zero before the first), kept in a register
   for (int g = 0; g < ng; ++g) {
     V4 a0{}, a1{}, a2{}, a3{};
     const F4* f = blk + std::size_t(g) * nb1 * 4;
@@ -137,14 +138,14 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
     const F4* m = tri + std::size_t(g) * 8;
     const V4 cz = (cvt<Avx>(m[0]) * z[0] + cvt<Avx>(m[1]) * z[1]) + (cvt<Avx>(m[2]) * z[2] + cvt<Avx>(m[3]) * z[3]);
     const F4* mg = nb + std::size_t(g) * 8;
-    const V4 yp = y[g - 1];
-    y[g] = cz -
-           ((cvt<Avx>(mg[0]) * yp[0] + cvt<Avx>(mg[1]) * yp[1]) + (cvt<Avx>(mg[2]) * yp[2] + cvt<Avx>(mg[3]) * yp[3]));
+    yp = cz - ((cvt<Avx>(mg[0]) * yp[0] + cvt<Avx>(mg[1]) * yp[1]) + (cvt<Avx>(mg[2]) * yp[2] + cvt<Avx>(mg[3]) * yp[3]));
+    y[g] = yp;
   }
   // L^T x = y, from the last group up: x_g = L_gg^-T (y_g - sum_{q >= 2} L_g+q,g^T x_g+q) - N_g x_g+1
   // with N_g = L_gg^-T L_g+1,g^T. Column u of group g meets the rows of group g + q in block q
   // of row group g + q (the same blocks, read by column): one 4-wide partial sum per column,
   // summed across at the end.
+  V4 xn = y[ng];  // the next group's unknowns (zero after the last), kept in a register
   for (int g = ng - 1; g >= 0; --g) {
     V4 a0{}, a1{}, a2{}, a3{};
     for (int q = nq; q >= 2; --q) {
@@ -164,9 +165,9 @@ inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, con
     const F4* m = tri + std::size_t(g) * 8 + 4;
     const V4 cw = (cvt<Avx>(m[0]) * w[0] + cvt<Avx>(m[1]) * w[1]) + (cvt<Avx>(m[2]) * w[2] + cvt<Avx>(m[3]) * w[3]);
     const F4* ng4 = nb + std::size_t(g) * 8 + 4;
-    const V4 xn = y[g + 1];
-    y[g] = cw - ((cvt<Avx>(ng4[0]) * xn[0] + cvt<Avx>(ng4[1]) * xn[1]) +
-                 (cvt<Avx>(ng4[2]) * xn[2] + cvt<Avx>(ng4[3]) * xn[3]));
+    xn = cw - ((cvt<Avx>(ng4[0]) * xn[0] + cvt<Avx>(ng4[1]) * xn[1]) +
+               (cvt<Avx>(ng4[2]) * xn[2] + cvt<Avx>(ng4[3]) * xn[3]));
+    y[g] = xn;
   }
   for (int g = 0; g < ng; ++g)
     for (int t = 0; t < 4 && 4 * g + t < n; ++t) x[4 * g + t] = y[g][t];
