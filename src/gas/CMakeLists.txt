@@ -2,9 +2,9 @@
 # never the DEM or the particles (DESIGN.md).
 add_library(ccdm_gas STATIC gas_solver.cpp pressure_solver.cpp band_cholesky.cpp petsc_init.cpp)
 target_link_libraries(ccdm_gas PUBLIC ccdm_core ccdm_cell_halo PkgConfig::PETSC MPI::MPI_CXX)
-# The predictor's AVX-512F kernel repeats the scalar loop's operations exactly: no contraction
-# to FMA (AVX-512F implies FMA).
-set_source_files_properties(gas_solver.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The predictor's and the band solve's AVX-512F kernels repeat the baseline's operations exactly:
+# no contraction to FMA (AVX-512F implies FMA).
+set_source_files_properties(gas_solver.cpp band_cholesky.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Benchmark: cost per gas step and KSP iterations (tools/bench_gas.cpp).
 add_executable(bench_gas ${PROJECT_SOURCE_DIR}/tools/bench_gas.cpp)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <type_traits>
 
 #include "ccdm/core/cpu.hpp"
@@ -20,41 +21,30 @@
 
 namespace ccdm::gas::detail {
 namespace {
-using V4 = double __attribute__((vector_size(32)));
-using F4 = float __attribute__((vector_size(16)));
-
-// n groups of 4 doubles in v, from its first 32-byte boundary
-std::vector<double>& assign_groups(std::vector<double>& v, std::size_t n) {
-  v.assign(4 * n + 4, 0.0);
+// n doubles in v with room to start them at a 64-byte boundary
+std::vector<double>& assign_doubles(std::vector<double>& v, std::size_t n) {
+  v.assign(n + 8, 0.0);
   return v;
 }
-// nb 4 x 4 blocks of floats in v, from its first 16-byte boundary
-std::vector<float>& assign_blocks(std::vector<float>& v, std::size_t nb) {
-  v.assign(16 * nb + 4, 0.0f);
+// n floats in v with room to start them at a 32-byte boundary
+std::vector<float>& assign_floats(std::vector<float>& v, std::size_t n) {
+  v.assign(n + 8, 0.0f);
   return v;
 }
-// The vectors of type Vec in the buffer at p, from its first sizeof(Vec)-byte boundary (the
-// buffers hold one vector of slack); const in, const out.
-template <class Vec, class D>
+// The buffer at p from its first Align-byte boundary, as Vec; const in, const out.
+template <class Vec, std::uintptr_t Align, class D>
 auto aligned_view(D* p) {
-  constexpr std::uintptr_t m = sizeof(Vec) - 1;
+  constexpr std::uintptr_t m = Align - 1;
   const auto a = (reinterpret_cast<std::uintptr_t>(p) + m) & ~m;
   if constexpr (std::is_const_v<D>)
     return reinterpret_cast<const Vec*>(a);
   else
     return reinterpret_cast<Vec*>(a);
 }
-template <class D>
-auto blocks(D* p) {
-  return aligned_view<F4>(p);
-}
-template <class D>
-auto groups(D* p) {
-  return aligned_view<V4>(p);
-}
 
-bool avx2_enabled = true;
+bool avx2_enabled = true, avx512_enabled = true;
 bool band_avx2() { return avx2_enabled && cpu_has_avx2(); }
+bool band_avx512() { return avx2_enabled && avx512_enabled && cpu_has_avx512f(); }
 
 // Right-looking band Cholesky of the columns c (see factor); false if a pivot is not positive.
 inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* c) {
@@ -80,101 +70,128 @@ bool factor_columns_generic(int n, int w, double* c) { return factor_columns(n, 
 __attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c) { return factor_columns(n, w, c); }
 #endif
 
+// (-Wpsabi: the vector helpers are inlined, no V8 crosses a call; GCC reports at the end of the file)
+#pragma GCC diagnostic ignored "-Wpsabi"
+// The solves run on groups of eight rows (one 8-double vector per group: an AVX-512 register;
+// two AVX2 or four SSE2 registers elsewhere, the same operations lane by lane).
+using V8 = double __attribute__((vector_size(64)));
+using F8 = float __attribute__((vector_size(32)));
+using I8 = long long __attribute__((vector_size(64)));
+
 struct SolveData {
-  int n, ng, nq;  // nq: column groups of the band (blocks q = 2..nq stored)
-  V4* y;          // max(nq, 1) zero groups, ng groups, max(nq, 1) zero groups
-  const F4* blk;  // (ng + nq) x (nq - 1) blocks of 4 columns (see factor)
-  const F4* tri;  // per group 8 columns: L_gg^-1, then L_gg^-T (see factor)
-  const F4* nb;   // per group 8 columns: L_gg^-1 L_g,g-1, then L_gg^-T L_g+1,g^T (see factor)
+  int n, ng;      // rows; groups of 8 rows
+  int nq;         // column groups of the band behind a row group's own: ceil(w / 8), at least 1
+  int cq;         // the oldest block's (q = nq >= 2) stored columns, its last ones: w - 8 (nq - 1)
+  int ncol;       // stored columns per group and direction: cq + 8 (nq - 2) (0 if nq < 2)
+  V8* y;          // nq zero groups, ng groups, nq zero groups
+  const F8* blk;  // per group: ncol forward columns, then ncol backward rows (see factor)
+  const F8* tri;  // per group 16 columns: T_g^-1, then T_g^-T
+  const F8* nb;   // per group 16 columns: M_g = T_g^-1 L_g,g-1, then N_g = T_g^-T L_g+1,g^T
 };
 
-// Four floats of the factor as four doubles. GCC 12 lowers __builtin_convertvector from 4
-// floats to 4 doubles as two 2-wide conversions and an insert even where AVX is enabled; the
-// AVX kernels take the one instruction (the conversion is exact either way).
-// (-Wpsabi: these helpers are inlined, no V4 crosses a call; GCC reports at the end of the file)
-#pragma GCC diagnostic ignored "-Wpsabi"
-template <bool Avx>
-inline __attribute__((always_inline)) V4 cvt(const F4& f) {
+// Eight floats of the factor as eight doubles (exact). GCC 12 lowers __builtin_convertvector
+// from 8 floats to 8 doubles as two 4-wide conversions, an extract and an insert even where
+// AVX-512 is enabled; the AVX-512 kernel takes the one instruction.
+template <bool Avx512>
+inline __attribute__((always_inline)) V8 cvt(const F8& f) {
 #ifdef CCDM_BAND_AVX2
-  if constexpr (Avx) {
-    V4 r;
-    asm("vcvtps2pd %1, %0" : "=x"(r) : "m"(f));
+  if constexpr (Avx512) {
+    V8 r;
+    asm("vcvtps2pd %1, %0" : "=v"(r) : "m"(f));
     return r;
   }
 #endif
-  return __builtin_convertvector(f, V4);
+  return __builtin_convertvector(f, V8);
+}
+// lane u of v in every lane
+template <int u>
+inline __attribute__((always_inline)) V8 lane(V8 v) {
+  return __builtin_shuffle(v, I8{u, u, u, u, u, u, u, u});
+}
+// sum_u m[u] v[u] (m[u]: column u of an 8 x 8 block), as a balanced tree
+template <bool A>
+inline __attribute__((always_inline)) V8 product8(const F8* m, V8 v) {
+  return ((cvt<A>(m[0]) * lane<0>(v) + cvt<A>(m[1]) * lane<1>(v)) +
+          (cvt<A>(m[2]) * lane<2>(v) + cvt<A>(m[3]) * lane<3>(v))) +
+         ((cvt<A>(m[4]) * lane<4>(v) + cvt<A>(m[5]) * lane<5>(v)) +
+          (cvt<A>(m[6]) * lane<6>(v) + cvt<A>(m[7]) * lane<7>(v)));
+}
+// sum_k f[k] z[k] over the stored columns of a row group's older blocks (q = nq .. 2; z[k] the
+// unknown the column multiplies): the oldest block's cq columns, then the full blocks, two
+// partial sums
+template <bool A>
+inline __attribute__((always_inline)) V8 older8(const F8* f, const double* zq, int cq, int nfull, const V8* zfull,
+                                                int step) {
+  V8 a = {}, a0 = {}, a1 = {};
+  for (int k = 0; k < cq; ++k) a += cvt<A>(f[k]) * zq[k];
+  f += cq;
+  for (int q = 0; q < nfull; ++q, f += 8) {
+    const double* z = reinterpret_cast<const double*>(zfull + q * step);
+    a0 += cvt<A>(f[0]) * z[0];
+    a1 += cvt<A>(f[1]) * z[1];
+    a0 += cvt<A>(f[2]) * z[2];
+    a1 += cvt<A>(f[3]) * z[3];
+    a0 += cvt<A>(f[4]) * z[4];
+    a1 += cvt<A>(f[5]) * z[5];
+    a0 += cvt<A>(f[6]) * z[6];
+    a1 += cvt<A>(f[7]) * z[7];
+  }
+  return a + (a0 + a1);
 }
 
-template <bool Avx>
+template <bool A>
 inline __attribute__((always_inline)) void solve_groups(const SolveData& sd, const double* b, double* x) {
-  using I4 = long long __attribute__((vector_size(32)));
-  const int n = sd.n, ng = sd.ng, nq = sd.nq;
-  V4* __restrict y = sd.y + std::max(nq, 1);
-  const std::size_t nb1 = nq > 1 ? std::size_t(nq - 1) : 0;  // stored blocks per row group
-  const F4* __restrict blk = sd.blk;
-  const F4* __restrict tri = sd.tri;
-  const F4* __restrict nb = sd.nb;
-  // L y = b, four rows at a time: y_g = L_gg^-1 (b_g - sum_{q >= 2} L_g,g-q y_g-q) - M_g y_g-1
-  // with M_g = L_gg^-1 L_g,g-1 (from the factor): the older column groups' part and the
-  // group's own triangle (as a product with its inverse: four independent columns) do not wait
-  // for the previous group, whose part is one 4 x 4 product (the critical path between groups).
-  V4 yp = y[-1];  // the previous group's unknowns (zero before the first), kept in a register
+  const int n = sd.n, ng = sd.ng, nq = sd.nq, cq = sd.cq, C = sd.ncol;
+  const int nfull = nq >= 2 ? nq - 2 : 0;
+  V8* __restrict y = sd.y + nq;
+  // L y = b by row groups: y_g = T_g^-1 (b_g - sum_{q >= 2} L_g,g-q y_g-q) - M_g y_g-1. The older
+  // groups' part and the product with T_g^-1 do not wait for the previous group, whose part is
+  // one 8 x 8 product (the critical path between groups; y_g-1 carried in a register).
+  V8 yp = y[-1];
   for (int g = 0; g < ng; ++g) {
-    V4 a0{}, a1{}, a2{}, a3{};
-    const F4* f = blk + std::size_t(g) * nb1 * 4;
-    for (int q = nq; q >= 2; --q) {
-      const F4* c = f + std::size_t(q - 2) * 4;
-      const V4 yq = y[g - q];
-      a0 += cvt<Avx>(c[0]) * yq[0];
-      a1 += cvt<Avx>(c[1]) * yq[1];
-      a2 += cvt<Avx>(c[2]) * yq[2];
-      a3 += cvt<Avx>(c[3]) * yq[3];
-    }
-    const V4 s = (a0 + a1) + (a2 + a3);
-    const int i = 4 * g;
-    const V4 bz = i + 3 < n ? V4{b[i], b[i + 1], b[i + 2], b[i + 3]}
-                            : V4{i < n ? b[i] : 0.0, i + 1 < n ? b[i + 1] : 0.0, i + 2 < n ? b[i + 2] : 0.0, 0.0};
-    const V4 z = bz - s;
-    const F4* m = tri + std::size_t(g) * 8;
-    const V4 cz = (cvt<Avx>(m[0]) * z[0] + cvt<Avx>(m[1]) * z[1]) + (cvt<Avx>(m[2]) * z[2] + cvt<Avx>(m[3]) * z[3]);
-    const F4* mg = nb + std::size_t(g) * 8;
-    yp = cz - ((cvt<Avx>(mg[0]) * yp[0] + cvt<Avx>(mg[1]) * yp[1]) + (cvt<Avx>(mg[2]) * yp[2] + cvt<Avx>(mg[3]) * yp[3]));
+    const F8* f = sd.blk + std::size_t(g) * 2 * std::size_t(C);
+    // the oldest block's columns 8 - cq .. 7 multiply y_g-nq's last cq unknowns; the full
+    // blocks q = nq - 1 .. 2 follow, oldest first
+    const V8 s =
+        nq >= 2 ? older8<A>(f, reinterpret_cast<const double*>(y + g - nq) + (8 - cq), cq, nfull, y + g - nq + 1, 1)
+                : V8{};
+    const int i = 8 * g;
+    V8 bz = {};
+    if (i + 8 <= n)
+      std::memcpy(&bz, b + i, sizeof bz);
+    else
+      for (int t = 0; t < n - i; ++t) bz[t] = b[i + t];
+    const V8 cz = product8<A>(sd.tri + std::size_t(g) * 16, bz - s);
+    yp = cz - product8<A>(sd.nb + std::size_t(g) * 16, yp);
     y[g] = yp;
   }
-  // L^T x = y, from the last group up: x_g = L_gg^-T (y_g - sum_{q >= 2} L_g+q,g^T x_g+q) - N_g x_g+1
-  // with N_g = L_gg^-T L_g+1,g^T. Column u of group g meets the rows of group g + q in block q
-  // of row group g + q (the same blocks, read by column): one 4-wide partial sum per column,
-  // summed across at the end.
-  V4 xn = y[ng];  // the next group's unknowns (zero after the last), kept in a register
+  // L^T x = y from the last group up: x_g = T_g^-T (y_g - sum_{q >= 2} L_g+q,g^T x_g+q) - N_g x_g+1,
+  // the blocks L_g+q,g^T stored with group g by rows of L (columns of L^T).
+  V8 xn = y[ng];
   for (int g = ng - 1; g >= 0; --g) {
-    V4 a0{}, a1{}, a2{}, a3{};
-    for (int q = nq; q >= 2; --q) {
-      const F4* c = blk + (std::size_t(g + q) * nb1 + std::size_t(q - 2)) * 4;
-      const V4 xq = y[g + q];
-      a0 += cvt<Avx>(c[0]) * xq;
-      a1 += cvt<Avx>(c[1]) * xq;
-      a2 += cvt<Avx>(c[2]) * xq;
-      a3 += cvt<Avx>(c[3]) * xq;
-    }
-    // {sum a0, sum a1, sum a2, sum a3}, each as (a[0] + a[1]) + (a[2] + a[3])
-    // (p, r: lanes {a[0] + a[1], b[0] + b[1], a[2] + a[3], b[2] + b[3]} of (a0, a1), (a2, a3))
-    const V4 p = __builtin_shuffle(a0, a1, I4{0, 4, 2, 6}) + __builtin_shuffle(a0, a1, I4{1, 5, 3, 7});
-    const V4 r = __builtin_shuffle(a2, a3, I4{0, 4, 2, 6}) + __builtin_shuffle(a2, a3, I4{1, 5, 3, 7});
-    const V4 h = __builtin_shuffle(p, r, I4{0, 1, 4, 5}) + __builtin_shuffle(p, r, I4{2, 3, 6, 7});
-    const V4 w = y[g] - h;
-    const F4* m = tri + std::size_t(g) * 8 + 4;
-    const V4 cw = (cvt<Avx>(m[0]) * w[0] + cvt<Avx>(m[1]) * w[1]) + (cvt<Avx>(m[2]) * w[2] + cvt<Avx>(m[3]) * w[3]);
-    const F4* ng4 = nb + std::size_t(g) * 8 + 4;
-    xn = cw - ((cvt<Avx>(ng4[0]) * xn[0] + cvt<Avx>(ng4[1]) * xn[1]) +
-               (cvt<Avx>(ng4[2]) * xn[2] + cvt<Avx>(ng4[3]) * xn[3]));
+    const F8* f = sd.blk + std::size_t(g) * 2 * std::size_t(C) + std::size_t(C);
+    // the oldest block (q = nq): rows 0 .. cq - 1 of L_g+nq,g meet x_g+nq's first cq unknowns;
+    // then q = nq - 1 .. 2
+    const V8 s =
+        nq >= 2 ? older8<A>(f, reinterpret_cast<const double*>(y + g + nq), cq, nfull, y + g + nq - 1, -1) : V8{};
+    const V8 cw = product8<A>(sd.tri + std::size_t(g) * 16 + 8, y[g] - s);
+    xn = cw - product8<A>(sd.nb + std::size_t(g) * 16 + 8, xn);
     y[g] = xn;
   }
-  for (int g = 0; g < ng; ++g)
-    for (int t = 0; t < 4 && 4 * g + t < n; ++t) x[4 * g + t] = y[g][t];
+  for (int g = 0; g < ng; ++g) {
+    const int i = 8 * g;
+    if (i + 8 <= n)
+      std::memcpy(x + i, &y[g], sizeof(V8));
+    else
+      for (int t = 0; t < n - i; ++t) x[i + t] = y[g][t];
+  }
 }
 void solve_generic(const SolveData& sd, const double* b, double* x) { solve_groups<false>(sd, b, x); }
 #ifdef CCDM_BAND_AVX2
 __attribute__((target("avx2"))) void solve_avx2(const SolveData& sd, const double* b, double* x) {
+  solve_groups<false>(sd, b, x);
+}
+__attribute__((target("avx512f"))) void solve_avx512(const SolveData& sd, const double* b, double* x) {
   solve_groups<true>(sd, b, x);
 }
 #endif
@@ -183,6 +200,11 @@ __attribute__((target("avx2"))) void solve_avx2(const SolveData& sd, const doubl
 bool BandCholesky::enable_avx2(bool enabled) {
   avx2_enabled = enabled;
   return band_avx2();
+}
+
+bool BandCholesky::enable_avx512(bool enabled) {
+  avx512_enabled = enabled;
+  return band_avx512();
 }
 
 int BandCholesky::bandwidth(int n, const int* row_ptr, const int* col) {
@@ -215,81 +237,104 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   ok = factor_columns_generic(n, w, c.data());
 #endif
   if (!ok) return false;
-  // The solves' layout: groups of four rows. Row group g's entries in the column groups
-  // g-2 .. g-Q (Q = ceil(w/4)) as 4 x 4 blocks of floats, one 4-vector per column (lane = row;
-  // the forward solve reads them by column, the backward one takes the same vectors' dot
-  // products), Q zero groups of blocks past the last; the group's own 4 x 4 block and its block
-  // in column group g-1 below (as T^-1, T^-T, M_g and N_g-1). Rows past n (the last group's
-  // padding) are the identity.
-  const int ng = (n + 3) / 4, q_max = (w + 3) / 4;
-  const std::size_t nb1 = q_max > 1 ? std::size_t(q_max - 1) : 0;  // blocks q = 2..q_max of a row group
-  F4* blk4 = blocks(assign_blocks(blk_, (std::size_t(ng) + std::size_t(q_max)) * nb1).data());
-  // The group's own 4 x 4 lower triangle T (in double), inverted, and stored in float as the
-  // columns of T^-1 and then those of T^-T: per group 8 vectors of 4 floats.
-  std::vector<double> tg(std::size_t(ng) * 16, 0.0);  // T(t, u) at [16 g + 4 t + u]
-  for (int j = 0; j < n; ++j) {
-    const double* cj = c.data() + std::size_t(j) * ld;
-    const int gc = j / 4, u = j % 4;
-    tg[std::size_t(gc) * 16 + std::size_t(u) * 5] = cj[0];
-    for (int k = 1; k <= w && j + k < n; ++k) {
-      const int i = j + k, g = i / 4, t = i % 4, q = g - gc;
-      if (q == 0) {
-        tg[std::size_t(g) * 16 + std::size_t(t) * 4 + std::size_t(u)] = cj[k];
-      } else {
-        if (q == 1) continue;  // the previous group's block: in M_g and N_g-1 (below)
-        const std::size_t blk = (std::size_t(g) * nb1 + std::size_t(q - 2)) * 4;
-        blk4[blk + std::size_t(u)][t] = float(cj[k]);  // L(row 4g+t, col 4(g-q)+u)
-      }
-    }
-  }
-  for (int i = n; i < 4 * ng; ++i) tg[std::size_t(i / 4) * 16 + std::size_t(i % 4) * 5] = 1.0;  // padding rows
-  F4* tri4 = blocks(assign_blocks(tri_, 2 * std::size_t(ng)).data());
-  F4* nb4 = blocks(assign_blocks(nb_, 2 * std::size_t(ng)).data());
+  // The solves' layout: groups of eight rows g (rows past n, the last group's padding, are the
+  // identity). Per group, in float: the forward columns of its older blocks L_g,g-q (q = nq .. 2;
+  // of the oldest only the last cq columns, the others are outside the band), each a vector over
+  // the group's rows; then the backward rows of L_g+q,g (the same q; of the oldest only the first
+  // cq rows), each a vector over the group's columns; the inverse T^-1 of the group's own 8 x 8
+  // triangle and its transpose by columns; M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T by
+  // columns (the products in double).
+  const int ng = (n + 7) / 8, nq = std::max(1, (w + 7) / 8);
+  const int cq = nq >= 2 ? w - 8 * (nq - 1) : 0, ncol = nq >= 2 ? cq + 8 * (nq - 2) : 0;
   // L(i, j) of the factor (0 outside the band and past the last row)
   const auto lij = [&](int i, int j) {
     return i < n && j >= 0 && i - j <= w && i >= j ? c[std::size_t(j) * ld + std::size_t(i - j)] : 0.0;
   };
-  std::vector<double> invs(std::size_t(ng) * 16);  // inv[t][u] of every group at [16 g + 4 t + u]
+  F8* blk8 = aligned_view<F8, 32>(assign_floats(blk_, std::size_t(ng) * 2 * std::size_t(ncol) * 8).data());
+  F8* tri8 = aligned_view<F8, 32>(assign_floats(tri_, std::size_t(ng) * 16 * 8).data());
+  F8* nb8 = aligned_view<F8, 32>(assign_floats(nb_, std::size_t(ng) * 16 * 8).data());
   for (int g = 0; g < ng; ++g) {
-    const double* T = tg.data() + std::size_t(g) * 16;
-    double* inv = invs.data() + std::size_t(g) * 16;  // (T^-1)(t, u), by forward substitution of each e_u
-    for (int u = 0; u < 4; ++u)
-      for (int t = u; t < 4; ++t) {
-        double z = t == u ? 1.0 : 0.0;
-        for (int k = u; k < t; ++k) z -= T[4 * t + k] * inv[4 * k + u];
-        inv[4 * t + u] = z / T[5 * t];
-      }
-    for (int u = 0; u < 4; ++u)
-      for (int t = 0; t < 4; ++t) {
-        tri4[std::size_t(g) * 8 + std::size_t(u)][t] = float(inv[4 * t + u]);      // column u of T^-1
-        tri4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(inv[4 * u + t]);  // column u of T^-T
-      }
+    F8* f = blk8 + std::size_t(g) * 2 * std::size_t(ncol);
+    F8* r = f + ncol;
+    int k = 0;
+    for (int q = nq; q >= 2; --q)
+      for (int u = q == nq ? 8 - cq : 0; u < 8; ++u, ++k)
+        for (int t = 0; t < 8; ++t) f[k][t] = float(lij(8 * g + t, 8 * (g - q) + u));  // column u of L_g,g-q
+    k = 0;
+    for (int q = nq; q >= 2; --q)
+      for (int t = 0; t < (q == nq ? cq : 8); ++t, ++k)
+        for (int u = 0; u < 8; ++u) r[k][u] = float(lij(8 * (g + q) + t, 8 * g + u));  // row t of L_g+q,g
   }
-  // M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T (in double, stored in float by columns)
+  // Per group, in double: T_g^-1 by forward substitution of each unit vector, and the products
+  // with P_g = L_g,g-1 and P_g+1 (P(t, u) = L(8g + t, 8(g - 1) + u); zero for the first group and
+  // past the last)
   for (int g = 0; g < ng; ++g) {
-    const double* inv = invs.data() + std::size_t(g) * 16;
-    for (int u = 0; u < 4; ++u)
-      for (int t = 0; t < 4; ++t) {
-        double mv = 0, nv = 0;
-        for (int k = 0; k < 4; ++k) {
-          mv += inv[4 * t + k] * lij(4 * g + k, 4 * (g - 1) + u);  // (T^-1)(t, k) L(4g + k, 4(g - 1) + u)
-          nv += inv[4 * k + t] * lij(4 * (g + 1) + u, 4 * g + k);  // (T^-T)(t, k) L(4(g + 1) + u, 4g + k)
-        }
-        nb4[std::size_t(g) * 8 + std::size_t(u)][t] = float(mv);
-        nb4[std::size_t(g) * 8 + 4 + std::size_t(u)][t] = float(nv);
+    double T[64], inv[64], P[64], Pn[64];
+    for (int t = 0; t < 8; ++t)
+      for (int u = 0; u < 8; ++u) {
+        T[8 * t + u] = 8 * g + t < n ? lij(8 * g + t, 8 * g + u) : (t == u ? 1.0 : 0.0);
+        P[8 * t + u] = lij(8 * g + t, 8 * (g - 1) + u);
+        Pn[8 * t + u] = lij(8 * (g + 1) + t, 8 * g + u);
       }
+    for (int u = 0; u < 8; ++u)
+      for (int t = 0; t < 8; ++t) {
+        if (t < u) {
+          inv[8 * t + u] = 0.0;
+          continue;
+        }
+        double z = t == u ? 1.0 : 0.0;
+        for (int k = u; k < t; ++k) z -= T[8 * t + k] * inv[8 * k + u];
+        inv[8 * t + u] = z / T[9 * t];
+      }
+    F8* tg = tri8 + std::size_t(g) * 16;
+    F8* mg = nb8 + std::size_t(g) * 16;
+    for (int u = 0; u < 8; ++u)
+      for (int t = 0; t < 8; ++t) {
+        tg[u][t] = float(inv[8 * t + u]);      // column u of T^-1
+        tg[8 + u][t] = float(inv[8 * u + t]);  // column u of T^-T
+      }
+    // (T^-1 P)(t, u) = sum_k (T^-1)(t, k) P(k, u) and (T^-T Pn^T)(t, u) = sum_k (T^-1)(k, t) Pn(u, k),
+    // each sum over k in ascending order, eight t at a time
+    double invc[64];  // the columns of T^-1: (T^-1)(t, k) at [8 k + t]
+    for (int k = 0; k < 8; ++k)
+      for (int t = 0; t < 8; ++t) invc[8 * k + t] = inv[8 * t + k];
+    for (int u = 0; u < 8; ++u) {
+      double mv[8] = {0, 0, 0, 0, 0, 0, 0, 0}, nv[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (int k = 0; k < 8; ++k) {
+        const double pk = P[8 * k + u], qk = Pn[8 * u + k];
+        for (int t = 0; t < 8; ++t) {
+          mv[t] += invc[8 * k + t] * pk;
+          nv[t] += inv[8 * k + t] * qk;
+        }
+      }
+      for (int t = 0; t < 8; ++t) {
+        mg[u][t] = float(mv[t]);
+        mg[8 + u][t] = float(nv[t]);
+      }
+    }
   }
   n_ = n;
   w_ = w;
   ng_ = ng;
-  q_ = q_max;
-  assign_groups(y_, std::size_t(ng) + 2 * std::size_t(std::max(q_max, 1)));
+  q_ = nq;
+  cq_ = cq;
+  ncol_ = ncol;
+  assign_doubles(y_, 8 * (std::size_t(ng) + 2 * std::size_t(nq)));
   return true;
 }
 
 void BandCholesky::solve(const double* b, double* x) const {
-  const SolveData sd{n_, ng_, q_, groups(y_.data()), blocks(blk_.data()), blocks(tri_.data()), blocks(nb_.data())};
+  const SolveData sd{n_,
+                     ng_,
+                     q_,
+                     cq_,
+                     ncol_,
+                     aligned_view<V8, 64>(y_.data()),
+                     aligned_view<F8, 32>(blk_.data()),
+                     aligned_view<F8, 32>(tri_.data()),
+                     aligned_view<F8, 32>(nb_.data())};
 #ifdef CCDM_BAND_AVX2
+  if (band_avx512()) return solve_avx512(sd, b, x);
   if (band_avx2()) return solve_avx2(sd, b, x);
 #endif
   solve_generic(sd, b, x);

@@ -2,20 +2,19 @@
 // matrix's own ordering, as a preconditioner. The pressure system of a quasi-2D grid on one
 // rank is such a matrix: a five-point stencil whose half bandwidth w is the grid's row length
 // (20 on the paper's 20 x 1 x 80 grid). Factored in double as dense columns of the band; for
-// the solves the off-diagonal part is kept in float, in 4 x 4 blocks of row groups of four,
-// and each group's own 4 x 4 triangle as its inverse (and the inverse's transpose), also in
-// float. In a coupled step the solve runs with its factor evicted from cache by the particle
-// work, so its cost is the bytes it reads: n (w + 1) floats (128 KB on the paper's grid)
-// against ~12.6 n doubles and their indices for PETSc's nested-dissection factor there
-// (240 KB). The 4-row groups make the forward and back substitutions 4-wide multiply-adds off
-// the critical path, which is then one 4 x 4 product per group: the previous group's block
-// premultiplied by the inverse of the group's own triangle (M_g = L_gg^-1 L_g,g-1, and
-// N_g = L_gg^-T L_g+1,g^T for the back substitution), applied after that inverse (a product,
-// four independent columns) has taken the older groups' part. A float factor makes
-// F^-1 A = I + O(1e-7 cond): CG, warm started, still converges in the iterations it took with
-// the exact factor (one per step in the fluidized bed). Used as the gas pressure
-// preconditioner (PressureSolver, PCSHELL) when the band is narrow; see
-// docs/performance-gas-coupling.md.
+// the solves the factor is kept in float, by row groups of eight: each group's blocks in the
+// older column groups (8-float columns for the forward substitution, 8-float rows for the
+// backward one), the inverse of its own 8 x 8 triangle (and the inverse's transpose), and the
+// previous group's block premultiplied by that inverse (M_g = L_gg^-1 L_g,g-1, and
+// N_g = L_gg^-T L_g+1,g^T for the back substitution). The substitutions are then 8-wide
+// multiply-adds (one AVX-512 register) off the critical path, which is one 8 x 8 product per
+// group, applied after the inverse (a product, eight independent columns) has taken the older
+// groups' part: 2.5x fewer dependent steps than with 4-row groups. Stored: 2.7 n (w + 1)
+// floats on the paper's grid (350 KB; PETSc's nested-dissection factor there: ~12.6 n doubles
+// and their indices, 240 KB). A float factor makes F^-1 A = I + O(1e-7 cond): CG, warm started,
+// still converges in the iterations it took with the exact factor (one per step in the
+// fluidized bed). Used as the gas pressure preconditioner (PressureSolver, PCSHELL) when the
+// band is narrow; see docs/performance-gas-coupling.md.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -37,27 +36,31 @@ class BandCholesky {
   // alias b.
   void solve(const double* b, double* x) const;
 
-  // The AVX2 kernels where the CPU has AVX2 (the default), or the baseline ones; returns whether
-  // AVX2 is used now. Both give the same answer to the bit (no FMA); for tests.
+  // The vector kernels where the CPU has them (the default: AVX-512F, else AVX2), or the baseline
+  // ones; enable_avx2(false) selects the baseline, enable_avx512(false) at most AVX2. Each returns
+  // whether that instruction set is used now. All give the same answer to the bit (the same
+  // operations lane by lane, no FMA); for tests.
   static bool enable_avx2(bool enabled);
+  static bool enable_avx512(bool enabled);
 
   std::int64_t stored_entries() const { return std::int64_t(n_) * (w_ + 1); }  // the band of L
 
  private:
-  int n_ = 0, w_ = 0, ng_ = 0, q_ = 0;  // ng_ groups of 4 rows; q_ = ceil(w_/4) column groups
-  // Per row group g (and q_ zero groups past the last), q_ - 1 4 x 4 blocks: block q = 2..q_
-  // holds L(4g + t, 4(g-q) + u), 4 floats per column u, from the first 16-byte boundary (the
-  // block q = 1 lives on in M_g and N_g-1).
+  int n_ = 0, w_ = 0, ng_ = 0, q_ = 1;  // ng_ groups of 8 rows; q_ = max(1, ceil(w_/8)) column groups
+  int cq_ = 0, ncol_ = 0;               // see SolveData in band_cholesky.cpp
+  // per row group, 2 ncol_ vectors of 8 floats from the first 32-byte boundary: the columns of
+  // its blocks L_g,g-q (q = q_ .. 2, of the oldest the last cq_), then the rows of L_g+q,g (of
+  // the oldest the first cq_)
   std::vector<float> blk_;
-  // per row group, 8 x 4 floats from the first 16-byte boundary: the columns of the inverse of
-  // the group's own 4 x 4 triangle of L, then those of its transpose
+  // per row group, 16 vectors of 8 floats: the columns of the inverse of the group's own 8 x 8
+  // triangle of L, then those of its transpose
   std::vector<float> tri_;
-  // per row group, 8 x 4 floats from the first 16-byte boundary: the columns of
-  // L_gg^-1 L_g,g-1 (zero for the first group), then those of L_gg^-T L_g+1,g^T (zero for the
-  // last): the previous group's part of the forward solve and the next group's of the backward
-  // one, applied after the group's own triangle
+  // per row group, 16 vectors of 8 floats: the columns of L_gg^-1 L_g,g-1 (zero for the first
+  // group), then those of L_gg^-T L_g+1,g^T (zero for the last): the previous group's part of the
+  // forward solve and the next group's of the backward one, applied after the group's own
+  // triangle
   std::vector<float> nb_;
-  // the solves' work vector, groups of 4 doubles from the first 32-byte boundary: q_ zero
+  // the solves' work vector, groups of 8 doubles from the first 64-byte boundary: q_ zero
   // groups, the ng_ groups of unknowns, q_ zero groups
   mutable std::vector<double> y_;
   std::vector<double> work_;  // the factor's dense band columns (kept: no allocation per factor)

@@ -154,23 +154,30 @@ TEST(GasBandCholesky, RefusesAMatrixThatIsNotPositiveDefinite) {
   EXPECT_FALSE(f.factor(2, 1, ptr.data(), col.data(), sing.data()));
 }
 
-TEST(GasBandCholesky, BaselineAndAvx2KernelsAgreeToTheBit) {
+TEST(GasBandCholesky, BaselineAvx2AndAvx512KernelsAgreeToTheBit) {
   std::mt19937 rng(5);
-  const Csr a = five_point(13, 37, rng);  // n = 481: the last row group is padded
-  const int w = BandCholesky::bandwidth(a.n, a.ptr.data(), a.col.data());
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::vector<double> b(static_cast<std::size_t>(a.n));
-  for (auto& v : b) v = u(rng);
-  std::vector<std::vector<double>> x;
-  for (bool avx2 : {false, true}) {
-    const bool used = BandCholesky::enable_avx2(avx2);
-    if (avx2 && !used) GTEST_SKIP() << "this CPU has no AVX2: only the baseline kernels ran";
-    BandCholesky f;
-    ASSERT_TRUE(f.factor(a.n, w, a.ptr.data(), a.col.data(), a.val.data()));
-    x.emplace_back(std::size_t(a.n));
-    f.solve(b.data(), x.back().data());
-    EXPECT_LT(rel_residual(a, x.back(), b), 1e-4);
+  for (const int nx : {13, 20, 3}) {        // w = 13 (one partial older block), 20 (the paper's), 3 (none)
+    const Csr a = five_point(nx, 37, rng);  // n = 37 nx: the last row group is padded
+    const int w = BandCholesky::bandwidth(a.n, a.ptr.data(), a.col.data());
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::vector<double> b(static_cast<std::size_t>(a.n));
+    for (auto& v : b) v = u(rng);
+    std::vector<std::vector<double>> x;
+    int kernels = 0;
+    for (int level : {0, 1, 2}) {  // baseline, AVX2, AVX-512F
+      const bool avx2 = BandCholesky::enable_avx2(level >= 1);
+      const bool avx512 = BandCholesky::enable_avx512(level >= 2);
+      if ((level >= 1 && !avx2) || (level == 2 && !avx512)) continue;  // not on this CPU
+      BandCholesky f;
+      ASSERT_TRUE(f.factor(a.n, w, a.ptr.data(), a.col.data(), a.val.data()));
+      x.emplace_back(std::size_t(a.n));
+      f.solve(b.data(), x.back().data());
+      EXPECT_LT(rel_residual(a, x.back(), b), 1e-4) << "w " << w << " level " << level;
+      ++kernels;
+    }
+    BandCholesky::enable_avx2(true);
+    BandCholesky::enable_avx512(true);
+    for (std::size_t k = 1; k < x.size(); ++k) EXPECT_EQ(x[0], x[k]) << "w " << w << " kernel " << k;
+    if (kernels < 3) std::printf("note: %d of the 3 band-solve kernels ran on this CPU\n", kernels);
   }
-  BandCholesky::enable_avx2(true);
-  EXPECT_EQ(x[0], x[1]);
 }
