@@ -90,10 +90,11 @@ struct GasParams {
   // by half); the matrix itself is always current, so accuracy is unaffected. 1 = every step
   // and no reuse of multigrid interpolation: the solver is then history-free, and a restart from
   // state() continues to rounding (bitwise where PETSc's set-up is deterministic, e.g. one rank
-  // with the default direct factor); otherwise a restart agrees to the KSP tolerance. 60: in the
-  // fluidized paper bed the one-rank band factor, 60 steps old, still leaves CG one iteration
-  // per step, as at 20 (docs/performance-gas-coupling.md "Session 16").
-  int pc_lag = 60;
+  // with the default direct factor); otherwise a restart agrees to the KSP tolerance. 150: in the
+  // fluidized paper bed the one-rank band factor, 150 steps old, still leaves CG one iteration
+  // per step but in ~1 % of the steps (docs/performance-gas-coupling.md "Session 16" for 60,
+  // "Session 21" for 150).
+  int pc_lag = 150;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
   // Both are stable at any step; implicit reaches a steady state in a few large steps.
