@@ -697,10 +697,14 @@ struct GasSolver::Impl {
   std::vector<double> xbuf, rhs, mass_res;
   std::vector<double> pack;
   detail::PressureRows rows;
-  // build_rows assembles into next_vals and swaps it with rows.val when the values changed
-  // (rows.val always holds the values the solver was last given; no copy per step).
+  // Unless slots_unique, build_rows assembles into next_vals and swaps it with rows.val when the
+  // values changed (rows.val always holds the values the solver was last given; no copy per step).
   std::vector<double> next_vals;
   bool rows_given = false;
+  // every matrix entry build_rows writes is written by one cell and direction only (no merged
+  // neighbour columns, no neighbour that is the cell itself): then it writes rows.val in place,
+  // comparing each value with the one it replaces (no next_vals, no comparison pass)
+  bool slots_unique = false;
   // The pressure equation solved for the step's change of p from zero (saves KSP the product
   // of its initial residual: build_rows forms b - A p^n as it makes the rows); not with a
   // singular matrix (no outlet), whose tolerance is relative to the projected right-hand side.
@@ -955,6 +959,17 @@ void GasSolver::Impl::setup() {
   }
   rows.val.assign(rows.col.size(), 0.0);
   rows_given = false;
+  {
+    std::vector<char> hit(rows.col.size(), 0);
+    slots_unique = true;
+    for (int c = 0; c < no && slots_unique; ++c) {
+      hit[std::size_t(diag_slot[std::size_t(c)])] = 1;
+      for (int d = 0; d < 6 && slots_unique; ++d) {
+        const int sl = slot[std::size_t(c) * 6 + std::size_t(d)];
+        if (sl >= 0) slots_unique = hit[std::size_t(sl)]++ == 0;
+      }
+    }
+  }
   detail::LinearSolverConfig pc;
   pc.symmetric = true;
   pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
@@ -1535,10 +1550,13 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // entry is read).
   fcoef.resize(std::size_t(nl));
   fq.resize(std::size_t(nl));
-  next_vals.assign(rows.val.size(), 0.0);
+  const bool in_place = slots_unique;
+  if (!in_place) next_vals.assign(rows.val.size(), 0.0);
   double gross2 = 0, b2 = 0;
-  // The axes' activity compile-time (X, Y, Z), the arrays as local pointers.
-  const auto assemble = [&]<bool X, bool Y, bool Z>() {
+  bool changed = !rows_given;
+  // The axes' activity compile-time (X, Y, Z; InPlace: slots_unique), the arrays as local
+  // pointers.
+  const auto assemble = [&]<bool X, bool Y, bool Z, bool InPlace>() {
     constexpr bool act[3] = {X, Y, Z};
     const Vec3* FE = feps.data();
     const Vec3* D = dcoef.data();
@@ -1570,7 +1588,18 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const int* DS = diag_slot.data();
     const double* E = eps.data();
     const double* EO = eps_old.data();
-    double* V = next_vals.data();
+    double* V = InPlace ? rows.val.data() : next_vals.data();
+    bool ch = false;
+    // entry s of the row takes -cf: into zeros (0 - cf, the value of next_vals' -=), or in place
+    const auto put_off = [&](int sl, double cf) {
+      if constexpr (InPlace) {
+        const double v = 0.0 - cf;
+        ch |= V[sl] != v;
+        V[sl] = v;
+      } else {
+        V[sl] -= cf;
+      }
+    };
     double* RHS = rhs.data();
     const double* P = p.data();
     const bool delta = delta_form;
@@ -1592,7 +1621,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           gross += std::abs(q);
           if (N >= 0) {
             dsum += cf;
-            V[sl[2 * a + 1]] -= cf;
+            put_off(sl[2 * a + 1], cf);
             ap += cf * P[N];
           } else {
             dsum += 2.0 * cf;
@@ -1605,13 +1634,14 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           b += q;
           gross += std::abs(q);
           dsum += cf;
-          V[sl[2 * a]] -= cf;
+          put_off(sl[2 * a], cf);
           ap += cf * P[M];
         } else if (M == kInlet) {
           b += uin_new * Aa;
           gross += std::abs(uin_new * Aa);
         }
       }
+      if constexpr (InPlace) ch |= V[DS[c]] != dsum;
       V[DS[c]] = dsum;
       RHS[c] = delta ? b - (dsum * P[c] - ap) : b;
       g2 += gross * gross;
@@ -1619,18 +1649,23 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     }
     gross2 = g2;
     b2 = bb;
+    changed |= ch;
   };
   // z is always active (setup: the inlet axis has more than one cell)
-  with_active_xy(active[0], active[1], [&]<bool X, bool Y>() { assemble.template operator()<X, Y, true>(); });
-  double loc[3] = {!rows_given || next_vals != rows.val ? 1.0 : 0.0, gross2, b2}, glob[3];
+  with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
+    if (in_place)
+      assemble.template operator()<X, Y, true, true>();
+    else
+      assemble.template operator()<X, Y, true, false>();
+  });
+  if (!in_place) changed |= next_vals != rows.val;
+  double loc[3] = {changed ? 1.0 : 0.0, gross2, b2}, glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
   gross_norm = std::sqrt(glob[1]);
   rhs_norm = std::sqrt(glob[2]);
   const bool any = glob[0] > 0;
-  if (any) {
-    rows.val.swap(next_vals);
-    rows_given = true;
-  }
+  if (any && !in_place) rows.val.swap(next_vals);
+  if (any) rows_given = true;
   return any;
 }
 
