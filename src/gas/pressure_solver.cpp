@@ -4,8 +4,10 @@
 #include <petscksp.h>
 // PETSc's implementation headers (shipped in Debian's petsc-dev): PetscObjectStateIncrease (a
 // matrix whose values were written into its blocks directly must show a new state to its
-// preconditioner), the KSP's work vectors and a vector's operations (use_lane_reductions)
+// preconditioner), the KSP's work vectors and a vector's operations (use_lane_reductions), a
+// matrix's operations (use_row_mult)
 #include <petsc/private/kspimpl.h>
+#include <petsc/private/matimpl.h>
 #include <petsc/private/petscimpl.h>
 #include <petsc/private/vecimpl.h>
 
@@ -427,6 +429,93 @@ void use_lane_reductions(Vec v) {
   v->ops->norm = fast_norm;
 }
 
+namespace {
+// use_row_mult's copy of the matrix's rows (the pattern is fixed for the matrix's life)
+struct RowMult {
+  std::vector<PetscInt> ptr, col;
+};
+constexpr const char* kRowMultKey = "ccdm_row_mult";
+PetscErrorCode row_mult_destroy(void* ctx) {
+  delete static_cast<RowMult*>(ctx);
+  return 0;
+}
+// y = A x row by row, each row's sum from 0 in the order of its entries (PETSc's SeqAIJ loop:
+// sum += a_k x_col(k)), the common row length of five (the quasi-2D pressure stencil) unrolled
+void row_mult_kernel(const RowMult& r, const PetscScalar* a, const PetscScalar* x, PetscScalar* y) {
+  const PetscInt m = PetscInt(r.ptr.size()) - 1;
+  const PetscInt* rp = r.ptr.data();
+  const PetscInt* cj = r.col.data();
+  for (PetscInt i = 0; i < m; ++i) {
+    const PetscInt k0 = rp[i], n = rp[i + 1] - k0;
+    const PetscScalar* ak = a + k0;
+    const PetscInt* jk = cj + k0;
+    PetscScalar sum = 0.0;
+    if (n == 5) {
+      sum += ak[0] * x[jk[0]];
+      sum += ak[1] * x[jk[1]];
+      sum += ak[2] * x[jk[2]];
+      sum += ak[3] * x[jk[3]];
+      sum += ak[4] * x[jk[4]];
+    } else {
+      for (PetscInt k = 0; k < n; ++k) sum += ak[k] * x[jk[k]];
+    }
+    y[i] = sum;
+  }
+}
+PetscErrorCode row_mult(Mat A, Vec x, Vec y) {
+  PetscFunctionBeginUser;
+  PetscContainer c = nullptr;
+  PetscCall(PetscObjectQuery(reinterpret_cast<PetscObject>(A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
+  void* ctx = nullptr;
+  PetscCall(PetscContainerGetPointer(c, &ctx));
+  const RowMult& r = *static_cast<const RowMult*>(ctx);
+  const PetscScalar *a = nullptr, *xa = nullptr;
+  PetscScalar* ya = nullptr;
+  PetscCall(MatSeqAIJGetArrayRead(A, &a));
+  PetscCall(VecGetArrayRead(x, &xa));
+  PetscCall(VecGetArrayWrite(y, &ya));
+  row_mult_kernel(r, a, xa, ya);
+  PetscCall(VecRestoreArrayWrite(y, &ya));
+  PetscCall(VecRestoreArrayRead(x, &xa));
+  PetscCall(MatSeqAIJRestoreArrayRead(A, &a));
+  const PetscInt nz = r.ptr.back(), m = PetscInt(r.ptr.size()) - 1;
+  PetscCall(PetscLogFlops(2.0 * PetscLogDouble(nz) - PetscLogDouble(m)));
+  PetscFunctionReturn(0);
+}
+}  // namespace
+
+bool use_row_mult(Mat A) {
+  if (!A) return false;
+  PetscBool seq = PETSC_FALSE;
+  CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(A), MATSEQAIJ, &seq));
+  if (!seq) return false;
+  if (A->ops->mult == row_mult) return true;
+  PetscInt nr = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  CCDM_PETSC(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+  auto* r = new RowMult;
+  if (done) {
+    r->ptr.assign(ia, ia + nr + 1);
+    r->col.assign(ja, ja + ia[nr]);
+  }
+  CCDM_PETSC(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
+  PetscInt m = 0, nc = 0;
+  CCDM_PETSC(MatGetLocalSize(A, &m, &nc));
+  if (!done || PetscInt(r->ptr.size()) != m + 1) {
+    delete r;
+    return false;
+  }
+  PetscContainer c = nullptr;
+  CCDM_PETSC(PetscContainerCreate(PETSC_COMM_SELF, &c));
+  CCDM_PETSC(PetscContainerSetPointer(c, r));
+  CCDM_PETSC(PetscContainerSetUserDestroy(c, row_mult_destroy));
+  CCDM_PETSC(PetscObjectCompose(reinterpret_cast<PetscObject>(A), kRowMultKey, reinterpret_cast<PetscObject>(c)));
+  CCDM_PETSC(PetscContainerDestroy(&c));  // the matrix holds the reference
+  A->ops->mult = row_mult;
+  return true;
+}
+
 struct PressureSolver::Impl {
   const parallel::CellHalo& halo;
   bool singular = false;
@@ -700,6 +789,7 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
       CCDM_PETSC(MatRestoreRowIJ(m.A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
     }
   }
+  if (!m.have_matrix && !m.aij_pos.empty()) use_row_mult(m.A);  // one rank: the matrix is SeqAIJ
   m.have_matrix = true;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix

@@ -13,6 +13,7 @@
 #include "ccdm/parallel/cell_halo.hpp"
 
 struct _p_Vec;  // PETSc's Vec is a _p_Vec*
+struct _p_Mat;  // PETSc's Mat is a _p_Mat*
 
 namespace ccdm::gas::detail {
 
@@ -21,6 +22,13 @@ namespace ccdm::gas::detail {
 // as before. For vectors of PETSc's standard MPI or sequential type (others are left alone);
 // PressureSolver applies it to its KSP's vectors. Results differ from PETSc's at round-off.
 void use_lane_reductions(_p_Vec* v);
+
+// A's product y = A x (MatMult) by ccdm's row loop over a copy of A's nonzero pattern (taken
+// now: A's pattern must not change afterwards), the rows of five entries unrolled: each row
+// summed in PETSc's order, the same doubles as PETSc's SeqAIJ product (~4x fewer instructions
+// than its loop on the pressure stencil). For MATSEQAIJ only; returns whether A now uses it.
+// PressureSolver applies it to its one-rank matrix.
+bool use_row_mult(_p_Mat* A);
 
 // Rows of the owned cells: row r has entries ptr[r] .. ptr[r+1] of (col, val); col is a packed
 // index (CellHalo::packed_of_global). The pattern must not change between calls.

@@ -1,6 +1,7 @@
 // Gas solver in parallel: the same answers on any rank count and partition shape (against a
 // serial solve of the same problem on each rank), checkpoint state round trip, PETSc options
 // honoured and misspelled options reported.
+#include <petscmat.h>
 #include <petscvec.h>
 
 #include <cmath>
@@ -214,6 +215,71 @@ TEST(GasParallel, LaneReductionsAsPetscs) {
     }
     for (Vec* v : {&x, &y, &xl, &yl}) VecDestroy(v);
   }
+}
+
+// The pressure matrix's product by ccdm's row loop (detail::use_row_mult) against PETSc's own
+// SeqAIJ product on the same matrix and vector, bit for bit: a five-point stencil on a 20 x 37
+// grid (rows of 3, 4 and 5 entries), then a few rows of other lengths (1, 2, 7) and an empty
+// row; each rank its own sequential matrix. An MPIAIJ matrix is left alone.
+TEST(GasParallel, RowMultAsPetscs) {
+  const int nx = 20, nz = 37, n = nx * nz + 4;
+  Mat A = nullptr;
+  ASSERT_EQ(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 7, nullptr, &A), 0);
+  const auto val = [](int i, int j) { return std::sin(0.37 * i + 1.1 * j) * (1 + 1e-3 * j) - (i == j ? 5.0 : 0.0); };
+  for (int k = 0; k < nz; ++k)
+    for (int i = 0; i < nx; ++i) {
+      const int c = k * nx + i;
+      for (const int q : {c - nx, c - 1, c, c + 1, c + nx}) {
+        if (q < 0 || q >= nx * nz || (q == c - 1 && i == 0) || (q == c + 1 && i == nx - 1)) continue;
+        MatSetValue(A, c, q, val(c, q), INSERT_VALUES);
+      }
+    }
+  const int r0 = nx * nz;  // row r0: one entry; r0 + 1: two; r0 + 2: seven; r0 + 3: none
+  MatSetValue(A, r0, 3, val(r0, 3), INSERT_VALUES);
+  MatSetValue(A, r0 + 1, 0, val(r0 + 1, 0), INSERT_VALUES);
+  MatSetValue(A, r0 + 1, r0 + 1, val(r0 + 1, r0 + 1), INSERT_VALUES);
+  for (const int q : {0, 5, 19, 40, 333, r0, r0 + 2}) MatSetValue(A, r0 + 2, q, val(r0 + 2, q), INSERT_VALUES);
+  ASSERT_EQ(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY), 0);
+  ASSERT_EQ(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), 0);
+  Vec x = nullptr, y0 = nullptr, y1 = nullptr;
+  ASSERT_EQ(MatCreateVecs(A, &x, &y0), 0);
+  VecDuplicate(y0, &y1);
+  PetscScalar* xa = nullptr;
+  VecGetArray(x, &xa);
+  for (int i = 0; i < n; ++i) xa[i] = std::cos(0.71 * i) * std::exp(std::sin(0.13 * i)) * (i % 7 == 3 ? -1e8 : 1.0);
+  VecRestoreArray(x, &xa);
+  ASSERT_EQ(MatMult(A, x, y0), 0);  // PETSc's
+  ASSERT_TRUE(detail::use_row_mult(A));
+  VecSet(y1, 12345.0);  // every entry must be written
+  ASSERT_EQ(MatMult(A, x, y1), 0);
+  const PetscScalar *a0 = nullptr, *a1 = nullptr;
+  VecGetArrayRead(y0, &a0);
+  VecGetArrayRead(y1, &a1);
+  int differ = 0;
+  for (int i = 0; i < n; ++i) differ += a0[i] != a1[i] || std::signbit(a0[i]) != std::signbit(a1[i]);
+  EXPECT_EQ(differ, 0) << "of " << n << " rows";
+  EXPECT_EQ(a1[r0 + 3], 0.0);
+  VecRestoreArrayRead(y0, &a0);
+  VecRestoreArrayRead(y1, &a1);
+  // new values, the same pattern: the product follows them
+  MatScale(A, -0.5);
+  ASSERT_EQ(MatMult(A, x, y1), 0);
+  VecScale(y0, -0.5);
+  PetscReal d = 0;
+  VecAXPY(y1, -1.0, y0);
+  VecNorm(y1, NORM_INFINITY, &d);
+  EXPECT_EQ(d, 0.0);
+  for (Vec* v : {&x, &y0, &y1}) VecDestroy(v);
+  MatDestroy(&A);
+  // a distributed matrix is not changed
+  Mat B = nullptr;
+  ASSERT_EQ(MatCreateAIJ(MPI_COMM_WORLD, 4, 4, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 1, nullptr, &B), 0);
+  PetscMPIInt size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (size > 1) {
+    EXPECT_FALSE(detail::use_row_mult(B));
+  }
+  MatDestroy(&B);
 }
 
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }
