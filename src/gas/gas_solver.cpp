@@ -430,7 +430,7 @@ inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
                                                                const Vec3* UST, const Vec3* D, const double* IH,
-                                                               Vec3* U) {
+                                                               Vec3* U, double* const* SO) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -442,9 +442,13 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       for (int a = 0; a < 3; ++a)
         if (on[a]) u[a] = comp8(UST, c, a) - comp8(D, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
       put8(U, c, u);
+      for (int a = 0; a < 3; ++a)
+        if (on[a] && SO[a]) store8(SO[a] + c, u[a]);
     }
     for (; c < end; ++c) {
       for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
+      for (int a = 0; a < 3; ++a)
+        if (on[a] && SO[a]) SO[a][c] = U[c][a];
     }
   }
 }
@@ -485,7 +489,8 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
 // the volume fluxes eps_f u A of the high faces (update_flux())
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std::size_t nr, const Vec3* FE,
-                                                          const Vec3* U, const double* A3, Vec3* FL) {
+                                                          const Vec3* U, const double* A3, Vec3* FL,
+                                                          double* const* SO) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -496,9 +501,13 @@ inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std:
       for (int a = 0; a < 3; ++a)
         if (on[a]) f[a] = comp8(FE, c, a) * comp8(U, c, a) * A3[a];
       put8(FL, c, f);
+      for (int a = 0; a < 3; ++a)
+        if (on[a] && SO[a]) store8(SO[a] + c, f[a]);
     }
     for (; c < end; ++c) {
       for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+      for (int a = 0; a < 3; ++a)
+        if (on[a] && SO[a]) SO[a][c] = FL[c][a];
     }
   }
 }
@@ -604,15 +613,16 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 #endif
 CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
-                     const double* IH, Vec3* U),
-                    (R, nr, P, UST, D, IH, U))
+                     const double* IH, Vec3* U, double* const* SO),
+                    (R, nr, P, UST, D, IH, U, SO))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FE, const Vec3* U,
                      const double* A3, double k_vol, double dt, double* MR),
                     (R, nr, E, EO, FE, U, A3, k_vol, dt, MR))
 CCDM_GAS_RUN_CLONES(runs_flux,
-                    (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL),
-                    (R, nr, FE, U, A3, FL))
+                    (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL,
+                     double* const* SO),
+                    (R, nr, FE, U, A3, FL, SO))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* P, const double* IH, Vec3 G,
                      Vec3* UC, Vec3* GP),
@@ -664,7 +674,20 @@ struct GasSolver::Impl {
   std::array<std::vector<FaceGroup>, 3> face_groups;
   std::array<std::vector<int>, 3> rest_faces;
   std::array<std::array<std::vector<double>, 3>, 5> soa;  // U, F, US, S, FE
-  std::array<std::vector<int>, 3> slow_faces;             // the other owned cells (their high a-face)
+  // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
+  // hold the current u and flux (written by correct() and update_flux() next to uf and flux)
+  bool soa_step = false, soa_fresh = false;
+  // the active components of soa[f] (nullptr: inactive, or the SoA copies not kept this step)
+  std::array<double*, 3> soa_out(int f) {
+    std::array<double*, 3> o{nullptr, nullptr, nullptr};
+    if (soa_step)
+      for (int k = 0; k < 3; ++k) {
+        auto& v = soa[std::size_t(f)][std::size_t(k)];
+        if (active[std::size_t(k)] && v.size() == std::size_t(nl)) o[std::size_t(k)] = v.data();
+      }
+    return o;
+  }
+  std::array<std::vector<int>, 3> slow_faces;  // the other owned cells (their high a-face)
   // Owned cells whose low and high neighbours along every active axis are local cells (no wall,
   // inlet or outlet next to them): the per-cell loops of correct(), update_flux() and outputs()
   // take them without boundary branches, the other owned cells (edge_cells) the general code.
@@ -1464,10 +1487,12 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
   const bool any_groups = !face_groups[0].empty() || !face_groups[1].empty() || !face_groups[2].empty();
-  if (!prm.implicit_momentum && predict_avx512 && any_groups) {
-    // the vector kernel's fields component by component (the active components)
+  soa_step = !prm.implicit_momentum && predict_avx512 && any_groups;
+  if (soa_step) {
+    // the vector kernel's fields component by component (the active components; u and the flux
+    // already, if the last correct() wrote them so)
     const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
-    for (int f = 0; f < 5; ++f) {
+    for (int f = soa_fresh ? 2 : 0; f < 5; ++f) {
       double* o[3] = {nullptr, nullptr, nullptr};
       for (int k = 0; k < 3; ++k) {
         auto& v = soa[std::size_t(f)][std::size_t(k)];
@@ -1680,10 +1705,11 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     const Vec3* UST = ustar.data();
     const Vec3* D = dcoef.data();
     Vec3* U = uf.data();
+    const auto SO = soa_out(0);  // the SoA copy of u for the next predictor, when it takes one
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
-      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, IH, U);
+      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, IH, U, SO.data());
     });
-    for (const int c : edge_cells)
+    for (const int c : edge_cells) {
       for (int a = 0; a < 3; ++a) {
         const int N = NB[2 * a + 1][c];
         if (!act[a] || N == kWall) {
@@ -1693,9 +1719,21 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         const double pN = N >= 0 ? P[N] : -P[c];
         U[c][a] = UST[c][a] - D[c][a] * (pN - P[c]) * IH[a];
       }
+      for (int a = 0; a < 3; ++a)
+        if (SO[std::size_t(a)]) SO[std::size_t(a)][c] = U[c][a];
+    }
   }
   update_flux(false);
   update_ghost_pair(uf, flux);  // u and flux in one exchange
+  {                             // their ghosts' SoA copies; then both are current for the next predictor
+    const auto SU = soa_out(0), SF = soa_out(1);
+    for (int a = 0; a < 3; ++a)
+      for (int c = no; c < nl; ++c) {
+        if (SU[std::size_t(a)]) SU[std::size_t(a)][c] = uf[std::size_t(c)][a];
+        if (SF[std::size_t(a)]) SF[std::size_t(a)][c] = flux[std::size_t(c)][a];
+      }
+    soa_fresh = soa_step;
+  }
   // Discrete continuity residual of every owned cell with the new velocities.
   const double* E = eps.data();
   const double* EO = eps_old.data();
@@ -1733,13 +1771,19 @@ void GasSolver::Impl::update_flux(bool exchange) {
   const Vec3* FE = feps.data();
   const Vec3* U = uf.data();
   Vec3* FL = flux.data();
-  with_active_xy(act[0], act[1],
-                 [&]<bool X, bool Y>() { runs_flux<X, Y>(inner_runs.data(), inner_runs.size(), FE, U, A3, FL); });
-  for (const int c : edge_cells)
+  soa_fresh = false;           // (correct() makes it true again)
+  const auto SO = soa_out(1);  // the SoA copy of the flux for the next predictor
+  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+    runs_flux<X, Y>(inner_runs.data(), inner_runs.size(), FE, U, A3, FL, SO.data());
+  });
+  for (const int c : edge_cells) {
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
       FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[c][a] * U[c][a] * A3[a] : 0.0;
     }
+    for (int a = 0; a < 3; ++a)
+      if (SO[std::size_t(a)]) SO[std::size_t(a)][c] = FL[c][a];
+  }
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
@@ -2001,6 +2045,7 @@ void GasSolver::reset_linear_solvers() {
 
 void GasSolver::set_state(const GasState& s) {
   auto& m = *impl_;
+  m.soa_fresh = false;  // u and the flux come from the state, not from correct()
   auto field = [&](const std::string& name) -> const std::vector<double>& {
     for (const auto& f : s.cell_fields)
       if (f.name == name) {
