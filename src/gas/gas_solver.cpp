@@ -677,6 +677,8 @@ struct GasSolver::Impl {
   // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
   // hold the current u and flux (written by correct() and update_flux() next to uf and flux)
   bool soa_step = false, soa_fresh = false;
+  // predict_faces<a, true> has set the inactive component a of u** and d to zero (once)
+  std::array<bool, 3> inactive_zeroed{false, false, false};
   // the active components of soa[f] (nullptr: inactive, or the SoA copies not kept this step)
   std::array<double*, 3> soa_out(int f) {
     std::array<double*, 3> o{nullptr, nullptr, nullptr};
@@ -1114,6 +1116,9 @@ void GasSolver::Impl::check_inputs() const {
 template <int a, bool lagged>
 void GasSolver::Impl::predict_faces(double dt, double uin_new) {
   if (!active[std::size_t(a)]) {  // inactive component: u** = 0, d = 0
+    // (lagged: written once; nothing else writes an inactive component of u** or d)
+    if (lagged && inactive_zeroed[std::size_t(a)]) return;
+    if (lagged) inactive_zeroed[std::size_t(a)] = true;
     for (int c = 0; c < no; ++c) {
       dcoef[std::size_t(c)][a] = 0.0;
       if (lagged) {
