@@ -511,6 +511,32 @@ inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std:
     }
   }
 }
+// the step's face voidage of the active axes (step()): the mean of the two cells (every active
+// neighbour a cell); the inactive components are not read anywhere (left 0 here)
+template <bool X, bool Y, bool Vec>
+inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std::size_t nr, const double* E, Vec3* FE,
+                                                          double* const* SO) {
+  constexpr bool on[3] = {X, Y, true};
+  for (std::size_t k = 0; k < nr; ++k) {
+    const CellRun& run = R[k];
+    const int end = run.c0 + run.n;
+    int c = run.c0;
+    for (; Vec && c + 8 <= end; c += 8) {
+      V8 f[3] = {V8{}, V8{}, V8{}};
+      const V8 e = load8(E + c);
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) f[a] = 0.5 * (e + load8(E + c + run.hi[a]));
+      put8(FE, c, f);
+      for (int a = 0; a < 3; ++a)
+        if (on[a] && SO[a]) store8(SO[a] + c, f[a]);
+    }
+    for (; c < end; ++c)
+      for (int a = 0; a < 3; ++a) {
+        FE[c][a] = on[a] ? 0.5 * (E[c] + E[c + run.hi[a]]) : 0.0;
+        if (on[a] && SO[a]) SO[a][c] = FE[c][a];
+      }
+  }
+}
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* R, std::size_t nr, const Vec3* U,
@@ -623,6 +649,8 @@ CCDM_GAS_RUN_CLONES(runs_flux,
                     (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL,
                      double* const* SO),
                     (R, nr, FE, U, A3, FL, SO))
+CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, Vec3* FE, double* const* SO),
+                    (R, nr, E, FE, SO))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* P, const double* IH, Vec3 G,
                      Vec3* UC, Vec3* GP),
@@ -677,6 +705,7 @@ struct GasSolver::Impl {
   // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
   // hold the current u and flux (written by correct() and update_flux() next to uf and flux)
   bool soa_step = false, soa_fresh = false;
+  bool feps_soa_fresh = false;  // soa[4] holds this step's face voidage (step() wrote it)
   // predict_faces<a, true> has set the inactive component a of u** and d to zero (once)
   std::array<bool, 3> inactive_zeroed{false, false, false};
   // the active components of soa[f] (nullptr: inactive, or the SoA copies not kept this step)
@@ -1491,13 +1520,11 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
-  const bool any_groups = !face_groups[0].empty() || !face_groups[1].empty() || !face_groups[2].empty();
-  soa_step = !prm.implicit_momentum && predict_avx512 && any_groups;
-  if (soa_step) {
+  if (soa_step) {  // (soa_step: set by step(), from the same conditions)
     // the vector kernel's fields component by component (the active components; u and the flux
     // already, if the last correct() wrote them so)
     const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
-    for (int f = soa_fresh ? 2 : 0; f < 5; ++f) {
+    for (int f = soa_fresh ? 2 : 0; f < (feps_soa_fresh ? 4 : 5); ++f) {
       double* o[3] = {nullptr, nullptr, nullptr};
       for (int k = 0; k < 3; ++k) {
         auto& v = soa[std::size_t(f)][std::size_t(k)];
@@ -1891,16 +1918,33 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // The face voidage of the step (every equation below uses the same values; the outlet takes
   // the sign of the velocity at the start of the step).
   m.feps.resize(std::size_t(m.nl));
+  m.soa_step = !m.prm.implicit_momentum && predict_avx512 &&
+               (!m.face_groups[0].empty() || !m.face_groups[1].empty() || !m.face_groups[2].empty());
   {
     const int* NB[3] = {m.nb[1].data(), m.nb[3].data(), m.nb[5].data()};
     const double* E = m.eps.data();
     const Vec3* U = m.uf.data();
     Vec3* FE = m.feps.data();
-    for (int c = 0; c < m.nl; ++c)
-      for (int a = 0; a < 3; ++a) {  // the mean of the two cells; outlet backflow takes eps = 1
+    // the predictor's SoA copy too, where it has one of the local size (from its first step on)
+    const auto SE = m.soa_out(4);
+    bool soa_ok = m.soa_step;
+    for (int a = 0; a < 3; ++a) soa_ok &= !m.active[std::size_t(a)] || SE[std::size_t(a)] != nullptr;
+    double* const SO[3] = {soa_ok ? SE[0] : nullptr, soa_ok ? SE[1] : nullptr, soa_ok ? SE[2] : nullptr};
+    // the mean of the two cells; outlet backflow takes eps = 1 (active axes only: an inactive
+    // component is not read)
+    const auto face = [&](int c) {
+      for (int a = 0; a < 3; ++a) {
+        if (!m.active[std::size_t(a)]) continue;
         const int N = NB[a][c];
         FE[c][a] = N >= 0 ? 0.5 * (E[c] + E[N]) : (N == kOutlet && U[c][a] < 0 ? 1.0 : E[c]);
+        if (SO[a]) SO[a][c] = FE[c][a];
       }
+    };
+    with_active_xy(m.active[0], m.active[1],
+                   [&]<bool X, bool Y>() { runs_feps<X, Y>(m.inner_runs.data(), m.inner_runs.size(), E, FE, SO); });
+    for (const int c : m.edge_cells) face(c);
+    for (int c = m.no; c < m.nl; ++c) face(c);
+    m.feps_soa_fresh = soa_ok;
   }
   m.predict(dt, uin_new);
   GasStepStats st;
