@@ -25,9 +25,9 @@ void use_lane_reductions(_p_Vec* v);
 
 // A's product y = A x (MatMult) by ccdm's row loop over a copy of A's nonzero pattern (taken
 // now: A's pattern must not change afterwards), the rows of five entries unrolled: each row
-// summed in PETSc's order, the same doubles as PETSc's SeqAIJ product (~4x fewer instructions
-// than its loop on the pressure stencil). For MATSEQAIJ only; returns whether A now uses it.
-// PressureSolver applies it to its one-rank matrix.
+// summed in PETSc's order, the same doubles as PETSc's SeqAIJ product, without its per-row
+// loop set-up. For MATSEQAIJ only; returns whether A now uses it. PressureSolver applies it to
+// its one-rank matrix.
 bool use_row_mult(_p_Mat* A);
 
 // Rows of the owned cells: row r has entries ptr[r] .. ptr[r+1] of (col, val); col is a packed

@@ -92,8 +92,8 @@ struct GasParams {
   // state() continues to rounding (bitwise where PETSc's set-up is deterministic, e.g. one rank
   // with the default direct factor); otherwise a restart agrees to the KSP tolerance. 150: in the
   // fluidized paper bed the one-rank band factor, 150 steps old, still leaves CG one iteration
-  // per step but in ~1 % of the steps (docs/performance-gas-coupling.md "Session 16" for 60,
-  // "Session 21" for 150).
+  // per step in ~99 % of the steps, two in the rest (docs/performance-gas-coupling.md "Session
+  // 16" for 60, "Session 21" for 150).
   int pc_lag = 150;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
