@@ -434,6 +434,9 @@ namespace {
 struct RowMult {
   std::vector<PetscInt> ptr, col;
 };
+// PETSc's own product of the last matrix given a RowMult: taken by a matrix that carries
+// row_mult without the pattern (a duplicate whose operations were copied)
+PetscErrorCode (*petsc_seqaij_mult)(Mat, Vec, Vec) = nullptr;
 constexpr const char* kRowMultKey = "ccdm_row_mult";
 PetscErrorCode row_mult_destroy(void* ctx) {
   delete static_cast<RowMult*>(ctx);
@@ -466,6 +469,10 @@ PetscErrorCode row_mult(Mat A, Vec x, Vec y) {
   PetscFunctionBeginUser;
   PetscContainer c = nullptr;
   PetscCall(PetscObjectQuery(reinterpret_cast<PetscObject>(A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
+  if (!c) {
+    PetscCall(petsc_seqaij_mult(A, x, y));
+    PetscFunctionReturn(0);
+  }
   void* ctx = nullptr;
   PetscCall(PetscContainerGetPointer(c, &ctx));
   const RowMult& r = *static_cast<const RowMult*>(ctx);
@@ -489,7 +496,11 @@ bool use_row_mult(Mat A) {
   PetscBool seq = PETSC_FALSE;
   CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(A), MATSEQAIJ, &seq));
   if (!seq) return false;
-  if (A->ops->mult == row_mult) return true;
+  if (A->ops->mult == row_mult) {  // (a copy's operations without the pattern: PETSc's product)
+    PetscContainer c = nullptr;
+    CCDM_PETSC(PetscObjectQuery(reinterpret_cast<PetscObject>(A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
+    return c != nullptr;
+  }
   PetscInt nr = 0;
   const PetscInt *ia = nullptr, *ja = nullptr;
   PetscBool done = PETSC_FALSE;
@@ -512,6 +523,7 @@ bool use_row_mult(Mat A) {
   CCDM_PETSC(PetscContainerSetUserDestroy(c, row_mult_destroy));
   CCDM_PETSC(PetscObjectCompose(reinterpret_cast<PetscObject>(A), kRowMultKey, reinterpret_cast<PetscObject>(c)));
   CCDM_PETSC(PetscContainerDestroy(&c));  // the matrix holds the reference
+  petsc_seqaij_mult = A->ops->mult;
   A->ops->mult = row_mult;
   return true;
 }

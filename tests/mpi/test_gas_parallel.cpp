@@ -269,6 +269,18 @@ TEST(GasParallel, RowMultAsPetscs) {
   VecAXPY(y1, -1.0, y0);
   VecNorm(y1, NORM_INFINITY, &d);
   EXPECT_EQ(d, 0.0);
+  {  // a duplicate (whatever PETSc copies of A's operations) multiplies as A
+    Mat C = nullptr;
+    ASSERT_EQ(MatDuplicate(A, MAT_COPY_VALUES, &C), 0);
+    Vec y2 = nullptr;
+    VecDuplicate(y0, &y2);
+    ASSERT_EQ(MatMult(C, x, y2), 0);
+    VecAXPY(y2, -1.0, y0);
+    VecNorm(y2, NORM_INFINITY, &d);
+    EXPECT_EQ(d, 0.0);
+    VecDestroy(&y2);
+    MatDestroy(&C);
+  }
   for (Vec* v : {&x, &y0, &y1}) VecDestroy(v);
   MatDestroy(&A);
   // a distributed matrix is not changed
