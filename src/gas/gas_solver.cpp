@@ -424,6 +424,20 @@ inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {
   store8(x + 16, __builtin_shuffle(__builtin_shuffle(w[0], w[1], M8{13, 0, 6, 14, 0, 7, 15, 0}), w[2],
                                    M8{0, 13, 2, 3, 14, 5, 6, 15}));
 }
+// put8, and the active components also into SO[a][c .. c + 7] where SO[a] (the predictor's SoA
+// copies, written by the kernels that make the Vec3 field)
+template <bool X, bool Y>
+inline __attribute__((always_inline)) void put8_soa(Vec3* v, int c, const V8* w, double* const* SO) {
+  constexpr bool on[3] = {X, Y, true};
+  put8(v, c, w);
+  for (int a = 0; a < 3; ++a)
+    if (on[a] && SO[a]) store8(SO[a] + c, w[a]);
+}
+// the same for one cell: SO[a][c] = v[a] where SO[a] (an active component)
+inline __attribute__((always_inline)) void put1_soa(double* const* SO, int c, const Vec3& v) {
+  for (int a = 0; a < 3; ++a)
+    if (SO[a]) SO[a][c] = v[a];
+}
 // X, Y: the x and y axes active (z always is); each kernel takes eight cells of a run at a time,
 // then the run's last cells one by one.
 // u^{n+1} = u** - d (p_N - p_c) / h (correct())
@@ -441,14 +455,11 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a)
         if (on[a]) u[a] = comp8(UST, c, a) - comp8(D, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
-      put8(U, c, u);
-      for (int a = 0; a < 3; ++a)
-        if (on[a] && SO[a]) store8(SO[a] + c, u[a]);
+      put8_soa<X, Y>(U, c, u, SO);
     }
     for (; c < end; ++c) {
       for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
-      for (int a = 0; a < 3; ++a)
-        if (on[a] && SO[a]) SO[a][c] = U[c][a];
+      put1_soa(SO, c, U[c]);
     }
   }
 }
@@ -500,14 +511,11 @@ inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std:
       V8 f[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
         if (on[a]) f[a] = comp8(FE, c, a) * comp8(U, c, a) * A3[a];
-      put8(FL, c, f);
-      for (int a = 0; a < 3; ++a)
-        if (on[a] && SO[a]) store8(SO[a] + c, f[a]);
+      put8_soa<X, Y>(FL, c, f, SO);
     }
     for (; c < end; ++c) {
       for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
-      for (int a = 0; a < 3; ++a)
-        if (on[a] && SO[a]) SO[a][c] = FL[c][a];
+      put1_soa(SO, c, FL[c]);
     }
   }
 }
@@ -526,15 +534,12 @@ inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std:
       const V8 e = load8(E + c);
       for (int a = 0; a < 3; ++a)
         if (on[a]) f[a] = 0.5 * (e + load8(E + c + run.hi[a]));
-      put8(FE, c, f);
-      for (int a = 0; a < 3; ++a)
-        if (on[a] && SO[a]) store8(SO[a] + c, f[a]);
+      put8_soa<X, Y>(FE, c, f, SO);
     }
-    for (; c < end; ++c)
-      for (int a = 0; a < 3; ++a) {
-        FE[c][a] = on[a] ? 0.5 * (E[c] + E[c + run.hi[a]]) : 0.0;
-        if (on[a] && SO[a]) SO[a][c] = FE[c][a];
-      }
+    for (; c < end; ++c) {
+      for (int a = 0; a < 3; ++a) FE[c][a] = on[a] ? 0.5 * (E[c] + E[c + run.hi[a]]) : 0.0;
+      put1_soa(SO, c, FE[c]);
+    }
   }
 }
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
@@ -1751,19 +1756,17 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         const double pN = N >= 0 ? P[N] : -P[c];
         U[c][a] = UST[c][a] - D[c][a] * (pN - P[c]) * IH[a];
       }
-      for (int a = 0; a < 3; ++a)
-        if (SO[std::size_t(a)]) SO[std::size_t(a)][c] = U[c][a];
+      put1_soa(SO.data(), c, U[c]);
     }
   }
   update_flux(false);
   update_ghost_pair(uf, flux);  // u and flux in one exchange
   {                             // their ghosts' SoA copies; then both are current for the next predictor
     const auto SU = soa_out(0), SF = soa_out(1);
-    for (int a = 0; a < 3; ++a)
-      for (int c = no; c < nl; ++c) {
-        if (SU[std::size_t(a)]) SU[std::size_t(a)][c] = uf[std::size_t(c)][a];
-        if (SF[std::size_t(a)]) SF[std::size_t(a)][c] = flux[std::size_t(c)][a];
-      }
+    for (int c = no; c < nl; ++c) {
+      put1_soa(SU.data(), c, uf[std::size_t(c)]);
+      put1_soa(SF.data(), c, flux[std::size_t(c)]);
+    }
     soa_fresh = soa_step;
   }
   // Discrete continuity residual of every owned cell with the new velocities.
@@ -1813,8 +1816,7 @@ void GasSolver::Impl::update_flux(bool exchange) {
       const int N = NB[a][c];
       FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[c][a] * U[c][a] * A3[a] : 0.0;
     }
-    for (int a = 0; a < 3; ++a)
-      if (SO[std::size_t(a)]) SO[std::size_t(a)][c] = FL[c][a];
+    put1_soa(SO.data(), c, FL[c]);
   }
   if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
