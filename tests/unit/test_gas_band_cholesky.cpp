@@ -107,40 +107,41 @@ TEST(GasBandCholesky, FivePointStencilOfThePapersGrid) {
 TEST(GasBandCholesky, RandomBandMatrixAnyWidth) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
-  for (int w : {0, 1, 3, 7, 40}) {
-    const int n = 150;
-    // symmetric, strictly diagonally dominant: positive definite; both triangles given
-    std::vector<double> dense(std::size_t(n * n), 0.0);
-    for (int i = 0; i < n; ++i)
-      for (int j = std::max(0, i - w); j < i; ++j)
-        dense[std::size_t(i * n + j)] = dense[std::size_t(j * n + i)] = u(rng);
-    for (int i = 0; i < n; ++i) {
-      double s = 0;
-      for (int j = 0; j < n; ++j) s += std::abs(dense[std::size_t(i * n + j)]);
-      dense[std::size_t(i * n + i)] = s + 0.5;
+  for (const int n : {150, 13, 8, 5, 1})  // and matrices smaller than a row group or two
+    for (const int w0 : {0, 1, 3, 7, 40}) {
+      const int w = std::min(w0, n - 1);
+      // symmetric, strictly diagonally dominant: positive definite; both triangles given
+      std::vector<double> dense(std::size_t(n * n), 0.0);
+      for (int i = 0; i < n; ++i)
+        for (int j = std::max(0, i - w); j < i; ++j)
+          dense[std::size_t(i * n + j)] = dense[std::size_t(j * n + i)] = u(rng);
+      for (int i = 0; i < n; ++i) {
+        double s = 0;
+        for (int j = 0; j < n; ++j) s += std::abs(dense[std::size_t(i * n + j)]);
+        dense[std::size_t(i * n + i)] = s + 0.5;
+      }
+      Csr a;
+      a.n = n;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j)
+          if (dense[std::size_t(i * n + j)] != 0) a.add(j, dense[std::size_t(i * n + j)]);
+        a.end_row();
+      }
+      EXPECT_EQ(BandCholesky::bandwidth(n, a.ptr.data(), a.col.data()), w);
+      BandCholesky f;
+      ASSERT_TRUE(f.factor(n, w, a.ptr.data(), a.col.data(), a.val.data())) << "n " << n << " w " << w;
+      std::vector<double> b(static_cast<std::size_t>(n)), x(static_cast<std::size_t>(n));
+      for (auto& v : b) v = u(rng);
+      f.solve(b.data(), x.data());
+      EXPECT_LT(rel_residual(a, x, b), 1e-6) << "n " << n << " w " << w;  // well conditioned: float size
+      EXPECT_LT(rel_residual(a, refine(a, f, b, 2), b), 1e-13) << "n " << n << " w " << w;
+      // a wider band than the matrix needs gives the same solution to rounding
+      BandCholesky g;
+      ASSERT_TRUE(g.factor(n, w + 5, a.ptr.data(), a.col.data(), a.val.data()));
+      std::vector<double> x2(static_cast<std::size_t>(n));
+      g.solve(b.data(), x2.data());
+      for (int i = 0; i < n; ++i) EXPECT_NEAR(x2[i], x[i], 1e-12 * (1 + std::abs(x[i]))) << "n " << n << " w " << w;
     }
-    Csr a;
-    a.n = n;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j)
-        if (dense[std::size_t(i * n + j)] != 0) a.add(j, dense[std::size_t(i * n + j)]);
-      a.end_row();
-    }
-    EXPECT_EQ(BandCholesky::bandwidth(n, a.ptr.data(), a.col.data()), w);
-    BandCholesky f;
-    ASSERT_TRUE(f.factor(n, w, a.ptr.data(), a.col.data(), a.val.data())) << "w " << w;
-    std::vector<double> b(static_cast<std::size_t>(n)), x(static_cast<std::size_t>(n));
-    for (auto& v : b) v = u(rng);
-    f.solve(b.data(), x.data());
-    EXPECT_LT(rel_residual(a, x, b), 1e-6) << "w " << w;  // well conditioned: float size
-    EXPECT_LT(rel_residual(a, refine(a, f, b, 2), b), 1e-13) << "w " << w;
-    // a wider band than the matrix needs gives the same solution to rounding
-    BandCholesky g;
-    ASSERT_TRUE(g.factor(n, w + 5, a.ptr.data(), a.col.data(), a.val.data()));
-    std::vector<double> x2(static_cast<std::size_t>(n));
-    g.solve(b.data(), x2.data());
-    for (int i = 0; i < n; ++i) EXPECT_NEAR(x2[i], x[i], 1e-12 * (1 + std::abs(x[i])));
-  }
 }
 
 TEST(GasBandCholesky, RefusesAMatrixThatIsNotPositiveDefinite) {
