@@ -18,6 +18,10 @@
 #include <string>
 #include <vector>
 
+#ifdef CCDM_GAS_PHASE_TIMERS
+#include <x86intrin.h>
+#endif
+
 #include "ccdm/gas/gas_solver.hpp"
 #include "ccdm/parallel/cell_halo.hpp"
 
@@ -32,6 +36,8 @@ struct Result {
   int max_its = 0;
   double max_rel_mass = 0;
   double dp = 0;
+  // profiling builds (CCDM_GAS_PHASE_TIMERS): us per step of each phase of the gas step
+  std::vector<std::pair<const char*, double>> phases_us;
 };
 
 double ergun_beta_b(double eps, double d, double mu, double rho, double w) {
@@ -63,6 +69,10 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
   double t_total = 0;
   int timed = 0;
   const int warm = std::min(5, steps / 5);
+#ifdef CCDM_GAS_PHASE_TIMERS
+  const auto w0 = std::chrono::steady_clock::now();
+  const unsigned long long k0 = __rdtsc();
+#endif
   for (int s = 0; s < steps; ++s) {
     for (int c = 0; c < halo.n_owned(); ++c) {
       const auto ijk = part.grid.ijk(halo.global_of_local(c));
@@ -88,6 +98,13 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
       r.max_rel_mass = std::max(r.max_rel_mass, st.relative_mass_residual);
     }
   }
+#ifdef CCDM_GAS_PHASE_TIMERS
+  // the TSC's rate from the whole loop's wall time
+  const double tsc_per_us = double(__rdtsc() - k0) /
+                            (1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+  for (const auto& [name, ticks] : gas::detail::phase_ticks(g))
+    r.phases_us.emplace_back(name, ticks / tsc_per_us / std::max(steps, 1));
+#endif
   r.ms_per_step = 1e3 * t_total / std::max(timed, 1);
   r.mean_its /= std::max(timed, 1);
   r.cpu_ms_per_step /= std::max(timed, 1);
@@ -134,6 +151,19 @@ int main(int argc, char** argv) {
                     cells, dt, nsteps, r.ms_per_step, r.cpu_ms_per_step, r.mean_its, r.max_its, r.max_rel_mass, r.dp);
       report += line;
       if (rank == 0) std::fputs(line, stdout), std::fflush(stdout);
+      if (!r.phases_us.empty()) {  // profiling build: the phases (all steps, warm-up included)
+        double sum = 0;
+        for (const auto& ph : r.phases_us) sum += ph.second;
+        std::string t = "#   phases, us per step (TSC):";
+        for (const auto& [nm, us] : r.phases_us) {
+          std::snprintf(line, sizeof line, " %s %.2f;", nm, us);
+          t += line;
+        }
+        std::snprintf(line, sizeof line, " sum %.2f\n", sum);
+        t += line;
+        report += t;
+        if (rank == 0) std::fputs(t.c_str(), stdout), std::fflush(stdout);
+      }
     };
     for (double dt : {2.5e-6, 1e-4, 1e-3}) {
       if (only_dt > 0) dt = only_dt;

@@ -2,6 +2,12 @@
 # never the DEM or the particles (DESIGN.md).
 add_library(ccdm_gas STATIC gas_solver.cpp pressure_solver.cpp band_cholesky.cpp petsc_init.cpp)
 target_link_libraries(ccdm_gas PUBLIC ccdm_core ccdm_cell_halo PkgConfig::PETSC MPI::MPI_CXX)
+# The gas step timed phase by phase with the TSC (bench_gas prints the table; off by default:
+# a profiling build, x86-64 only).
+option(CCDM_GAS_PHASE_TIMERS "Time the gas step's phases with the TSC (bench_gas prints them)" OFF)
+if(CCDM_GAS_PHASE_TIMERS)
+  target_compile_definitions(ccdm_gas PUBLIC CCDM_GAS_PHASE_TIMERS=1)
+endif()
 # The predictor's and the band solve's AVX-512F kernels repeat the baseline's operations exactly:
 # no contraction to FMA (AVX-512F implies FMA).
 set_source_files_properties(gas_solver.cpp band_cholesky.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

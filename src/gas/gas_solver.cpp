@@ -23,6 +23,21 @@
 #endif
 #include "pressure_solver.hpp"
 
+#ifdef CCDM_GAS_PHASE_TIMERS
+#include <x86intrin.h>
+// the phase that ends at each mark, in the step's order (detail::phase_ticks)
+#define CCDM_PHASE_START(m) (m).phase_t = __rdtsc()
+#define CCDM_PHASE(m, k)                                 \
+  do {                                                   \
+    const unsigned long long t_ = __rdtsc();             \
+    (m).phase_sum[k] += double(t_ - (m).phase_t);        \
+    (m).phase_t = t_;                                    \
+  } while (0)
+#else
+#define CCDM_PHASE_START(m) ((void)0)
+#define CCDM_PHASE(m, k) ((void)0)
+#endif
+
 namespace ccdm::gas {
 
 namespace {
@@ -775,6 +790,10 @@ struct GasSolver::Impl {
   bool force_matrix = false;              // set the pressure matrix at the next step
   // outputs
   std::vector<Vec3> ucell, gradp;
+  // profiling builds: TSC ticks per phase of step() (CCDM_GAS_PHASE_TIMERS)
+  static constexpr int kPhases = 10;
+  std::array<double, kPhases> phase_sum{};
+  unsigned long long phase_t = 0;
 
   Impl(const GasParams& p_, const parallel::CellHalo& h_, MPI_Comm c) : prm(p_), halo(h_), comm(c) {}
 
@@ -1893,6 +1912,7 @@ const std::vector<double>& GasSolver::mass_residual() const { return impl_->mass
 
 GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time) {
   auto& m = *impl_;
+  CCDM_PHASE_START(m);
   CCDM_CHECK(dt > 0 && std::isfinite(dt), "GasSolver::step: dt must be > 0");
   CCDM_CHECK(std::isfinite(inlet_velocity), "GasSolver::step: inlet velocity must be finite");
   m.exchange_inputs();
@@ -1919,6 +1939,7 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
 
   // The face voidage of the step (every equation below uses the same values; the outlet takes
   // the sign of the velocity at the start of the step).
+  CCDM_PHASE(m, 0);
   m.feps.resize(std::size_t(m.nl));
   m.soa_step = !m.prm.implicit_momentum && predict_avx512 &&
                (!m.face_groups[0].empty() || !m.face_groups[1].empty() || !m.face_groups[2].empty());
@@ -1948,11 +1969,15 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     for (int c = m.no; c < m.nl; ++c) face(c);
     m.feps_soa_fresh = soa_ok;
   }
+  CCDM_PHASE(m, 1);
   m.predict(dt, uin_new);
+  CCDM_PHASE(m, 2);
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
+  CCDM_PHASE(m, 3);
   if (st.matrix_rebuilt || m.force_matrix) m.psolver->set_matrix(m.rows);
   m.force_matrix = false;
+  CCDM_PHASE(m, 4);
   // The change of the pressure over the step (delta form: A dp = b - A p^n, from dp = 0), or the
   // pressure itself from p^n. Mass-balance tolerance relative to the throughput:
   // ||r|| <= rtol max(||b||, ||gross flux||), r the residual of A p = b either way.
@@ -1962,6 +1987,7 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
   const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
                                     m.prm.periodic[2] ? -1.0 : m.rhs_norm, m.delta_form);
+  CCDM_PHASE(m, 5);
   st.ksp_iterations = res.iterations;
   st.ksp_reason = res.reason;
   st.residual_norm = res.residual_norm;
@@ -1985,7 +2011,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     for (int c = 0; c < m.no; ++c) m.p[std::size_t(c)] += m.xbuf[std::size_t(c)];
   else
     std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
+  CCDM_PHASE(m, 6);
   m.correct(dt, uin_new);
+  CCDM_PHASE(m, 7);
   // NaN guard on the new state and the mass-balance diagnostics, in one reduction; the first
   // bad cell is carried as -(global index) under MPI_MAX.
   double loc[3] = {0, 0, -std::numeric_limits<double>::infinity()};
@@ -2019,13 +2047,28 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     m.fail_cell(std::int64_t(-glob[2]), "non-finite gas velocity or pressure");
   m.time = t_new;
   m.u_in = uin_new;
+  CCDM_PHASE(m, 8);
   m.outputs(uin_new);
   st.max_mass_residual = glob[0];
   const double ref = std::max(std::abs(uin_new) * m.area[2], glob[1]);
   st.relative_mass_residual = ref > 0 ? glob[0] / ref : glob[0];
   st.inlet_velocity = uin_new;
   std::copy(m.eps.begin(), m.eps.end(), m.eps_old.begin());
+  CCDM_PHASE(m, 9);
   return st;
+}
+
+std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver& g) {
+  std::vector<std::pair<const char*, double>> t;
+#ifdef CCDM_GAS_PHASE_TIMERS
+  static constexpr const char* names[GasSolver::Impl::kPhases] = {
+      "inputs",      "face voidage", "predictor", "matrix rows", "set_matrix",
+      "KSP",         "p update",     "correction", "checks",     "cell fields"};
+  for (int k = 0; k < GasSolver::Impl::kPhases; ++k) t.emplace_back(names[k], g.impl_->phase_sum[std::size_t(k)]);
+#else
+  (void)g;
+#endif
+  return t;
 }
 
 bool detail::set_predict_lanes(bool vector) {

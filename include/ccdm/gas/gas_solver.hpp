@@ -63,6 +63,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ccdm/case/case.hpp"
@@ -128,6 +129,11 @@ struct GasState {
   std::vector<std::pair<std::string, double>> scalars;  // same on every rank
 };
 
+class GasSolver;
+namespace detail {
+std::vector<std::pair<const char*, double>> phase_ticks(const GasSolver& g);
+}
+
 class GasSolver {
  public:
   // Collective over comm (the halo's communicator). PETSc must be initialised.
@@ -180,6 +186,7 @@ class GasSolver {
   void reset_linear_solvers();
 
  private:
+  friend std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver& g);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -195,6 +202,10 @@ namespace detail {
 // (correction, mass residual, fluxes, cell fields, div u) for runs of interior cells (the scalar
 // loops' doubles either way); returns whether they are now used.
 bool set_predict_lanes(bool vector);
+// Profiling builds (CMake option CCDM_GAS_PHASE_TIMERS): the TSC ticks of each phase of
+// GasSolver::step summed over g's steps so far, in the step's order (name, ticks); empty in other
+// builds.
+std::vector<std::pair<const char*, double>> phase_ticks(const GasSolver& g);
 }  // namespace detail
 
 }  // namespace ccdm::gas
