@@ -103,6 +103,8 @@ struct PredictData {
   const double *e, *bt, *dv;
   const double *U[3], *F[3], *US[3], *S[3], *FE[3];
   Vec3 *D, *UST;
+  double *FC, *FQ;  // component a of the face coefficient and the volume flux (build_rows)
+  double area, ha;  // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
 };
@@ -178,6 +180,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
   const V8d rho_dt = _mm512_set1_pd(P.rho_dt), conv = _mm512_set1_pd(P.conv), nconv = _mm512_set1_pd(-P.conv);
   const V8d mu = _mm512_set1_pd(P.mu), mu_aa = _mm512_set1_pd(P.mu_aa), inv_ha = _mm512_set1_pd(P.inv_ha);
   const V8d Ga = _mm512_set1_pd(P.Ga);
+  const V8d area = _mm512_set1_pd(P.area), ha = _mm512_set1_pd(P.ha);
   const double *Ua = P.U[a], *Fa = P.F[a];
   alignas(64) double dout[8], uout[8];
   for (const FaceGroup& g : groups) {
@@ -234,7 +237,13 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a + 1], at(Ua, c0, g.dN)));
     if constexpr (B0 && b0 > a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 > a) lag_edges8<a, b1, 1>(g, P, L);
-    _mm512_store_pd(uout, _mm512_mul_pd(L.r, inv_diag));
+    const V8d u = _mm512_mul_pd(L.r, inv_diag);
+    _mm512_store_pd(uout, u);
+    {  // build_rows' coefficient (ef A) d / h and flux (ef A) u**, as its scalar loop computes them
+      const V8d efA = _mm512_mul_pd(ef, area);
+      _mm512_storeu_pd(P.FC + c0, _mm512_div_pd(_mm512_mul_pd(efA, _mm512_load_pd(dout)), ha));
+      _mm512_storeu_pd(P.FQ + c0, _mm512_mul_pd(efA, u));
+    }
     for (int k = 0; k < 8; ++k) {
       P.D[c0 + k][a] = dout[k];
       P.UST[c0 + k][a] = uout[k];
@@ -478,11 +487,13 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
     }
   }
 }
-// the discrete continuity residual of a cell (correct())
+// the discrete continuity residual of a cell from the new volume fluxes of its faces (correct();
+// SF: the fluxes' SoA copies where kept, else the Vec3 array FL)
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
-                                                              const double* EO, const Vec3* FE, const Vec3* U,
-                                                              const double* A3, double k_vol, double dt, double* MR) {
+                                                              const double* EO, const Vec3* FL,
+                                                              const double* const* SF, double k_vol, double dt,
+                                                              double* MR) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -492,10 +503,14 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
       V8 r = k_vol * (load8(E + c) - load8(EO + c)) / dt;
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
-        const double Aa = A3[a];
         const int M = c + run.lo[a];
-        r += comp8(FE, c, a) * Aa * comp8(U, c, a);
-        r -= comp8(FE, M, a) * Aa * comp8(U, M, a);
+        if (SF[a]) {
+          r += load8(SF[a] + c);
+          r -= load8(SF[a] + M);
+        } else {
+          r += comp8(FL, c, a);
+          r -= comp8(FL, M, a);
+        }
       }
       store8(MR + c, r);
     }
@@ -503,10 +518,8 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
       double r = k_vol * (E[c] - EO[c]) / dt;
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
-        const double Aa = A3[a];
-        const int M = c + run.lo[a];
-        r += FE[c][a] * Aa * U[c][a];
-        r -= FE[M][a] * Aa * U[M][a];
+        r += FL[c][a];
+        r -= FL[c + run.lo[a]][a];
       }
       MR[c] = r;
     }
@@ -662,9 +675,9 @@ CCDM_GAS_RUN_CLONES(runs_correct_u,
                      const double* IH, Vec3* U, double* const* SO),
                     (R, nr, P, UST, D, IH, U, SO))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
-                    (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FE, const Vec3* U,
-                     const double* A3, double k_vol, double dt, double* MR),
-                    (R, nr, E, EO, FE, U, A3, k_vol, dt, MR))
+                    (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
+                     const double* const* SF, double k_vol, double dt, double* MR),
+                    (R, nr, E, EO, FL, SF, k_vol, dt, MR))
 CCDM_GAS_RUN_CLONES(runs_flux,
                     (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL,
                      double* const* SO),
@@ -755,7 +768,12 @@ struct GasSolver::Impl {
   std::vector<Vec3> uf;
   std::vector<Vec3> flux;                        // volume flux eps u A on the high faces, time level n
   std::vector<Vec3> feps;                        // voidage on the high faces of the local cells during the step
-  std::vector<std::array<double, 3>> fcoef, fq;  // build_rows: per high face ef A d / h, ef A u**
+  // per high face and active axis a: ef A d / h and ef A u** (the pressure rows' coefficient and
+  // volume flux); fc_done[a]: predict() wrote those of the faces in face_groups[a] this step (the
+  // vector kernel), build_rows computes the others (fc_rest[a], then the ghosts)
+  std::array<std::vector<double>, 3> fcoef, fq;
+  std::array<bool, 3> fc_done{};
+  std::array<std::vector<int>, 3> fc_rest;  // owned cells whose high a-face no group holds
   std::vector<int> slot;                         // per owned cell and direction: entry of that neighbour in its row
   std::vector<int> diag_slot;                    // per owned cell: entry of the diagonal in its row
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
@@ -894,6 +912,7 @@ void GasSolver::Impl::setup() {
   for (int a = 0; a < 3; ++a) {
     fast_faces[std::size_t(a)].clear();
     slow_faces[std::size_t(a)].clear();
+    fc_rest[std::size_t(a)].clear();
     if (!active[std::size_t(a)]) continue;
     for (int c = 0; c < no; ++c) {
       FaceStencil f{};
@@ -959,6 +978,11 @@ void GasSolver::Impl::setup() {
       }
       s0 = e;
     }
+    // the cells whose high a-face no group holds (build_rows' coefficients for them)
+    auto& fr = fc_rest[std::size_t(a)];
+    fr = slow_faces[std::size_t(a)];
+    for (const int k : rest) fr.push_back(ff[std::size_t(k)].c);
+    std::sort(fr.begin(), fr.end());
   }
   inner_cells.clear();
   edge_cells.clear();
@@ -1389,6 +1413,12 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       }
       P.D = D;
       P.UST = UST;
+      fcoef[std::size_t(a)].resize(std::size_t(nl));
+      fq[std::size_t(a)].resize(std::size_t(nl));
+      P.FC = fcoef[std::size_t(a)].data();
+      P.FQ = fq[std::size_t(a)].data();
+      P.area = area[std::size_t(a)];
+      P.ha = ha;
       P.rho_dt = k_rho_dt;
       P.conv = k_conv;
       P.mu = k_mu;
@@ -1404,6 +1434,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         predict_groups8<a, B0, B1, false, true>(groups, P);
       else
         predict_groups8<a, B0, B1, false, false>(groups, P);
+      fc_done[std::size_t(a)] = true;
     }
     const std::size_t n_scalar = vec ? rest_faces[std::size_t(a)].size() : faces.size();
     for (std::size_t fi = 0; fi < n_scalar; ++fi) {
@@ -1628,9 +1659,12 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // Each face once (its two cells read the same numbers): the coefficient ef A d / h and the
   // volume flux ef A u** of the high faces of every local cell (active axes only: no other
-  // entry is read).
-  fcoef.resize(std::size_t(nl));
-  fq.resize(std::size_t(nl));
+  // entry is read); the predictor's vector kernel wrote those of its faces (fc_done).
+  for (int a = 0; a < 3; ++a) {
+    if (!active[std::size_t(a)]) continue;
+    fcoef[std::size_t(a)].resize(std::size_t(nl));
+    fq[std::size_t(a)].resize(std::size_t(nl));
+  }
   const bool in_place = slots_unique;
   if (!in_place) next_vals.assign(rows.val.size(), 0.0);
   double gross2 = 0, b2 = 0;
@@ -1642,28 +1676,48 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const Vec3* FE = feps.data();
     const Vec3* D = dcoef.data();
     const Vec3* UST = ustar.data();
-    std::array<double, 3>* FC = fcoef.data();
-    std::array<double, 3>* FQ = fq.data();
+    double* FC[3] = {fcoef[0].data(), fcoef[1].data(), fcoef[2].data()};
+    double* FQ[3] = {fq[0].data(), fq[1].data(), fq[2].data()};
     const double A3[3] = {area[0], area[1], area[2]}, H3[3] = {h[0], h[1], h[2]};
     const double k_vol = vol;
-    for (int c = 0; c < nl; ++c) {
-      double num[3];
+    if (fc_done[0] || fc_done[1] || fc_done[2]) {
+      // the faces the predictor's kernel did not take, axis by axis (the same IEEE operations)
+      const auto face = [&](int c, int a) {
+        const double efA = FE[c][a] * A3[a];
+        const double num = efA * D[c][a];
+        FQ[a][c] = efA * UST[c][a];
+        FC[a][c] = num / H3[a];
+      };
       for (int a = 0; a < 3; ++a) {
         if (!act[a]) continue;
-        const double efA = FE[c][a] * A3[a];
-        num[a] = efA * D[c][a];
-        FQ[c][std::size_t(a)] = efA * UST[c][a];
+        if (fc_done[std::size_t(a)]) {
+          for (const int c : fc_rest[std::size_t(a)]) face(c, a);
+          for (int c = no; c < nl; ++c) face(c, a);
+        } else {
+          for (int c = 0; c < nl; ++c) face(c, a);
+        }
       }
-      if constexpr (X != Y) {  // two active axes: their quotients in one 2-lane division
-        constexpr int a = X ? 0 : 1;
-        const V2 q = V2{num[a], num[2]} / V2{H3[a], H3[2]};
-        FC[c][std::size_t(a)] = q[0];
-        FC[c][2] = q[1];
-      } else {
-        for (int a = 0; a < 3; ++a)
-          if (act[a]) FC[c][std::size_t(a)] = num[a] / H3[a];
+    } else {
+      for (int c = 0; c < nl; ++c) {
+        double num[3];
+        for (int a = 0; a < 3; ++a) {
+          if (!act[a]) continue;
+          const double efA = FE[c][a] * A3[a];
+          num[a] = efA * D[c][a];
+          FQ[a][c] = efA * UST[c][a];
+        }
+        if constexpr (X != Y) {  // two active axes: their quotients in one 2-lane division
+          constexpr int a = X ? 0 : 1;
+          const V2 q = V2{num[a], num[2]} / V2{H3[a], H3[2]};
+          FC[a][c] = q[0];
+          FC[2][c] = q[1];
+        } else {
+          for (int a = 0; a < 3; ++a)
+            if (act[a]) FC[a][c] = num[a] / H3[a];
+        }
       }
     }
+    fc_done = {};
     const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
     const int* SL = slot.data();
     const int* DS = diag_slot.data();
@@ -1696,8 +1750,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         const double Aa = A3[a];
         const int N = NB[2 * a + 1][c];
         if (N >= 0 || N == kOutlet) {
-          const double cf = FC[c][std::size_t(a)];
-          const double q = FQ[c][std::size_t(a)];
+          const double cf = FC[a][c];
+          const double q = FQ[a][c];
           b -= q;
           gross += std::abs(q);
           if (N >= 0) {
@@ -1710,8 +1764,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         }
         const int M = NB[2 * a][c];
         if (M >= 0) {
-          const double cf = FC[M][std::size_t(a)];
-          const double q = FQ[M][std::size_t(a)];
+          const double cf = FC[a][M];
+          const double q = FQ[a][M];
           b += q;
           gross += std::abs(q);
           dsum += cf;
@@ -1788,29 +1842,29 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     }
     soa_fresh = soa_step;
   }
-  // Discrete continuity residual of every owned cell with the new velocities.
+  // Discrete continuity residual of every owned cell with the new volume fluxes (eps_f u A of
+  // each face, the fluxes the next step's convection takes; 0 through a wall).
   const double* E = eps.data();
   const double* EO = eps_old.data();
-  const Vec3* FE = feps.data();
-  const Vec3* U = uf.data();
+  const Vec3* FL = flux.data();
   double* MR = mass_res.data();
-  const double A3[3] = {area[0], area[1], area[2]};
   const double k_vol = vol;
+  const auto SF = soa_out(1);  // (this step's: written above)
+  const double* const SFc[3] = {SF[0], SF[1], SF[2]};
   with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // the same terms in the same order as below
-    runs_mass_res<X, Y>(inner_runs.data(), inner_runs.size(), E, EO, FE, U, A3, k_vol, dt, MR);
+    runs_mass_res<X, Y>(inner_runs.data(), inner_runs.size(), E, EO, FL, SFc, k_vol, dt, MR);
   });
   for (const int c : edge_cells) {
     double r = k_vol * (E[c] - EO[c]) / dt;
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
-      const double Aa = A3[a];
       const int N = NB[2 * a + 1][c];
-      if (N >= 0 || N == kOutlet) r += FE[c][a] * Aa * U[c][a];
+      if (N >= 0 || N == kOutlet) r += FL[c][a];
       const int M = NB[2 * a][c];
       if (M >= 0)
-        r -= FE[M][a] * Aa * U[M][a];
+        r -= FL[M][a];
       else if (M == kInlet)
-        r -= uin_new * Aa;
+        r -= uin_new * area[std::size_t(a)];
     }
     MR[c] = r;
   }
