@@ -806,6 +806,14 @@ struct GasSolver::Impl {
   std::unique_ptr<detail::PressureSolver> psolver;
   detail::LinearSolverConfig pcfg, mcfg;  // as built, for reset_linear_solvers()
   bool force_matrix = false;              // set the pressure matrix at the next step
+  // build_rows writes the matrix values into the pressure solver's own array (one rank,
+  // PressureSolver::values_in_place): rows.val is then not kept; sync_rows() copies them back
+  // before that solver goes
+  double* vals_direct = nullptr;
+  void sync_rows() {
+    if (vals_direct) std::copy(vals_direct, vals_direct + rows.val.size(), rows.val.begin());
+    vals_direct = nullptr;
+  }
   // outputs
   std::vector<Vec3> ucell, gradp;
   // profiling builds: TSC ticks per phase of step() (CCDM_GAS_PHASE_TIMERS)
@@ -1667,6 +1675,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   }
   const bool in_place = slots_unique;
   if (!in_place) next_vals.assign(rows.val.size(), 0.0);
+  if (in_place && !vals_direct) vals_direct = psolver->values_in_place();
   double gross2 = 0, b2 = 0;
   bool changed = !rows_given;
   // The axes' activity compile-time (X, Y, Z; InPlace: slots_unique), the arrays as local
@@ -1723,7 +1732,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const int* DS = diag_slot.data();
     const double* E = eps.data();
     const double* EO = eps_old.data();
-    double* V = InPlace ? rows.val.data() : next_vals.data();
+    // in place: into the solver's own array where it has one (rows.val then lags: sync_rows)
+    double* const V = InPlace ? (vals_direct ? vals_direct : rows.val.data()) : next_vals.data();
     bool ch = false;
     // entry s of the row takes -cf: into zeros (0 - cf, the value of next_vals' -=), or in place
     const auto put_off = [&](int sl, double cf) {
@@ -2029,7 +2039,12 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   GasStepStats st;
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
   CCDM_PHASE(m, 3);
-  if (st.matrix_rebuilt || m.force_matrix) m.psolver->set_matrix(m.rows);
+  if (st.matrix_rebuilt || m.force_matrix) {
+    if (m.vals_direct)
+      m.psolver->values_written();
+    else
+      m.psolver->set_matrix(m.rows);
+  }
   m.force_matrix = false;
   CCDM_PHASE(m, 4);
   // The change of the pressure over the step (delta form: A dp = b - A p^n, from dp = 0), or the
@@ -2181,6 +2196,7 @@ void GasSolver::reset_linear_solvers() {
   auto& m = *impl_;
   // Destroy first: a pressure solver takes its case options out of the database when it goes,
   // and the new one puts them back, exactly as at construction.
+  m.sync_rows();
   m.psolver.reset();
   m.psolver = std::make_unique<detail::PressureSolver>(m.halo, m.pcfg, m.prm.petsc_options);
   for (int a = 0; a < 3; ++a)

@@ -544,6 +544,7 @@ struct PressureSolver::Impl {
   PetscInt aij_nz = 0;
   bool aij_one_to_one = false;  // each AIJ value receives exactly one entry
   bool aij_in_order = false;    // entry e is AIJ value e (rows in the AIJ order: sorted columns)
+  PetscScalar* aij_values = nullptr;  // aij_in_order: the matrix's value array (values_in_place)
   // On several ranks (MATMPIAIJ): entry e's place in the diagonal block's values (>= 0) or,
   // as -(place + 1), in the off-diagonal block's, used when mpi_direct (on every rank or on
   // none); else MatSetValuesCOO
@@ -802,7 +803,32 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
     }
   }
   if (!m.have_matrix && !m.aij_pos.empty()) use_row_mult(m.A);  // one rank: the matrix is SeqAIJ
+  if (!m.have_matrix && m.aij_in_order) {
+    // (SeqAIJ keeps its value array for the matrix's life: the pattern never changes)
+    // (the Restore nulls the pointer it is given: a copy)
+    PetscScalar* a = nullptr;
+    CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
+    m.aij_values = a;
+    CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  }
   m.have_matrix = true;
+  matrix_changed();
+}
+
+double* PressureSolver::values_in_place() { return impl_->aij_values; }
+
+void PressureSolver::values_written() {
+  auto& m = *impl_;
+  CCDM_CHECK(m.aij_values, "PressureSolver::values_written without values_in_place");
+  // a new object state for the matrix (by which the preconditioner's set-up sees new values)
+  PetscScalar* a = nullptr;
+  CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
+  CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  matrix_changed();
+}
+
+void PressureSolver::matrix_changed() {
+  auto& m = *impl_;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
   // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up.

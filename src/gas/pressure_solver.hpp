@@ -66,6 +66,11 @@ class PressureSolver {
 
   // New matrix values (the first call fixes the pattern). Collective.
   void set_matrix(const PressureRows& rows);
+  // The matrix's own array of values when it holds the entries of the rows in their order (one
+  // rank, after the first set_matrix; nullptr otherwise): a caller may write the next values
+  // there (in the order of rows.val) and call values_written() instead of set_matrix (no copy).
+  double* values_in_place();
+  void values_written();
   // Solve A x = b over the owned cells; x holds the initial guess (warm start) on entry.
   // Converged when ||b - A x|| <= max(rtol ||b||, atol); atol < 0 keeps the configured one.
   // rhs_norm: ||b|| if the caller knows it (saves a reduction), else < 0. The reported residual
@@ -77,6 +82,7 @@ class PressureSolver {
                             bool zero_guess = false);
 
  private:
+  void matrix_changed();  // the preconditioner's lag, the KSP's operators
   struct Impl;
   Impl* impl_;
 };
