@@ -448,6 +448,10 @@ inline __attribute__((always_inline)) void put8(Vec3* v, int c, const V8* w) {
   store8(x + 16, __builtin_shuffle(__builtin_shuffle(w[0], w[1], M8{13, 0, 6, 14, 0, 7, 15, 0}), w[2],
                                    M8{0, 13, 2, 3, 14, 5, 6, 15}));
 }
+// component k of v[c .. c + 7] from its SoA copy S[k] where there is one (the same doubles)
+inline __attribute__((always_inline)) V8 comp8_soa(const Vec3* v, const double* const* S, int c, int k) {
+  return S[k] ? load8(S[k] + c) : comp8(v, c, k);
+}
 // put8, and the active components also into SO[a][c .. c + 7] where SO[a] (the predictor's SoA
 // copies, written by the kernels that make the Vec3 field)
 template <bool X, bool Y>
@@ -573,8 +577,8 @@ inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std:
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* R, std::size_t nr, const Vec3* U,
-                                                                 const double* P, const double* IH, Vec3 G, Vec3* UC,
-                                                                 Vec3* GP) {
+                                                                 const double* const* SU, const double* P,
+                                                                 const double* IH, Vec3 G, Vec3* UC, Vec3* GP) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -586,7 +590,7 @@ inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* 
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
         const int N = c + run.hi[a], M = c + run.lo[a];
-        u[a] = 0.5 * (comp8(U, c, a) + comp8(U, M, a));
+        u[a] = 0.5 * (comp8_soa(U, SU, c, a) + comp8_soa(U, SU, M, a));
         V8 sum = V8{};
         sum += load8(P + N) - pc;
         sum += pc - load8(P + M);
@@ -615,7 +619,7 @@ inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* 
 // div u at the cell centre (predict()): sum_of_quotients' operations lane by lane
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std::size_t nr, const Vec3* U,
-                                                           const double* H, double* D) {
+                                                           const double* const* SU, const double* H, double* D) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -624,7 +628,7 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
     for (; Vec && c + 8 <= end; c += 8) {
       V8 num[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
-        if (on[a]) num[a] = comp8(U, c, a) - comp8(U, c + run.lo[a], a);
+        if (on[a]) num[a] = comp8_soa(U, SU, c, a) - comp8_soa(U, SU, c + run.lo[a], a);
       V8 d = V8{};
       if constexpr (X || Y) {
         constexpr int a = X ? 0 : 1, b = X && Y ? 1 : 2;
@@ -685,11 +689,13 @@ CCDM_GAS_RUN_CLONES(runs_flux,
 CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, Vec3* FE, double* const* SO),
                     (R, nr, E, FE, SO))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
-                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* P, const double* IH, Vec3 G,
-                     Vec3* UC, Vec3* GP),
-                    (R, nr, U, P, IH, G, UC, GP))
-CCDM_GAS_RUN_CLONES(runs_div_u, (const CellRun* R, std::size_t nr, const Vec3* U, const double* H, double* D),
-                    (R, nr, U, H, D))
+                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* P,
+                     const double* IH, Vec3 G, Vec3* UC, Vec3* GP),
+                    (R, nr, U, SU, P, IH, G, UC, GP))
+CCDM_GAS_RUN_CLONES(runs_div_u,
+                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* H,
+                     double* D),
+                    (R, nr, U, SU, H, D))
 #undef CCDM_GAS_RUN_CLONES
 }  // namespace
 
@@ -1571,18 +1577,6 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
 // implicit (implicit_momentum: one linear solve per component, incremental in p).
 void GasSolver::Impl::predict(double dt, double uin_new) {
   const double mu = prm.viscosity;
-  // div u of every local cell once (each face needs it at both of its cells)
-  if (mu > 0) {
-    divu.resize(std::size_t(nl));
-    // inner cells: div_u's terms with the low face a cell (the same operations); the rest as is
-    std::vector<double>& D = divu;
-    const double H[3] = {h[0], h[1], h[2]};
-    with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
-      runs_div_u<X, Y>(inner_runs.data(), inner_runs.size(), uf.data(), H, D.data());
-    });
-    for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
-    for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
-  }
   if (soa_step) {  // (soa_step: set by step(), from the same conditions)
     // the vector kernel's fields component by component (the active components; u and the flux
     // already, if the last correct() wrote them so)
@@ -1600,6 +1594,21 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       }
       deinterleave3(as_doubles(src3[f]), std::size_t(nl), o[0], o[1], o[2]);
     }
+  }
+  // div u of every local cell once (each face needs it at both of its cells)
+  if (mu > 0) {
+    divu.resize(std::size_t(nl));
+    // inner cells: div_u's terms with the low face a cell (the same operations; u's SoA copy
+    // where the step keeps one); the rest as is
+    std::vector<double>& D = divu;
+    const double H[3] = {h[0], h[1], h[2]};
+    const auto SU = soa_out(0);
+    const double* const SUc[3] = {SU[0], SU[1], SU[2]};
+    with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
+      runs_div_u<X, Y>(inner_runs.data(), inner_runs.size(), uf.data(), SUc, H, D.data());
+    });
+    for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
+    for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
   if (prm.implicit_momentum) {
     predict_faces<0, false>(dt, uin_new);
@@ -1914,8 +1923,11 @@ void GasSolver::Impl::outputs(double uin_new) {
   const Vec3* U = uf.data();
   Vec3* UC = ucell.data();
   Vec3* GP = gradp.data();
+  // u's SoA copy where the last correct() wrote one (ghosts included)
+  const auto SU = soa_fresh ? soa_out(0) : std::array<double*, 3>{nullptr, nullptr, nullptr};
+  const double* const SUc[3] = {SU[0], SU[1], SU[2]};
   with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // both neighbours cells along every active axis: as below
-    runs_cell_fields<X, Y>(inner_runs.data(), inner_runs.size(), U, P, IH, G, UC, GP);
+    runs_cell_fields<X, Y>(inner_runs.data(), inner_runs.size(), U, SUc, P, IH, G, UC, GP);
   });
   for (const int c : edge_cells) {
     Vec3 u{}, g{};
