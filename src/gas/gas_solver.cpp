@@ -102,7 +102,7 @@ struct FaceGroup {
 struct PredictData {
   const double *e, *bt, *dv;
   const double *U[3], *F[3], *US[3], *S[3], *FE[3];
-  Vec3 *D, *UST;
+  double *SD, *SUST;  // component a of d and u** (SoA: the kernel writes no Vec3)
   double *FC, *FQ;  // component a of the face coefficient and the volume flux (build_rows)
   double area, ha;  // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
@@ -182,7 +182,6 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
   const V8d Ga = _mm512_set1_pd(P.Ga);
   const V8d area = _mm512_set1_pd(P.area), ha = _mm512_set1_pd(P.ha);
   const double *Ua = P.U[a], *Fa = P.F[a];
-  alignas(64) double dout[8], uout[8];
   for (const FaceGroup& g : groups) {
     const int c0 = g.c0;
     const V8d uo = at(Ua, c0, 0);
@@ -229,7 +228,8 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
       if constexpr (B1) visc_edges8<a, b1, 1>(g, P, ec, eN, L);
     }
     const V8d inv_diag = _mm512_div_pd(one, L.diag);
-    _mm512_store_pd(dout, _mm512_mul_pd(th, inv_diag));
+    const V8d dc = _mm512_mul_pd(th, inv_diag);
+    _mm512_storeu_pd(P.SD + c0, dc);
     // the lagged neighbours in the order d = 0..5
     if constexpr (B0 && b0 < a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 < a) lag_edges8<a, b1, 1>(g, P, L);
@@ -238,15 +238,11 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     if constexpr (B0 && b0 > a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 > a) lag_edges8<a, b1, 1>(g, P, L);
     const V8d u = _mm512_mul_pd(L.r, inv_diag);
-    _mm512_store_pd(uout, u);
+    _mm512_storeu_pd(P.SUST + c0, u);
     {  // build_rows' coefficient (ef A) d / h and flux (ef A) u**, as its scalar loop computes them
       const V8d efA = _mm512_mul_pd(ef, area);
-      _mm512_storeu_pd(P.FC + c0, _mm512_div_pd(_mm512_mul_pd(efA, _mm512_load_pd(dout)), ha));
+      _mm512_storeu_pd(P.FC + c0, _mm512_div_pd(_mm512_mul_pd(efA, dc), ha));
       _mm512_storeu_pd(P.FQ + c0, _mm512_mul_pd(efA, u));
-    }
-    for (int k = 0; k < 8; ++k) {
-      P.D[c0 + k][a] = dout[k];
-      P.UST[c0 + k][a] = uout[k];
     }
   }
 }
@@ -470,9 +466,11 @@ inline __attribute__((always_inline)) void put1_soa(double* const* SO, int c, co
 // then the run's last cells one by one.
 // u^{n+1} = u** - d (p_N - p_c) / h (correct())
 template <bool X, bool Y, bool Vec>
+// (SUS, SD: u** and d by component where kept, else from the Vec3 arrays)
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
-                                                               const Vec3* UST, const Vec3* D, const double* IH,
-                                                               Vec3* U, double* const* SO) {
+                                                               const Vec3* UST, const Vec3* D,
+                                                               const double* const* SUS, const double* const* SD,
+                                                               const double* IH, Vec3* U, double* const* SO) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -482,11 +480,19 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       V8 u[3] = {V8{}, V8{}, V8{}};
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a)
-        if (on[a]) u[a] = comp8(UST, c, a) - comp8(D, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
+        if (on[a])
+          u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
       put8_soa<X, Y>(U, c, u, SO);
     }
     for (; c < end; ++c) {
-      for (int a = 0; a < 3; ++a) U[c][a] = on[a] ? UST[c][a] - D[c][a] * (P[c + run.hi[a]] - P[c]) * IH[a] : 0.0;
+      for (int a = 0; a < 3; ++a) {
+        if (!on[a]) {
+          U[c][a] = 0.0;
+          continue;
+        }
+        const double ua = SUS[a] ? SUS[a][c] : UST[c][a], da = SD[a] ? SD[a][c] : D[c][a];
+        U[c][a] = ua - da * (P[c + run.hi[a]] - P[c]) * IH[a];
+      }
       put1_soa(SO, c, U[c]);
     }
   }
@@ -676,8 +682,8 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 #endif
 CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
-                     const double* IH, Vec3* U, double* const* SO),
-                    (R, nr, P, UST, D, IH, U, SO))
+                     const double* const* SUS, const double* const* SD, const double* IH, Vec3* U, double* const* SO),
+                    (R, nr, P, UST, D, SUS, SD, IH, U, SO))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
                      const double* const* SF, double k_vol, double dt, double* MR),
@@ -779,6 +785,10 @@ struct GasSolver::Impl {
   // vector kernel), build_rows computes the others (fc_rest[a], then the ghosts)
   std::array<std::vector<double>, 3> fcoef, fq;
   std::array<bool, 3> fc_done{};
+  // d and u** by component (predict_faces, when soa_step): of every owned face of an active
+  // axis; the Vec3 dcoef / ustar then hold only the faces the vector kernel did not take (until
+  // predict() fills them in for a ghost exchange)
+  std::array<std::vector<double>, 3> dsoa, usoa;
   std::array<std::vector<int>, 3> fc_rest;  // owned cells whose high a-face no group holds
   std::vector<int> slot;                         // per owned cell and direction: entry of that neighbour in its row
   std::vector<int> diag_slot;                    // per owned cell: entry of the diagonal in its row
@@ -1235,6 +1245,16 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     mu_ab[std::size_t(b)] = mu / (ha * h[std::size_t(b)]);
   }
   const bool no_slip = prm.walls == GasWalls::no_slip;
+  // d and u** of the owned faces also component by component (dsoa, usoa) when the step keeps
+  // SoA copies: correct() reads those (the vector kernel writes only them)
+  double* SD = nullptr;
+  double* SUS = nullptr;
+  if (lagged && soa_step) {
+    dsoa[std::size_t(a)].resize(std::size_t(nl));
+    usoa[std::size_t(a)].resize(std::size_t(nl));
+    SD = dsoa[std::size_t(a)].data();
+    SUS = usoa[std::size_t(a)].data();
+  }
   // Faces next to a wall, the inlet, the outlet or the halo's edge: every case handled.
   for (const int c : slow_faces[std::size_t(a)]) {
     double kloc[6] = {0, 0, 0, 0, 0, 0};
@@ -1245,6 +1265,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       dcoef[std::size_t(c)][a] = 0.0;
       if (lagged) {
         ustar[std::size_t(c)][a] = 0.0;
+        if (SD) SD[c] = SUS[c] = 0.0;
       } else {
         adiag[std::size_t(c)][a] = 1.0;
         rfix[std::size_t(c)][a] = 0.0;
@@ -1386,6 +1407,10 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       lag(std::integral_constant<int, 4>{});
       lag(std::integral_constant<int, 5>{});
       ustar[std::size_t(c)][a] = r * inv_diag;
+      if (SD) {
+        SD[c] = dcoef[std::size_t(c)][a];
+        SUS[c] = ustar[std::size_t(c)][a];
+      }
     }
   }
 
@@ -1425,8 +1450,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         P.mu_bb[k] = k_mu_bb[std::size_t(k)];
         P.mu_ab[k] = k_mu_ab[std::size_t(k)];
       }
-      P.D = D;
-      P.UST = UST;
+      P.SD = SD;
+      P.SUST = SUS;
       fcoef[std::size_t(a)].resize(std::size_t(nl));
       fq[std::size_t(a)].resize(std::size_t(nl));
       P.FC = fcoef[std::size_t(a)].data();
@@ -1563,6 +1588,10 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
           }
         });
         UST[c][a] = r * inv_diag;
+        if (SD) {
+          SD[c] = D[c][a];
+          SUS[c] = UST[c][a];
+        }
       }
     }
   };
@@ -1667,7 +1696,16 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
       }
     }
   }
-  // Ghost copies of u** and d for the rows of the pressure equation.
+  // Ghost copies of u** and d for the rows of the pressure equation (from the Vec3 arrays: the
+  // vector kernel's faces put there first).
+  if (soa_step && !prm.implicit_momentum && !no_ghosts())
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)] || dsoa[std::size_t(a)].size() != std::size_t(nl)) continue;
+      for (int c = 0; c < no; ++c) {
+        dcoef[std::size_t(c)][a] = dsoa[std::size_t(a)][std::size_t(c)];
+        ustar[std::size_t(c)][a] = usoa[std::size_t(a)][std::size_t(c)];
+      }
+    }
   update_ghost_pair(ustar, dcoef);
 }
 
@@ -1835,8 +1873,17 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     const Vec3* D = dcoef.data();
     Vec3* U = uf.data();
     const auto SO = soa_out(0);  // the SoA copy of u for the next predictor, when it takes one
+    // d and u** by component where this step's predictor kept them (every owned face)
+    const double* SD[3] = {nullptr, nullptr, nullptr};
+    const double* SUS[3] = {nullptr, nullptr, nullptr};
+    if (soa_step && !prm.implicit_momentum)
+      for (int a = 0; a < 3; ++a)
+        if (act[a] && dsoa[std::size_t(a)].size() == std::size_t(nl)) {
+          SD[a] = dsoa[std::size_t(a)].data();
+          SUS[a] = usoa[std::size_t(a)].data();
+        }
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
-      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, IH, U, SO.data());
+      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data());
     });
     for (const int c : edge_cells) {
       for (int a = 0; a < 3; ++a) {
@@ -1846,7 +1893,8 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
           continue;
         }
         const double pN = N >= 0 ? P[N] : -P[c];
-        U[c][a] = UST[c][a] - D[c][a] * (pN - P[c]) * IH[a];
+        const double ua = SUS[a] ? SUS[a][c] : UST[c][a], da = SD[a] ? SD[a][c] : D[c][a];
+        U[c][a] = ua - da * (pN - P[c]) * IH[a];
       }
       put1_soa(SO.data(), c, U[c]);
     }
