@@ -861,16 +861,26 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   CCDM_CHECK(m.have_matrix, "pressure solve before the matrix was set");
   const PetscInt n = m.halo.n_owned();
   PetscScalar* pb = nullptr;
-  PetscScalar* px = nullptr;
-  CCDM_PETSC(VecGetArray(m.b, &pb));
-  std::copy(b, b + n, pb);
-  CCDM_PETSC(VecRestoreArray(m.b, &pb));
-  if (!zero_guess) {
-    CCDM_PETSC(VecGetArray(m.x, &px));
-    std::copy(x, x + n, px);
-    CCDM_PETSC(VecRestoreArray(m.x, &px));
+  // The caller's arrays as the KSP's b and x for this solve (VecPlaceArray: no copies in or
+  // out); b is copied only where the null space is removed from it (it is the caller's const).
+  const bool place_b = !m.nullspace;
+  if (place_b) {
+    CCDM_PETSC(VecPlaceArray(m.b, b));
+  } else {
+    CCDM_PETSC(VecGetArray(m.b, &pb));
+    std::copy(b, b + n, pb);
+    CCDM_PETSC(VecRestoreArray(m.b, &pb));
+    CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
   }
-  if (m.nullspace) CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
+  CCDM_PETSC(VecPlaceArray(m.x, x));
+  struct Unplace {  // the vectors' own arrays back, however the solve ends
+    Vec b, x;
+    bool b_placed;
+    ~Unplace() {
+      if (b_placed) VecResetArray(b);
+      VecResetArray(x);
+    }
+  } unplace{m.b, m.x, place_b};
 
   if (!m.reductions_set) {  // the KSP's work vectors exist after its first set-up
     CCDM_PETSC(KSPSetUp(m.ksp));
@@ -934,9 +944,6 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
     res.worst_packed_row = loc;
     res.worst_residual = double(mx);
   }
-  CCDM_PETSC(VecGetArray(m.x, &px));
-  std::copy(px, px + n, x);
-  CCDM_PETSC(VecRestoreArray(m.x, &px));
   return res;
 }
 
