@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "band_cholesky.hpp"
+#include "row_mult.hpp"
 #include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
 
@@ -430,10 +431,9 @@ void use_lane_reductions(Vec v) {
 }
 
 namespace {
-// use_row_mult's copy of the matrix's rows (the pattern is fixed for the matrix's life)
-struct RowMult {
-  std::vector<PetscInt> ptr, col;
-};
+// use_row_mult's copy of the matrix's rows (the pattern is fixed for the matrix's life), with
+// its groups of eight rows for the vector kernel (row_mult.hpp)
+using RowMult = RowPattern;
 // PETSc's own product of the last matrix given a RowMult: taken by a matrix that carries
 // row_mult without the pattern (a duplicate whose operations were copied)
 PetscErrorCode (*petsc_seqaij_mult)(Mat, Vec, Vec) = nullptr;
@@ -441,29 +441,6 @@ constexpr const char* kRowMultKey = "ccdm_row_mult";
 PetscErrorCode row_mult_destroy(void* ctx) {
   delete static_cast<RowMult*>(ctx);
   return 0;
-}
-// y = A x row by row, each row's sum from 0 in the order of its entries (PETSc's SeqAIJ loop:
-// sum += a_k x_col(k)), the common row length of five (the quasi-2D pressure stencil) unrolled
-void row_mult_kernel(const RowMult& r, const PetscScalar* a, const PetscScalar* x, PetscScalar* y) {
-  const PetscInt m = PetscInt(r.ptr.size()) - 1;
-  const PetscInt* rp = r.ptr.data();
-  const PetscInt* cj = r.col.data();
-  for (PetscInt i = 0; i < m; ++i) {
-    const PetscInt k0 = rp[i], n = rp[i + 1] - k0;
-    const PetscScalar* ak = a + k0;
-    const PetscInt* jk = cj + k0;
-    PetscScalar sum = 0.0;
-    if (n == 5) {
-      sum += ak[0] * x[jk[0]];
-      sum += ak[1] * x[jk[1]];
-      sum += ak[2] * x[jk[2]];
-      sum += ak[3] * x[jk[3]];
-      sum += ak[4] * x[jk[4]];
-    } else {
-      for (PetscInt k = 0; k < n; ++k) sum += ak[k] * x[jk[k]];
-    }
-    y[i] = sum;
-  }
 }
 PetscErrorCode row_mult(Mat A, Vec x, Vec y) {
   PetscFunctionBeginUser;
@@ -481,7 +458,7 @@ PetscErrorCode row_mult(Mat A, Vec x, Vec y) {
   PetscCall(MatSeqAIJGetArrayRead(A, &a));
   PetscCall(VecGetArrayRead(x, &xa));
   PetscCall(VecGetArrayWrite(y, &ya));
-  row_mult_kernel(r, a, xa, ya);
+  row_mult_apply(r, a, xa, ya);
   PetscCall(VecRestoreArrayWrite(y, &ya));
   PetscCall(VecRestoreArrayRead(x, &xa));
   PetscCall(MatSeqAIJRestoreArrayRead(A, &a));
@@ -507,8 +484,9 @@ bool use_row_mult(Mat A) {
   CCDM_PETSC(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
   auto* r = new RowMult;
   if (done) {
-    r->ptr.assign(ia, ia + nr + 1);
+    r->ptr.assign(ia, ia + nr + 1);  // (PetscInt to int: one rank's rows and entries)
     r->col.assign(ja, ja + ia[nr]);
+    find_row_groups(*r);
   }
   CCDM_PETSC(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
   PetscInt m = 0, nc = 0;
