@@ -189,7 +189,8 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     const V8d ec = at(P.e, c0, 0), eN = at(P.e, c0, g.dN);
     const V8d bf = _mm512_mul_pd(half, _mm512_add_pd(at(P.bt, c0, 0), at(P.bt, c0, g.dN)));
     const V8d usf = _mm512_mul_pd(half, _mm512_add_pd(at(P.US[a], c0, 0), at(P.US[a], c0, g.dN)));
-    const V8d sf = _mm512_mul_pd(half, _mm512_add_pd(at(P.S[a], c0, 0), at(P.S[a], c0, g.dN)));
+    // (no source anywhere: 0.5 (0 + 0) = +0, the value itself)
+    const V8d sf = P.S[a] ? _mm512_mul_pd(half, _mm512_add_pd(at(P.S[a], c0, 0), at(P.S[a], c0, g.dN))) : zero;
     const V8d th = ModelA ? ef : one;
     Lanes8 L;
     L.diag = _mm512_add_pd(_mm512_mul_pd(rho_dt, ef), bf);
@@ -303,6 +304,36 @@ inline __attribute__((always_inline)) double nonfinite_probe_body(const double* 
   for (; i < n; ++i) s += x[i] - x[i];
   return s;
 }
+// nonfinite_probe, and whether every x is +0.0 (no bit set) in the same pass
+inline __attribute__((always_inline)) double probe_zero_body(const double* x, std::size_t n, bool* all_zero) {
+  V8 acc{}, acc1{}, acc2{}, acc3{};
+  M8 bits{};
+  std::size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16), v3 = load8(x + i + 24);
+    acc += v0 - v0;
+    acc1 += v1 - v1;
+    acc2 += v2 - v2;
+    acc3 += v3 - v3;
+    bits |= (M8(v0) | M8(v1)) | (M8(v2) | M8(v3));
+  }
+  for (; i + 8 <= n; i += 8) {
+    const V8 v = load8(x + i);
+    acc += v - v;
+    bits |= M8(v);
+  }
+  long long any = 0;
+  for (int k = 0; k < 8; ++k) any |= bits[k];
+  double s = lanes_sum((acc + acc1) + (acc2 + acc3));
+  for (; i < n; ++i) {
+    s += x[i] - x[i];
+    long long b;
+    std::memcpy(&b, x + i, sizeof b);
+    any |= b;
+  }
+  *all_zero = any == 0;
+  return s;
+}
 // whether lo < x <= hi for every x of x[0..n) (false for NaN)
 inline __attribute__((always_inline)) bool all_in_body(const double* x, std::size_t n, double lo, double hi) {
   M8 ok = ~M8{};
@@ -411,6 +442,7 @@ bool all_in(const double* x, std::size_t n, double lo, double hi) {
 CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
 #endif
 CCDM_GAS_CHECK_CLONES(all_nonnegative, bool, (const double* x, std::size_t n), (x, n))
+CCDM_GAS_CHECK_CLONES(probe_zero, double, (const double* x, std::size_t n, bool* all_zero), (x, n, all_zero))
 CCDM_GAS_CHECK_CLONES(max_abs3, double, (const double* x, std::size_t n, const double* w), (x, n, w))
 CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
                       (x, n, o0, o1, o2))
@@ -872,7 +904,8 @@ struct GasSolver::Impl {
   void setup();
   void exchange_inputs();
   void update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>& g);
-  void check_inputs() const;
+  void check_inputs();
+  bool src_zero = false;  // the source is +0 in every local cell this step (check_inputs)
   void predict(double dt, double uin_new);
   template <int a, bool lagged>
   void predict_faces(double dt, double uin_new);
@@ -1188,13 +1221,20 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
                        " s; likely remedy: a smaller gas step or a check of the voidage/drag input");
 }
 
-void GasSolver::Impl::check_inputs() const {
+void GasSolver::Impl::check_inputs() {
   // A branch-free pass first: x - x is 0 for every finite x and NaN otherwise, and the range
   // tests are false for NaN (eps's range test is false for +-inf too: it needs no probe); only a
-  // rank that finds something looks for the first bad cell.
+  // rank that finds something looks for the first bad cell. The source's pass also tells
+  // whether it is zero in every local cell (src_zero: the predictor then reads none of it).
   const std::size_t nc = std::size_t(no);
+  bool owned_zero = false;
   const double probe = nonfinite_probe(beta.data(), nc) + nonfinite_probe(as_doubles(us.data()), 3 * nc) +
-                       nonfinite_probe(as_doubles(src.data()), 3 * nc);
+                       probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero);
+  src_zero = owned_zero;
+  for (int c = no; c < nl && src_zero; ++c) {  // the ghosts (their owners check them)
+    const Vec3& q = src[std::size_t(c)];
+    for (int a = 0; a < 3; ++a) src_zero = src_zero && std::signbit(q[a]) == false && q[a] == 0.0;
+  }
   const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_nonnegative(beta.data(), nc);
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
@@ -1278,7 +1318,9 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     const double ec = eps[std::size_t(c)], eN = outlet ? ec : eps[std::size_t(N)];
     const double bf = outlet ? beta[std::size_t(c)] : 0.5 * (beta[std::size_t(c)] + beta[std::size_t(N)]);
     const double usf = outlet ? us[std::size_t(c)][a] : 0.5 * (us[std::size_t(c)][a] + us[std::size_t(N)][a]);
-    const double sf = outlet ? src[std::size_t(c)][a] : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
+    const double sf = src_zero ? 0.0
+                      : outlet ? src[std::size_t(c)][a]
+                               : 0.5 * (src[std::size_t(c)][a] + src[std::size_t(N)][a]);
     double diag = rho_dt * ef + bf;
     double r = rho_dt * ef * uo + bf * usf + sf + theta(ef) * Ga;
     const int M = nbr(2 * a, c);
@@ -1445,7 +1487,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         P.U[k] = soa[0][std::size_t(k)].data();
         P.F[k] = soa[1][std::size_t(k)].data();
         P.US[k] = soa[2][std::size_t(k)].data();
-        P.S[k] = soa[3][std::size_t(k)].data();
+        P.S[k] = src_zero ? nullptr : soa[3][std::size_t(k)].data();
         P.FE[k] = soa[4][std::size_t(k)].data();
         P.mu_bb[k] = k_mu_bb[std::size_t(k)];
         P.mu_ab[k] = k_mu_ab[std::size_t(k)];
@@ -1487,7 +1529,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       const double ec = e[c], eN = e[N];
       const double bf = 0.5 * (bt[c] + bt[N]);
       const double usf = 0.5 * (US[c][a] + US[N][a]);
-      const double sf = 0.5 * (S[c][a] + S[N][a]);
+      const double sf = src_zero ? 0.0 : 0.5 * (S[c][a] + S[N][a]);
       double diag = k_rho_dt * ef + bf;
       double r = k_rho_dt * ef * uo + bf * usf + sf + th(ef) * k_Ga;
       {  // convection, back face
@@ -1611,6 +1653,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     // already, if the last correct() wrote them so)
     const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
     for (int f = soa_fresh ? 2 : 0; f < (feps_soa_fresh ? 4 : 5); ++f) {
+      if (f == 3 && src_zero) continue;  // (the kernel reads no source)
       double* o[3] = {nullptr, nullptr, nullptr};
       for (int k = 0; k < 3; ++k) {
         auto& v = soa[std::size_t(f)][std::size_t(k)];
