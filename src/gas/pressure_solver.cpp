@@ -406,6 +406,23 @@ PetscErrorCode fast_dot(Vec x, Vec y, PetscScalar* z) {
   *z = d;
   PetscFunctionReturn(0);
 }
+// VecAXPY of PETSc's sequential and MPI vectors (VecAXPY_Seq: nothing for alpha = 0, else the
+// BLAS's daxpy on the local part)
+PetscErrorCode fast_axpy(Vec y, PetscScalar alpha, Vec x) {
+  PetscFunctionBeginUser;
+  if (alpha == PetscScalar(0)) PetscFunctionReturn(0);
+  PetscInt n = 0;
+  const PetscScalar* xa = nullptr;
+  PetscScalar* ya = nullptr;
+  PetscCall(VecGetLocalSize(y, &n));
+  PetscCall(VecGetArrayRead(x, &xa));
+  PetscCall(VecGetArray(y, &ya));
+  axpy_lanes(alpha, xa, ya, std::size_t(n));
+  PetscCall(VecRestoreArray(y, &ya));
+  PetscCall(VecRestoreArrayRead(x, &xa));
+  PetscCall(PetscLogFlops(2.0 * PetscLogDouble(n)));
+  PetscFunctionReturn(0);
+}
 PetscErrorCode fast_norm(Vec x, NormType type, PetscReal* z) {
   PetscFunctionBeginUser;
   if (type != NORM_2) {
@@ -428,6 +445,7 @@ void use_lane_reductions(Vec v) {
   v->ops->dot = fast_dot;
   v->ops->tdot = fast_dot;
   v->ops->norm = fast_norm;
+  v->ops->axpy = fast_axpy;
 }
 
 namespace {

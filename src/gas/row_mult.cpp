@@ -71,8 +71,26 @@ __attribute__((target("avx512f"))) void groups_avx512(const RowPattern& p, const
     _mm512_storeu_pd(y + g.row, s);
   }
 }
+// (the doubles of the scalar loop below, lane by lane)
+__attribute__((target("avx512f"))) void axpy_avx512(double alpha, const double* x, double* y, std::size_t n) {
+  const __m512d a = _mm512_set1_pd(alpha);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    _mm512_storeu_pd(y + i, _mm512_add_pd(_mm512_loadu_pd(y + i), _mm512_mul_pd(a, _mm512_loadu_pd(x + i))));
+  for (; i < n; ++i) y[i] = y[i] + alpha * x[i];
+}
 #endif
 }  // namespace
+
+void axpy_lanes(double alpha, const double* x, double* y, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (cpu_has_avx512f()) {
+    axpy_avx512(alpha, x, y, n);
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < n; ++i) y[i] = y[i] + alpha * x[i];
+}
 
 void find_row_groups(RowPattern& p) {
   p.groups.clear();

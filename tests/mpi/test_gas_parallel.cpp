@@ -5,6 +5,7 @@
 #include <petscvec.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "../../src/gas/pressure_solver.hpp"
@@ -212,6 +213,29 @@ TEST(GasParallel, LaneReductionsAsPetscs) {
       EXPECT_EQ(n12[0], a1) << "local size " << n_local;
       EXPECT_NEAR(n12[1], a2, 1e-14 * a2) << "local size " << n_local;  // PETSc's two 2-norm paths
       VecDestroy(&z);
+    }
+    // VecAXPY: the lanes' y + alpha x bit for bit PETSc's (the BLAS's daxpy with Debian's
+    // reference BLAS: a product and a sum, no FMA); alpha = 0 leaves y alone, NaN in x included
+    for (const PetscScalar alpha : {PetscScalar(-0.37), PetscScalar(1.0), PetscScalar(0.0)}) {
+      VecAXPY(y, alpha, x);
+      VecAXPY(yl, alpha, xl);
+      const PetscScalar *a0 = nullptr, *a1 = nullptr;
+      VecGetArrayRead(y, &a0);
+      VecGetArrayRead(yl, &a1);
+      int differ = 0;
+      for (PetscInt i = 0; i < n_local; ++i) differ += std::memcmp(&a0[i], &a1[i], sizeof(double)) != 0;
+      EXPECT_EQ(differ, 0) << "alpha " << alpha << ", local size " << n_local;
+      VecRestoreArrayRead(y, &a0);
+      VecRestoreArrayRead(yl, &a1);
+      if (alpha == PetscScalar(1.0) && n_local > 3) {  // a NaN in x, which alpha = 0 must not spread
+        PetscScalar* xa2 = nullptr;
+        VecGetArray(xl, &xa2);
+        xa2[3] = std::nan("");
+        VecRestoreArray(xl, &xa2);
+        VecGetArray(x, &xa2);
+        xa2[3] = std::nan("");
+        VecRestoreArray(x, &xa2);
+      }
     }
     for (Vec* v : {&x, &y, &xl, &yl}) VecDestroy(v);
   }
