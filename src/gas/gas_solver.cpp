@@ -357,30 +357,39 @@ inline __attribute__((always_inline)) bool all_nonnegative_body(const double* x,
   for (; i < n; ++i) r &= x[i] >= 0.0;
   return r;
 }
-// max over x[0..n) of |x[i]| w[i % 3] (w: three weights; with w = {1, 1, 1} the largest |x|),
-// for finite x (a NaN may be dropped: the callers probe for them first)
-inline __attribute__((always_inline)) double max_abs3_body(const double* x, std::size_t n, const double* w) {
-  V8 m0{}, m1{}, m2{};
-  V8 w0, w1, w2;  // the weights of elements 0..23 of a block of 24
+// The max over x[0..n) of |x[i]| w[i % 3] (w: three weights; with w = {1, 1, 1} the largest |x|)
+// and nonfinite_probe of x in one pass: returns the probe, *mx the maximum (meaningful when the
+// probe is 0: a NaN may be dropped from it)
+inline __attribute__((always_inline)) double probe_max_abs3_body(const double* x, std::size_t n, const double* w,
+                                                                 double* mx) {
+  V8 m0{}, m1{}, m2{}, p0{}, p1{}, p2{};
+  V8 w0, w1, w2;
   for (int k = 0; k < 8; ++k) {
     w0[k] = w[k % 3];
     w1[k] = w[(k + 8) % 3];
     w2[k] = w[(k + 16) % 3];
   }
-  const M8 mag = ~M8(-V8{});  // all bits but the sign
+  const M8 mag = ~M8(-V8{});
   std::size_t i = 0;
   for (; i + 24 <= n; i += 24) {
-    const V8 a0 = V8(M8(load8(x + i)) & mag) * w0;
-    const V8 a1 = V8(M8(load8(x + i + 8)) & mag) * w1;
-    const V8 a2 = V8(M8(load8(x + i + 16)) & mag) * w2;
+    const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16);
+    p0 += v0 - v0;
+    p1 += v1 - v1;
+    p2 += v2 - v2;
+    const V8 a0 = V8(M8(v0) & mag) * w0, a1 = V8(M8(v1) & mag) * w1, a2 = V8(M8(v2) & mag) * w2;
     m0 = a0 > m0 ? a0 : m0;
     m1 = a1 > m1 ? a1 : m1;
     m2 = a2 > m2 ? a2 : m2;
   }
   double r = 0;
   for (int k = 0; k < 8; ++k) r = std::max(r, std::max(m0[k], std::max(m1[k], m2[k])));
-  for (; i < n; ++i) r = std::max(r, std::abs(x[i]) * w[i % 3]);
-  return r;
+  double s = lanes_sum(p0 + (p1 + p2));
+  for (; i < n; ++i) {
+    s += x[i] - x[i];
+    r = std::max(r, std::abs(x[i]) * w[i % 3]);
+  }
+  *mx = r;
+  return s;
 }
 inline __attribute__((always_inline)) void store8(double* x, V8 v) { std::memcpy(x, &v, sizeof v); }
 // Component k of eight Vec3 (x: their 24 doubles) by two two-vector shuffles (vpermt2pd with
@@ -434,16 +443,40 @@ __attribute__((target("avx512f"))) bool all_in_avx512(const double* x, std::size
   for (; i < n; ++i) r &= (x[i] > lo) & (x[i] <= hi);
   return r;
 }
+// whether 0 <= x < inf for every x (false for NaN): beta's nonfinite probe and sign test in one
+__attribute__((target("avx512f"))) bool all_finite_nonnegative_avx512(const double* x, std::size_t n) {
+  const __m512d Z = _mm512_setzero_pd(), I = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+  __mmask8 ok = 0xff;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m512d v = _mm512_loadu_pd(x + i);
+    ok &= __mmask8(_mm512_cmp_pd_mask(v, Z, _CMP_GE_OQ) & _mm512_cmp_pd_mask(v, I, _CMP_LT_OQ));
+  }
+  bool r = ok == 0xff;
+  for (; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
+  return r;
+}
+bool all_finite_nonnegative(const double* x, std::size_t n) {
+  if (cpu_avx512) return all_finite_nonnegative_avx512(x, n);
+  bool r = true;
+  for (std::size_t i = 0; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
+  return r;
+}
 bool all_in_base(const double* x, std::size_t n, double lo, double hi) { return all_in_body(x, n, lo, hi); }
 bool all_in(const double* x, std::size_t n, double lo, double hi) {
   return cpu_avx512 ? all_in_avx512(x, n, lo, hi) : all_in_base(x, n, lo, hi);
 }
 #else
 CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
+bool all_finite_nonnegative(const double* x, std::size_t n) {
+  bool r = true;
+  for (std::size_t i = 0; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
+  return r;
+}
 #endif
-CCDM_GAS_CHECK_CLONES(all_nonnegative, bool, (const double* x, std::size_t n), (x, n))
 CCDM_GAS_CHECK_CLONES(probe_zero, double, (const double* x, std::size_t n, bool* all_zero), (x, n, all_zero))
-CCDM_GAS_CHECK_CLONES(max_abs3, double, (const double* x, std::size_t n, const double* w), (x, n, w))
+CCDM_GAS_CHECK_CLONES(probe_max_abs3, double, (const double* x, std::size_t n, const double* w, double* mx),
+                      (x, n, w, mx))
 CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
                       (x, n, o0, o1, o2))
 #undef CCDM_GAS_CHECK_CLONES
@@ -1223,19 +1256,19 @@ void GasSolver::Impl::fail_cell(std::int64_t g, const std::string& what) const {
 
 void GasSolver::Impl::check_inputs() {
   // A branch-free pass first: x - x is 0 for every finite x and NaN otherwise, and the range
-  // tests are false for NaN (eps's range test is false for +-inf too: it needs no probe); only a
-  // rank that finds something looks for the first bad cell. The source's pass also tells
+  // tests are false for NaN (eps's and beta's are false for +-inf too: they need no probe); only
+  // a rank that finds something looks for the first bad cell. The source's pass also tells
   // whether it is zero in every local cell (src_zero: the predictor then reads none of it).
   const std::size_t nc = std::size_t(no);
   bool owned_zero = false;
-  const double probe = nonfinite_probe(beta.data(), nc) + nonfinite_probe(as_doubles(us.data()), 3 * nc) +
-                       probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero);
+  const double probe =
+      nonfinite_probe(as_doubles(us.data()), 3 * nc) + probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero);
   src_zero = owned_zero;
   for (int c = no; c < nl && src_zero; ++c) {  // the ghosts (their owners check them)
     const Vec3& q = src[std::size_t(c)];
     for (int a = 0; a < 3; ++a) src_zero = src_zero && std::signbit(q[a]) == false && q[a] == 0.0;
   }
-  const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_nonnegative(beta.data(), nc);
+  const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_finite_nonnegative(beta.data(), nc);
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
     for (int c = 0; c < no && bad < 0; ++c) {
@@ -2196,10 +2229,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     const double* MR = m.mass_res.data();
     const Vec3* U = m.uf.data();
     const std::size_t n = std::size_t(m.no);
-    const double probe = nonfinite_probe(P, n) + nonfinite_probe(MR, n) + nonfinite_probe(as_doubles(U), 3 * n);
     const double ones[3] = {1, 1, 1}, areas[3] = {m.area[0], m.area[1], m.area[2]};
-    loc[0] = max_abs3(MR, n, ones);
-    loc[1] = max_abs3(as_doubles(U), 3 * n, areas);
+    const double probe = nonfinite_probe(P, n) + probe_max_abs3(MR, n, ones, &loc[0]) +
+                         probe_max_abs3(as_doubles(U), 3 * n, areas, &loc[1]);
     if (!(probe == 0)) {
       loc[0] = loc[1] = 0;
       for (int c = 0; c < m.no; ++c) {

@@ -444,7 +444,7 @@ TEST(GasParallel, PetscOptionsAreHonoured) {
 }
 
 // Each kind of bad input (NaN voidage, voidage above 1, negative beta, infinite particle
-// velocity, NaN source) is refused, naming its cell, on any rank count.
+// velocity, NaN source, infinite or NaN beta) is refused, naming its cell, on any rank count.
 TEST(GasParallel, InvalidInputNamesTheCell) {
   MPI_Comm world = MPI_COMM_WORLD;
   const Partition p = irregular_partition(kBed, world);
@@ -452,7 +452,7 @@ TEST(GasParallel, InvalidInputNamesTheCell) {
   const std::int64_t bad = kBed.index(7, 0, 11);
   const int l = h.local_of_global(bad);
   const bool mine = l >= 0 && l < h.n_owned();
-  for (int kind = 0; kind < 5; ++kind) {
+  for (int kind = 0; kind < 7; ++kind) {
     GasSolver g(bed_params(Formulation::B), h, world);
     fill_inputs(g, h, 0);
     if (mine) {
@@ -462,6 +462,8 @@ TEST(GasParallel, InvalidInputNamesTheCell) {
       if (kind == 2) g.beta()[c] = -1.0;
       if (kind == 3) g.particle_velocity()[c].y = std::numeric_limits<double>::infinity();
       if (kind == 4) g.source()[c].z = std::nan("");
+      if (kind == 5) g.beta()[c] = std::numeric_limits<double>::infinity();
+      if (kind == 6) g.beta()[c] = std::nan("");
     }
     try {
       g.step(1e-4, 1.0);
