@@ -532,10 +532,14 @@ inline __attribute__((always_inline)) void put1_soa(double* const* SO, int c, co
 // u^{n+1} = u** - d (p_N - p_c) / h (correct())
 template <bool X, bool Y, bool Vec>
 // (SUS, SD: u** and d by component where kept, else from the Vec3 arrays)
+// and the new volume flux eps_f u A of the face (FE, SFE: the step's face voidage, its SoA copy
+// where kept; FL, SOF: the flux and its SoA copy)
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
                                                                const Vec3* UST, const Vec3* D,
                                                                const double* const* SUS, const double* const* SD,
-                                                               const double* IH, Vec3* U, double* const* SO) {
+                                                               const double* IH, Vec3* U, double* const* SO,
+                                                               const Vec3* FE, const double* const* SFE,
+                                                               const double* A3, Vec3* FL, double* const* SOF) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -548,6 +552,10 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
         if (on[a])
           u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
       put8_soa<X, Y>(U, c, u, SO);
+      V8 f[3] = {V8{}, V8{}, V8{}};
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) f[a] = comp8_soa(FE, SFE, c, a) * u[a] * A3[a];
+      put8_soa<X, Y>(FL, c, f, SOF);
     }
     for (; c < end; ++c) {
       for (int a = 0; a < 3; ++a) {
@@ -559,6 +567,8 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
         U[c][a] = ua - da * (P[c + run.hi[a]] - P[c]) * IH[a];
       }
       put1_soa(SO, c, U[c]);
+      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+      put1_soa(SOF, c, FL[c]);
     }
   }
 }
@@ -597,28 +607,6 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
         r -= FL[c + run.lo[a]][a];
       }
       MR[c] = r;
-    }
-  }
-}
-// the volume fluxes eps_f u A of the high faces (update_flux())
-template <bool X, bool Y, bool Vec>
-inline __attribute__((always_inline)) void runs_flux_body(const CellRun* R, std::size_t nr, const Vec3* FE,
-                                                          const Vec3* U, const double* A3, Vec3* FL,
-                                                          double* const* SO) {
-  constexpr bool on[3] = {X, Y, true};
-  for (std::size_t k = 0; k < nr; ++k) {
-    const CellRun& run = R[k];
-    const int end = run.c0 + run.n;
-    int c = run.c0;
-    for (; Vec && c + 8 <= end; c += 8) {
-      V8 f[3] = {V8{}, V8{}, V8{}};
-      for (int a = 0; a < 3; ++a)
-        if (on[a]) f[a] = comp8(FE, c, a) * comp8(U, c, a) * A3[a];
-      put8_soa<X, Y>(FL, c, f, SO);
-    }
-    for (; c < end; ++c) {
-      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
-      put1_soa(SO, c, FL[c]);
     }
   }
 }
@@ -747,16 +735,13 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 #endif
 CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
-                     const double* const* SUS, const double* const* SD, const double* IH, Vec3* U, double* const* SO),
-                    (R, nr, P, UST, D, SUS, SD, IH, U, SO))
+                     const double* const* SUS, const double* const* SD, const double* IH, Vec3* U, double* const* SO,
+                     const Vec3* FE, const double* const* SFE, const double* A3, Vec3* FL, double* const* SOF),
+                    (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, SFE, A3, FL, SOF))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
                      const double* const* SF, double k_vol, double dt, double* MR),
                     (R, nr, E, EO, FL, SF, k_vol, dt, MR))
-CCDM_GAS_RUN_CLONES(runs_flux,
-                    (const CellRun* R, std::size_t nr, const Vec3* FE, const Vec3* U, const double* A3, Vec3* FL,
-                     double* const* SO),
-                    (R, nr, FE, U, A3, FL, SO))
 CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, Vec3* FE, double* const* SO),
                     (R, nr, E, FE, SO))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
@@ -945,7 +930,7 @@ struct GasSolver::Impl {
   bool build_rows(double dt, double uin_new);
   void correct(double dt, double uin_new);
   void outputs(double uin_new);
-  void update_flux(bool exchange);
+  void update_flux();
   [[noreturn]] void fail_cell(std::int64_t g, const std::string& what) const;
   std::int64_t first_bad_global(bool local_bad, std::int64_t g) const;
 };
@@ -1958,8 +1943,14 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
           SD[a] = dsoa[std::size_t(a)].data();
           SUS[a] = usoa[std::size_t(a)].data();
         }
+    // the inner cells' fluxes at once (update_flux takes the edge cells)
+    const double A3[3] = {area[0], area[1], area[2]};
+    const auto SOF = soa_out(1);
+    const auto SE = feps_soa_fresh ? soa_out(4) : std::array<double*, 3>{nullptr, nullptr, nullptr};
+    const double* const SFE[3] = {SE[0], SE[1], SE[2]};
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
-      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data());
+      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), feps.data(),
+                           SFE, A3, flux.data(), SOF.data());
     });
     for (const int c : edge_cells) {
       for (int a = 0; a < 3; ++a) {
@@ -1975,7 +1966,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
       put1_soa(SO.data(), c, U[c]);
     }
   }
-  update_flux(false);
+  update_flux();
   update_ghost_pair(uf, flux);  // u and flux in one exchange
   {                             // their ghosts' SoA copies; then both are current for the next predictor
     const auto SU = soa_out(0), SF = soa_out(1);
@@ -2013,9 +2004,10 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   }
 }
 
-// Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps), and
-// their ghost copies: the mass fluxes of the next step's convection.
-void GasSolver::Impl::update_flux(bool exchange) {
+// Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps): the mass
+// fluxes of the next step's convection. Here those of the edge cells; correct()'s kernel wrote
+// the inner cells' with their velocities.
+void GasSolver::Impl::update_flux() {
   const int* NB[3] = {nb[1].data(), nb[3].data(), nb[5].data()};
   const bool act[3] = {active[0], active[1], active[2]};
   const double A3[3] = {area[0], area[1], area[2]};
@@ -2024,9 +2016,6 @@ void GasSolver::Impl::update_flux(bool exchange) {
   Vec3* FL = flux.data();
   soa_fresh = false;           // (correct() makes it true again)
   const auto SO = soa_out(1);  // the SoA copy of the flux for the next predictor
-  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
-    runs_flux<X, Y>(inner_runs.data(), inner_runs.size(), FE, U, A3, FL, SO.data());
-  });
   for (const int c : edge_cells) {
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
@@ -2034,7 +2023,6 @@ void GasSolver::Impl::update_flux(bool exchange) {
     }
     put1_soa(SO.data(), c, FL[c]);
   }
-  if (exchange) halo.update_ghosts(&flux.data()->x, 3);
 }
 
 void GasSolver::Impl::outputs(double uin_new) {
