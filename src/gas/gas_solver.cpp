@@ -538,8 +538,8 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
                                                                const Vec3* UST, const Vec3* D,
                                                                const double* const* SUS, const double* const* SD,
                                                                const double* IH, Vec3* U, double* const* SO,
-                                                               const Vec3* FE, const double* const* SFE,
-                                                               const double* A3, Vec3* FL, double* const* SOF) {
+                                                               const double* const* FE, const double* A3, Vec3* FL,
+                                                               double* const* SOF) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -554,7 +554,7 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       put8_soa<X, Y>(U, c, u, SO);
       V8 f[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
-        if (on[a]) f[a] = comp8_soa(FE, SFE, c, a) * u[a] * A3[a];
+        if (on[a]) f[a] = load8(FE[a] + c) * u[a] * A3[a];
       put8_soa<X, Y>(FL, c, f, SOF);
     }
     for (; c < end; ++c) {
@@ -567,7 +567,7 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
         U[c][a] = ua - da * (P[c + run.hi[a]] - P[c]) * IH[a];
       }
       put1_soa(SO, c, U[c]);
-      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+      for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[a][c] * U[c][a] * A3[a] : 0.0;
       put1_soa(SOF, c, FL[c]);
     }
   }
@@ -610,11 +610,11 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
     }
   }
 }
-// the step's face voidage of the active axes (step()): the mean of the two cells (every active
-// neighbour a cell); the inactive components are not read anywhere (left 0 here)
+// the step's face voidage of the active axes (step()), by component (FE[a]): the mean of the
+// two cells (every active neighbour a cell); an inactive component has none
 template <bool X, bool Y, bool Vec>
-inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std::size_t nr, const double* E, Vec3* FE,
-                                                          double* const* SO) {
+inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std::size_t nr, const double* E,
+                                                          double* const* FE) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -625,12 +625,12 @@ inline __attribute__((always_inline)) void runs_feps_body(const CellRun* R, std:
       const V8 e = load8(E + c);
       for (int a = 0; a < 3; ++a)
         if (on[a]) f[a] = 0.5 * (e + load8(E + c + run.hi[a]));
-      put8_soa<X, Y>(FE, c, f, SO);
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) store8(FE[a] + c, f[a]);
     }
-    for (; c < end; ++c) {
-      for (int a = 0; a < 3; ++a) FE[c][a] = on[a] ? 0.5 * (E[c] + E[c + run.hi[a]]) : 0.0;
-      put1_soa(SO, c, FE[c]);
-    }
+    for (; c < end; ++c)
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) FE[a][c] = 0.5 * (E[c] + E[c + run.hi[a]]);
   }
 }
 // the cell-centre velocity and pressure gradient handed to the coupling (outputs())
@@ -736,14 +736,14 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
                      const double* const* SUS, const double* const* SD, const double* IH, Vec3* U, double* const* SO,
-                     const Vec3* FE, const double* const* SFE, const double* A3, Vec3* FL, double* const* SOF),
-                    (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, SFE, A3, FL, SOF))
+                     const double* const* FE, const double* A3, Vec3* FL, double* const* SOF),
+                    (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, A3, FL, SOF))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
                      const double* const* SF, double k_vol, double dt, double* MR),
                     (R, nr, E, EO, FL, SF, k_vol, dt, MR))
-CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, Vec3* FE, double* const* SO),
-                    (R, nr, E, FE, SO))
+CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, double* const* FE),
+                    (R, nr, E, FE))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* P,
                      const double* IH, Vec3 G, Vec3* UC, Vec3* GP),
@@ -796,11 +796,10 @@ struct GasSolver::Impl {
   // into fast_faces); the step's fields component by component for it (predict()).
   std::array<std::vector<FaceGroup>, 3> face_groups;
   std::array<std::vector<int>, 3> rest_faces;
-  std::array<std::array<std::vector<double>, 3>, 5> soa;  // U, F, US, S, FE
+  std::array<std::array<std::vector<double>, 3>, 4> soa;  // U, F, US, S
   // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
   // hold the current u and flux (written by correct() and update_flux() next to uf and flux)
   bool soa_step = false, soa_fresh = false;
-  bool feps_soa_fresh = false;  // soa[4] holds this step's face voidage (step() wrote it)
   // predict_faces<a, true> has set the inactive component a of u** and d to zero (once)
   std::array<bool, 3> inactive_zeroed{false, false, false};
   // the active components of soa[f] (nullptr: inactive, or the SoA copies not kept this step)
@@ -829,7 +828,9 @@ struct GasSolver::Impl {
   std::vector<double> eps_old, p;
   std::vector<Vec3> uf;
   std::vector<Vec3> flux;                        // volume flux eps u A on the high faces, time level n
-  std::vector<Vec3> feps;                        // voidage on the high faces of the local cells during the step
+  // voidage on the high faces of the local cells during the step, by component (the active ones;
+  // an inactive component has none)
+  std::array<std::vector<double>, 3> feps;
   // per high face and active axis a: ef A d / h and ef A u** (the pressure rows' coefficient and
   // volume flux); fc_done[a]: predict() wrote those of the faces in face_groups[a] this step (the
   // vector kernel), build_rows computes the others (fc_rest[a], then the ghosts)
@@ -1332,7 +1333,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     }
     const bool outlet = N == kOutlet;
     const double uo = uf[std::size_t(c)][a];
-    const double ef = feps[std::size_t(c)][a];
+    const double ef = feps[std::size_t(a)][std::size_t(c)];
     const double ec = eps[std::size_t(c)], eN = outlet ? ec : eps[std::size_t(N)];
     const double bf = outlet ? beta[std::size_t(c)] : 0.5 * (beta[std::size_t(c)] + beta[std::size_t(N)]);
     const double usf = outlet ? us[std::size_t(c)][a] : 0.5 * (us[std::size_t(c)][a] + us[std::size_t(N)][a]);
@@ -1491,7 +1492,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     const Vec3* F = flux.data();
     const Vec3* US = us.data();
     const Vec3* S = src.data();
-    const Vec3* FE = feps.data();
+    const double* FE = feps[std::size_t(a)].data();  // (component a)
     Vec3* D = dcoef.data();
     Vec3* UST = ustar.data();
     const std::vector<FaceStencil>& faces = fast_faces[std::size_t(a)];
@@ -1506,7 +1507,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         P.F[k] = soa[1][std::size_t(k)].data();
         P.US[k] = soa[2][std::size_t(k)].data();
         P.S[k] = src_zero ? nullptr : soa[3][std::size_t(k)].data();
-        P.FE[k] = soa[4][std::size_t(k)].data();
+        P.FE[k] = feps[std::size_t(k)].data();
         P.mu_bb[k] = k_mu_bb[std::size_t(k)];
         P.mu_ab[k] = k_mu_ab[std::size_t(k)];
       }
@@ -1543,7 +1544,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       double* kn = lagged ? kloc : &knb[(std::size_t(c) * 3 + std::size_t(a)) * 6];
       if (!lagged) std::fill(kn, kn + 6, 0.0);
       const double uo = U[c][a];
-      const double ef = FE[c][a];
+      const double ef = FE[c];
       const double ec = e[c], eN = e[N];
       const double bf = 0.5 * (bt[c] + bt[N]);
       const double usf = 0.5 * (US[c][a] + US[N][a]);
@@ -1669,8 +1670,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
   if (soa_step) {  // (soa_step: set by step(), from the same conditions)
     // the vector kernel's fields component by component (the active components; u and the flux
     // already, if the last correct() wrote them so)
-    const Vec3* src3[5] = {uf.data(), flux.data(), us.data(), src.data(), feps.data()};
-    for (int f = soa_fresh ? 2 : 0; f < (feps_soa_fresh ? 4 : 5); ++f) {
+    const Vec3* src3[4] = {uf.data(), flux.data(), us.data(), src.data()};
+    for (int f = soa_fresh ? 2 : 0; f < 4; ++f) {
       if (f == 3 && src_zero) continue;  // (the kernel reads no source)
       double* o[3] = {nullptr, nullptr, nullptr};
       for (int k = 0; k < 3; ++k) {
@@ -1738,7 +1739,7 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
         const int N = nbr(2 * a + 1, c);
         const double gp = N >= 0 ? (p[std::size_t(N)] - p[std::size_t(c)]) / h[std::size_t(a)]
                                  : (N == kOutlet ? -2.0 * p[std::size_t(c)] / h[std::size_t(a)] : 0.0);
-        const double th = dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(feps[std::size_t(c)][a]);
+        const double th = dcoef[std::size_t(c)][a] == 0.0 ? 0.0 : theta(feps[std::size_t(a)][std::size_t(c)]);
         mrhs[std::size_t(c)] = rfix[std::size_t(c)][a] - th * gp;
         xbuf[std::size_t(c)] = uf[std::size_t(c)][a];
       }
@@ -1790,7 +1791,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // pointers.
   const auto assemble = [&]<bool X, bool Y, bool Z, bool InPlace>() {
     constexpr bool act[3] = {X, Y, Z};
-    const Vec3* FE = feps.data();
+    const double* FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
     const Vec3* D = dcoef.data();
     const Vec3* UST = ustar.data();
     double* FC[3] = {fcoef[0].data(), fcoef[1].data(), fcoef[2].data()};
@@ -1800,7 +1801,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     if (fc_done[0] || fc_done[1] || fc_done[2]) {
       // the faces the predictor's kernel did not take, axis by axis (the same IEEE operations)
       const auto face = [&](int c, int a) {
-        const double efA = FE[c][a] * A3[a];
+        const double efA = FE[a][c] * A3[a];
         const double num = efA * D[c][a];
         FQ[a][c] = efA * UST[c][a];
         FC[a][c] = num / H3[a];
@@ -1819,7 +1820,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         double num[3];
         for (int a = 0; a < 3; ++a) {
           if (!act[a]) continue;
-          const double efA = FE[c][a] * A3[a];
+          const double efA = FE[a][c] * A3[a];
           num[a] = efA * D[c][a];
           FQ[a][c] = efA * UST[c][a];
         }
@@ -1946,11 +1947,10 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     // the inner cells' fluxes at once (update_flux takes the edge cells)
     const double A3[3] = {area[0], area[1], area[2]};
     const auto SOF = soa_out(1);
-    const auto SE = feps_soa_fresh ? soa_out(4) : std::array<double*, 3>{nullptr, nullptr, nullptr};
-    const double* const SFE[3] = {SE[0], SE[1], SE[2]};
+    const double* const FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
-      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), feps.data(),
-                           SFE, A3, flux.data(), SOF.data());
+      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), FE, A3,
+                           flux.data(), SOF.data());
     });
     for (const int c : edge_cells) {
       for (int a = 0; a < 3; ++a) {
@@ -2011,7 +2011,7 @@ void GasSolver::Impl::update_flux() {
   const int* NB[3] = {nb[1].data(), nb[3].data(), nb[5].data()};
   const bool act[3] = {active[0], active[1], active[2]};
   const double A3[3] = {area[0], area[1], area[2]};
-  const Vec3* FE = feps.data();
+  const double* const FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
   const Vec3* U = uf.data();
   Vec3* FL = flux.data();
   soa_fresh = false;           // (correct() makes it true again)
@@ -2019,7 +2019,7 @@ void GasSolver::Impl::update_flux() {
   for (const int c : edge_cells) {
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
-      FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[c][a] * U[c][a] * A3[a] : 0.0;
+      FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[a][c] * U[c][a] * A3[a] : 0.0;
     }
     put1_soa(SO.data(), c, FL[c]);
   }
@@ -2128,34 +2128,34 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // The face voidage of the step (every equation below uses the same values; the outlet takes
   // the sign of the velocity at the start of the step).
   CCDM_PHASE(m, 0);
-  m.feps.resize(std::size_t(m.nl));
   m.soa_step = !m.prm.implicit_momentum && predict_avx512 &&
                (!m.face_groups[0].empty() || !m.face_groups[1].empty() || !m.face_groups[2].empty());
   {
     const int* NB[3] = {m.nb[1].data(), m.nb[3].data(), m.nb[5].data()};
     const double* E = m.eps.data();
     const Vec3* U = m.uf.data();
-    Vec3* FE = m.feps.data();
-    // the predictor's SoA copy too, where it has one of the local size (from its first step on)
-    const auto SE = m.soa_out(4);
-    bool soa_ok = m.soa_step;
-    for (int a = 0; a < 3; ++a) soa_ok &= !m.active[std::size_t(a)] || SE[std::size_t(a)] != nullptr;
-    double* const SO[3] = {soa_ok ? SE[0] : nullptr, soa_ok ? SE[1] : nullptr, soa_ok ? SE[2] : nullptr};
-    // the mean of the two cells; outlet backflow takes eps = 1 (active axes only: an inactive
-    // component is not read)
+    double* FE[3] = {nullptr, nullptr, nullptr};  // by component, the active ones
+    for (int a = 0; a < 3; ++a) {
+      auto& v = m.feps[std::size_t(a)];
+      if (m.active[std::size_t(a)]) {
+        v.resize(std::size_t(m.nl));
+        FE[a] = v.data();
+      } else {
+        v.clear();
+      }
+    }
+    // the mean of the two cells; outlet backflow takes eps = 1
     const auto face = [&](int c) {
       for (int a = 0; a < 3; ++a) {
-        if (!m.active[std::size_t(a)]) continue;
+        if (!FE[a]) continue;
         const int N = NB[a][c];
-        FE[c][a] = N >= 0 ? 0.5 * (E[c] + E[N]) : (N == kOutlet && U[c][a] < 0 ? 1.0 : E[c]);
-        if (SO[a]) SO[a][c] = FE[c][a];
+        FE[a][c] = N >= 0 ? 0.5 * (E[c] + E[N]) : (N == kOutlet && U[c][a] < 0 ? 1.0 : E[c]);
       }
     };
     with_active_xy(m.active[0], m.active[1],
-                   [&]<bool X, bool Y>() { runs_feps<X, Y>(m.inner_runs.data(), m.inner_runs.size(), E, FE, SO); });
+                   [&]<bool X, bool Y>() { runs_feps<X, Y>(m.inner_runs.data(), m.inner_runs.size(), E, FE); });
     for (const int c : m.edge_cells) face(c);
     for (int c = m.no; c < m.nl; ++c) face(c);
-    m.feps_soa_fresh = soa_ok;
   }
   CCDM_PHASE(m, 1);
   m.predict(dt, uin_new);
