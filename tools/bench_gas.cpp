@@ -100,8 +100,8 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
   }
 #ifdef CCDM_GAS_PHASE_TIMERS
   // the TSC's rate from the whole loop's wall time
-  const double tsc_per_us = double(__rdtsc() - k0) /
-                            (1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+  const double tsc_per_us =
+      double(__rdtsc() - k0) / (1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
   for (const auto& [name, ticks] : gas::detail::phase_ticks(g))
     r.phases_us.emplace_back(name, ticks / tsc_per_us / std::max(steps, 1));
 #endif

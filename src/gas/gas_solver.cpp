@@ -27,11 +27,11 @@
 #include <x86intrin.h>
 // the phase that ends at each mark, in the step's order (detail::phase_ticks)
 #define CCDM_PHASE_START(m) (m).phase_t = __rdtsc()
-#define CCDM_PHASE(m, k)                                 \
-  do {                                                   \
-    const unsigned long long t_ = __rdtsc();             \
-    (m).phase_sum[k] += double(t_ - (m).phase_t);        \
-    (m).phase_t = t_;                                    \
+#define CCDM_PHASE(m, k)                          \
+  do {                                            \
+    const unsigned long long t_ = __rdtsc();      \
+    (m).phase_sum[k] += double(t_ - (m).phase_t); \
+    (m).phase_t = t_;                             \
   } while (0)
 #else
 #define CCDM_PHASE_START(m) ((void)0)
@@ -103,8 +103,8 @@ struct PredictData {
   const double *e, *bt, *dv;
   const double *U[3], *F[3], *US[3], *S[3], *FE[3];
   double *SD, *SUST;  // component a of d and u** (SoA: the kernel writes no Vec3)
-  double *FC, *FQ;  // component a of the face coefficient and the volume flux (build_rows)
-  double area, ha;  // of the a-faces
+  double *FC, *FQ;    // component a of the face coefficient and the volume flux (build_rows)
+  double area, ha;    // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
 };
@@ -535,11 +535,10 @@ template <bool X, bool Y, bool Vec>
 // and the new volume flux eps_f u A of the face (FE, SFE: the step's face voidage, its SoA copy
 // where kept; FL, SOF: the flux and its SoA copy)
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
-                                                               const Vec3* UST, const Vec3* D,
-                                                               const double* const* SUS, const double* const* SD,
-                                                               const double* IH, Vec3* U, double* const* SO,
-                                                               const double* const* FE, const double* A3, Vec3* FL,
-                                                               double* const* SOF) {
+                                                               const Vec3* UST, const Vec3* D, const double* const* SUS,
+                                                               const double* const* SD, const double* IH, Vec3* U,
+                                                               double* const* SO, const double* const* FE,
+                                                               const double* A3, Vec3* FL, double* const* SOF) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -549,8 +548,7 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       V8 u[3] = {V8{}, V8{}, V8{}};
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a)
-        if (on[a])
-          u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
+        if (on[a]) u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
       put8_soa<X, Y>(U, c, u, SO);
       V8 f[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
@@ -576,9 +574,8 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
 // SF: the fluxes' SoA copies where kept, else the Vec3 array FL)
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
-                                                              const double* EO, const Vec3* FL,
-                                                              const double* const* SF, double k_vol, double dt,
-                                                              double* MR) {
+                                                              const double* EO, const Vec3* FL, const double* const* SF,
+                                                              double k_vol, double dt, double* MR) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -742,8 +739,7 @@ CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
                      const double* const* SF, double k_vol, double dt, double* MR),
                     (R, nr, E, EO, FL, SF, k_vol, dt, MR))
-CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, double* const* FE),
-                    (R, nr, E, FE))
+CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, double* const* FE), (R, nr, E, FE))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* P,
                      const double* IH, Vec3 G, Vec3* UC, Vec3* GP),
@@ -827,7 +823,7 @@ struct GasSolver::Impl {
   // state
   std::vector<double> eps_old, p;
   std::vector<Vec3> uf;
-  std::vector<Vec3> flux;                        // volume flux eps u A on the high faces, time level n
+  std::vector<Vec3> flux;  // volume flux eps u A on the high faces, time level n
   // voidage on the high faces of the local cells during the step, by component (the active ones;
   // an inactive component has none)
   std::array<std::vector<double>, 3> feps;
@@ -841,8 +837,8 @@ struct GasSolver::Impl {
   // predict() fills them in for a ghost exchange)
   std::array<std::vector<double>, 3> dsoa, usoa;
   std::array<std::vector<int>, 3> fc_rest;  // owned cells whose high a-face no group holds
-  std::vector<int> slot;                         // per owned cell and direction: entry of that neighbour in its row
-  std::vector<int> diag_slot;                    // per owned cell: entry of the diagonal in its row
+  std::vector<int> slot;                    // per owned cell and direction: entry of that neighbour in its row
+  std::vector<int> diag_slot;               // per owned cell: entry of the diagonal in its row
   double time = 0, u_in = 0, ramp_from = 0, ramp_to = 0, ramp_t0 = 0;
   double ramp_time = -1;  // of the ramp in progress; < 0: prm.inlet_ramp_time
   bool first_step = true;
@@ -2254,8 +2250,8 @@ std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver&
   std::vector<std::pair<const char*, double>> t;
 #ifdef CCDM_GAS_PHASE_TIMERS
   static constexpr const char* names[GasSolver::Impl::kPhases] = {
-      "inputs",      "face voidage", "predictor", "matrix rows", "set_matrix",
-      "KSP",         "p update",     "correction", "checks",     "cell fields"};
+      "inputs", "face voidage", "predictor",  "matrix rows", "set_matrix",
+      "KSP",    "p update",     "correction", "checks",      "cell fields"};
   for (int k = 0; k < GasSolver::Impl::kPhases; ++k) t.emplace_back(names[k], g.impl_->phase_sum[std::size_t(k)]);
 #else
   (void)g;

@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "band_cholesky.hpp"
-#include "row_mult.hpp"
 #include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
+#include "row_mult.hpp"
 
 namespace ccdm::gas::detail {
 
@@ -538,8 +538,8 @@ struct PressureSolver::Impl {
   // of AIJ values; later matrices are written there directly. Empty: MatSetValuesCOO.
   std::vector<PetscInt> aij_pos;
   PetscInt aij_nz = 0;
-  bool aij_one_to_one = false;  // each AIJ value receives exactly one entry
-  bool aij_in_order = false;    // entry e is AIJ value e (rows in the AIJ order: sorted columns)
+  bool aij_one_to_one = false;        // each AIJ value receives exactly one entry
+  bool aij_in_order = false;          // entry e is AIJ value e (rows in the AIJ order: sorted columns)
   PetscScalar* aij_values = nullptr;  // aij_in_order: the matrix's value array (values_in_place)
   // On several ranks (MATMPIAIJ): entry e's place in the diagonal block's values (>= 0) or,
   // as -(place + 1), in the off-diagonal block's, used when mpi_direct (on every rank or on

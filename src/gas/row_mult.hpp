@@ -1,9 +1,8 @@
 // Kernels of the pressure solve that must not contract a product and a sum into an FMA (the
-// file compiles with -ffp-contract=off). The sparse product y = A x of use_row_mult (pressure_solver.cpp): the rows of a SeqAIJ matrix
-// one by one in PETSc's order of summation, and groups of eight consecutive rows of five entries
-// whose columns sit at the same offsets from their row (the inner cells of a structured grid's
-// pressure stencil) eight rows at a time in vector lanes: each row's sum the same doubles
-// either way (the file compiles with -ffp-contract=off).
+// file compiles with -ffp-contract=off). The sparse product y = A x of use_row_mult (pressure_solver.cpp): the rows of
+// a SeqAIJ matrix one by one in PETSc's order of summation, and groups of eight consecutive rows of five entries whose
+// columns sit at the same offsets from their row (the inner cells of a structured grid's pressure stencil) eight rows
+// at a time in vector lanes: each row's sum the same doubles either way (the file compiles with -ffp-contract=off).
 #pragma once
 #include <cstddef>
 #include <vector>
