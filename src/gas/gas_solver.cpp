@@ -285,26 +285,8 @@ inline __attribute__((always_inline)) double lanes_sum(V8 v) {
   for (int k = 0; k < 8; ++k) s += v[k];
   return s;
 }
-// sum of x - x over x[0..n) (0: all finite; NaN otherwise)
-inline __attribute__((always_inline)) double nonfinite_probe_body(const double* x, std::size_t n) {
-  V8 acc{}, acc1{}, acc2{}, acc3{};  // four sums: no chain of dependent additions
-  std::size_t i = 0;
-  for (; i + 32 <= n; i += 32) {
-    const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16), v3 = load8(x + i + 24);
-    acc += v0 - v0;
-    acc1 += v1 - v1;
-    acc2 += v2 - v2;
-    acc3 += v3 - v3;
-  }
-  for (; i + 8 <= n; i += 8) {
-    const V8 v = load8(x + i);
-    acc += v - v;
-  }
-  double s = lanes_sum((acc + acc1) + (acc2 + acc3));
-  for (; i < n; ++i) s += x[i] - x[i];
-  return s;
-}
-// nonfinite_probe, and whether every x is +0.0 (no bit set) in the same pass
+// The sum of x - x over x[0..n) (0: all finite; NaN otherwise; four sums: no chain of dependent
+// additions), and whether every x is +0.0 (no bit set), in one pass
 inline __attribute__((always_inline)) double probe_zero_body(const double* x, std::size_t n, bool* all_zero) {
   V8 acc{}, acc1{}, acc2{}, acc3{};
   M8 bits{};
@@ -334,27 +316,37 @@ inline __attribute__((always_inline)) double probe_zero_body(const double* x, st
   *all_zero = any == 0;
   return s;
 }
-// whether lo < x <= hi for every x of x[0..n) (false for NaN)
-inline __attribute__((always_inline)) bool all_in_body(const double* x, std::size_t n, double lo, double hi) {
+// the probe alone (the zero test's operations drop out)
+inline __attribute__((always_inline)) double nonfinite_probe_body(const double* x, std::size_t n) {
+  bool all_zero = false;
+  return probe_zero_body(x, n, &all_zero);
+}
+// whether every x of x[0..n) is in the interval from lo to hi, each end closed or open (LoClosed,
+// HiClosed); false for NaN
+template <bool LoClosed, bool HiClosed>
+inline __attribute__((always_inline)) bool in_range1(double v, double lo, double hi) {
+  return (LoClosed ? v >= lo : v > lo) & (HiClosed ? v <= hi : v < hi);
+}
+template <bool LoClosed, bool HiClosed>
+inline __attribute__((always_inline)) bool all_in_range_body(const double* x, std::size_t n, double lo, double hi) {
   M8 ok = ~M8{};
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
     const V8 v = load8(x + i);
-    ok &= (v > lo) & (v <= hi);
+    M8 a, b;
+    if constexpr (LoClosed)
+      a = v >= lo;
+    else
+      a = v > lo;
+    if constexpr (HiClosed)
+      b = v <= hi;
+    else
+      b = v < hi;
+    ok &= a & b;
   }
   bool r = true;
   for (int k = 0; k < 8; ++k) r &= ok[k] != 0;
-  for (; i < n; ++i) r &= (x[i] > lo) & (x[i] <= hi);
-  return r;
-}
-// whether x >= 0 for every x of x[0..n) (false for NaN)
-inline __attribute__((always_inline)) bool all_nonnegative_body(const double* x, std::size_t n) {
-  M8 ok = ~M8{};
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) ok &= load8(x + i) >= 0.0;
-  bool r = true;
-  for (int k = 0; k < 8; ++k) r &= ok[k] != 0;
-  for (; i < n; ++i) r &= x[i] >= 0.0;
+  for (; i < n; ++i) r &= in_range1<LoClosed, HiClosed>(x[i], lo, hi);
   return r;
 }
 // The max over x[0..n) of |x[i]| w[i % 3] (w: three weights; with w = {1, 1, 1} the largest |x|)
@@ -428,52 +420,32 @@ inline __attribute__((always_inline)) void deinterleave3_body(const double* x, s
   ret name params { return name##_body args; }
 #endif
 CCDM_GAS_CHECK_CLONES(nonfinite_probe, double, (const double* x, std::size_t n), (x, n))
+// all_in_range with AVX-512F masks where the CPU has them (GCC 12 compares the lanes of the
+// body's AVX-512 clone one by one, ~6 cycles per value): the same answer, false for NaN
+// (ordered, non-signalling compares)
 #if defined(__x86_64__) && defined(__GNUC__)
-// all_in with AVX-512F masks (GCC 12 compares the lanes of all_in_body's AVX-512 clone one by
-// one, ~6 cycles per value): the same answer, false for NaN (ordered, non-signalling compares)
-__attribute__((target("avx512f"))) bool all_in_avx512(const double* x, std::size_t n, double lo, double hi) {
+template <bool LoClosed, bool HiClosed>
+__attribute__((target("avx512f"))) bool all_in_range_avx512(const double* x, std::size_t n, double lo, double hi) {
   const __m512d L = _mm512_set1_pd(lo), H = _mm512_set1_pd(hi);
   __mmask8 ok = 0xff;
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
     const __m512d v = _mm512_loadu_pd(x + i);
-    ok &= __mmask8(_mm512_cmp_pd_mask(v, L, _CMP_GT_OQ) & _mm512_cmp_pd_mask(v, H, _CMP_LE_OQ));
+    ok &= __mmask8(_mm512_cmp_pd_mask(v, L, LoClosed ? _CMP_GE_OQ : _CMP_GT_OQ) &
+                   _mm512_cmp_pd_mask(v, H, HiClosed ? _CMP_LE_OQ : _CMP_LT_OQ));
   }
   bool r = ok == 0xff;
-  for (; i < n; ++i) r &= (x[i] > lo) & (x[i] <= hi);
-  return r;
-}
-// whether 0 <= x < inf for every x (false for NaN): beta's nonfinite probe and sign test in one
-__attribute__((target("avx512f"))) bool all_finite_nonnegative_avx512(const double* x, std::size_t n) {
-  const __m512d Z = _mm512_setzero_pd(), I = _mm512_set1_pd(std::numeric_limits<double>::infinity());
-  __mmask8 ok = 0xff;
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    const __m512d v = _mm512_loadu_pd(x + i);
-    ok &= __mmask8(_mm512_cmp_pd_mask(v, Z, _CMP_GE_OQ) & _mm512_cmp_pd_mask(v, I, _CMP_LT_OQ));
-  }
-  bool r = ok == 0xff;
-  for (; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
-  return r;
-}
-bool all_finite_nonnegative(const double* x, std::size_t n) {
-  if (cpu_avx512) return all_finite_nonnegative_avx512(x, n);
-  bool r = true;
-  for (std::size_t i = 0; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
-  return r;
-}
-bool all_in_base(const double* x, std::size_t n, double lo, double hi) { return all_in_body(x, n, lo, hi); }
-bool all_in(const double* x, std::size_t n, double lo, double hi) {
-  return cpu_avx512 ? all_in_avx512(x, n, lo, hi) : all_in_base(x, n, lo, hi);
-}
-#else
-CCDM_GAS_CHECK_CLONES(all_in, bool, (const double* x, std::size_t n, double lo, double hi), (x, n, lo, hi))
-bool all_finite_nonnegative(const double* x, std::size_t n) {
-  bool r = true;
-  for (std::size_t i = 0; i < n; ++i) r &= (x[i] >= 0.0) & (x[i] < std::numeric_limits<double>::infinity());
+  for (; i < n; ++i) r &= in_range1<LoClosed, HiClosed>(x[i], lo, hi);
   return r;
 }
 #endif
+template <bool LoClosed, bool HiClosed>
+bool all_in_range(const double* x, std::size_t n, double lo, double hi) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (cpu_avx512) return all_in_range_avx512<LoClosed, HiClosed>(x, n, lo, hi);
+#endif
+  return all_in_range_body<LoClosed, HiClosed>(x, n, lo, hi);
+}
 CCDM_GAS_CHECK_CLONES(probe_zero, double, (const double* x, std::size_t n, bool* all_zero), (x, n, all_zero))
 CCDM_GAS_CHECK_CLONES(probe_max_abs3, double, (const double* x, std::size_t n, const double* w, double* mx),
                       (x, n, w, mx))
@@ -1250,7 +1222,9 @@ void GasSolver::Impl::check_inputs() {
     const Vec3& q = src[std::size_t(c)];
     for (int a = 0; a < 3; ++a) src_zero = src_zero && std::signbit(q[a]) == false && q[a] == 0.0;
   }
-  const bool in_range = all_in(eps.data(), nc, 0.0, 1 + 1e-12) && all_finite_nonnegative(beta.data(), nc);
+  // eps in (0, 1], beta in [0, inf)
+  const bool in_range = all_in_range<false, true>(eps.data(), nc, 0.0, 1 + 1e-12) &&
+                        all_in_range<true, false>(beta.data(), nc, 0.0, std::numeric_limits<double>::infinity());
   std::int64_t bad = -1;
   if (!(probe == 0) || !in_range)
     for (int c = 0; c < no && bad < 0; ++c) {
