@@ -355,13 +355,13 @@ inline __attribute__((always_inline)) bool all_in_range_body(const double* x, st
 inline __attribute__((always_inline)) double probe_max_abs3_body(const double* x, std::size_t n, const double* w,
                                                                  double* mx) {
   V8 m0{}, m1{}, m2{}, p0{}, p1{}, p2{};
-  V8 w0, w1, w2;
+  V8 w0, w1, w2;  // the weights of elements 0..23 of a block of 24
   for (int k = 0; k < 8; ++k) {
     w0[k] = w[k % 3];
     w1[k] = w[(k + 8) % 3];
     w2[k] = w[(k + 16) % 3];
   }
-  const M8 mag = ~M8(-V8{});
+  const M8 mag = ~M8(-V8{});  // all bits but the sign
   std::size_t i = 0;
   for (; i + 24 <= n; i += 24) {
     const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16);
@@ -501,11 +501,10 @@ inline __attribute__((always_inline)) void put1_soa(double* const* SO, int c, co
 }
 // X, Y: the x and y axes active (z always is); each kernel takes eight cells of a run at a time,
 // then the run's last cells one by one.
-// u^{n+1} = u** - d (p_N - p_c) / h (correct())
+// u^{n+1} = u** - d (p_N - p_c) / h (correct(); SUS, SD: u** and d by component where kept, else
+// the Vec3 arrays), and the new volume flux eps_f u A of the face (FE: the step's face voidage by
+// component; FL, SOF: the flux and its SoA copy)
 template <bool X, bool Y, bool Vec>
-// (SUS, SD: u** and d by component where kept, else from the Vec3 arrays)
-// and the new volume flux eps_f u A of the face (FE, SFE: the step's face voidage, its SoA copy
-// where kept; FL, SOF: the flux and its SoA copy)
 inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R, std::size_t nr, const double* P,
                                                                const Vec3* UST, const Vec3* D, const double* const* SUS,
                                                                const double* const* SD, const double* IH, Vec3* U,

@@ -858,25 +858,29 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   const PetscInt n = m.halo.n_owned();
   PetscScalar* pb = nullptr;
   // The caller's arrays as the KSP's b and x for this solve (VecPlaceArray: no copies in or
-  // out); b is copied only where the null space is removed from it (it is the caller's const).
-  const bool place_b = !m.nullspace;
-  if (place_b) {
+  // out); b is copied where the solve would change it (it is the caller's const): the null
+  // space is removed from it, or the KSP scales it (-ksp_diagonal_scale).
+  struct Unplace {  // the vectors' own arrays back, however the solve ends
+    Vec b, x;
+    bool b_placed = false, x_placed = false;
+    ~Unplace() {
+      if (b_placed) VecResetArray(b);
+      if (x_placed) VecResetArray(x);
+    }
+  } unplace{m.b, m.x};
+  PetscBool scaled = PETSC_FALSE;
+  CCDM_PETSC(KSPGetDiagonalScale(m.ksp, &scaled));
+  if (!m.nullspace && !scaled) {
     CCDM_PETSC(VecPlaceArray(m.b, b));
+    unplace.b_placed = true;
   } else {
     CCDM_PETSC(VecGetArray(m.b, &pb));
     std::copy(b, b + n, pb);
     CCDM_PETSC(VecRestoreArray(m.b, &pb));
-    CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
+    if (m.nullspace) CCDM_PETSC(MatNullSpaceRemove(m.nullspace, m.b));
   }
   CCDM_PETSC(VecPlaceArray(m.x, x));
-  struct Unplace {  // the vectors' own arrays back, however the solve ends
-    Vec b, x;
-    bool b_placed;
-    ~Unplace() {
-      if (b_placed) VecResetArray(b);
-      VecResetArray(x);
-    }
-  } unplace{m.b, m.x, place_b};
+  unplace.x_placed = true;
 
   if (!m.reductions_set) {  // the KSP's work vectors exist after its first set-up
     CCDM_PETSC(KSPSetUp(m.ksp));
