@@ -6,6 +6,9 @@ target_link_libraries(ccdm_gas PUBLIC ccdm_core ccdm_cell_halo PkgConfig::PETSC 
 # a profiling build, x86-64 only).
 option(CCDM_GAS_PHASE_TIMERS "Time the gas step's phases with the TSC (bench_gas prints them)" OFF)
 if(CCDM_GAS_PHASE_TIMERS)
+  if(NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+    message(FATAL_ERROR "CCDM_GAS_PHASE_TIMERS reads the x86-64 TSC; this is ${CMAKE_SYSTEM_PROCESSOR}")
+  endif()
   target_compile_definitions(ccdm_gas PUBLIC CCDM_GAS_PHASE_TIMERS=1)
 endif()
 # The predictor's and the band solve's AVX-512F kernels repeat the baseline's operations exactly:
