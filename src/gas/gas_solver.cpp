@@ -720,6 +720,110 @@ CCDM_GAS_RUN_CLONES(runs_div_u,
                      double* D),
                     (R, nr, U, SU, H, D))
 #undef CCDM_GAS_RUN_CLONES
+
+// The pressure rows' entries of a cell in their CSR order (build_rows): the low neighbours
+// along z, y, x, the diagonal, the high neighbours along x, y, z (active axes only; the
+// columns in increasing order on a grid numbered x fastest).
+template <bool X, bool Y>
+struct RowOrder {
+  static constexpr bool on[3] = {X, Y, true};
+  static constexpr int K = 3 + 2 * (int(X) + int(Y));  // entries per row
+  static constexpr int pos_lo(int a) {
+    int q = 0;
+    for (int b = 2; b > a; --b) q += on[b];
+    return q;
+  }
+  static constexpr int pos_diag = int(X) + int(Y) + 1;
+  static constexpr int pos_hi(int a) {
+    int q = pos_diag + 1;
+    for (int b = 0; b < a; ++b) q += on[b];
+    return q;
+  }
+};
+// Eight consecutive owned cells c0 .. c0 + 7 of an inner run whose rows are packed: row
+// c0 + l's K entries at k0 + K l .. in RowOrder, its neighbours at c + lo[a] / c + hi[a].
+struct RowCells8 {
+  int c0, k0;
+  int lo[3], hi[3];
+};
+#if defined(__x86_64__) && defined(__GNUC__)
+// build_rows' cells eight at a time in AVX-512F lanes (its scalar loop's operations on every
+// cell, in its order: the same doubles), the K entries of the eight rows interleaved into their
+// 8 K consecutive values by two-source permutes and compared with the values they replace
+// (changed); the lanes' partial sums of gross^2 and b^2 into g2l / bbl (eight each).
+template <bool X, bool Y>
+__attribute__((target("avx512f"))) void rows_groups_avx512(const RowCells8* G, std::size_t ng, const double* const* FC,
+                                                           const double* const* FQ, const double* E, const double* EO,
+                                                           const double* P, double k_vol, double dt, bool delta,
+                                                           double* V, double* RHS, double* g2l, double* bbl,
+                                                           bool* changed) {
+  using O = RowOrder<X, Y>;
+  constexpr int K = O::K, NP = (K + 1) / 2;
+  // output vector o, lane q: stream position s = 8 o + q, row l = s / K, entry j = s % K (source
+  // j's lane l), taken from source pair j / 2
+  __m512i idx[K][NP];
+  __mmask8 msk[K][NP];
+  for (int o = 0; o < K; ++o)
+    for (int pr = 0; pr < NP; ++pr) {
+      alignas(64) long long q8[8];
+      unsigned m = 0;
+      for (int q = 0; q < 8; ++q) {
+        const int s = 8 * o + q, l = s / K, j = s % K;
+        q8[q] = j / 2 == pr ? l + 8 * (j % 2) : 0;
+        if (j / 2 == pr) m |= 1u << q;
+      }
+      idx[o][pr] = _mm512_load_si512(q8);
+      msk[o][pr] = __mmask8(m);
+    }
+  const __m512d zero = _mm512_setzero_pd(), nvol = _mm512_set1_pd(-k_vol), vdt = _mm512_set1_pd(dt);
+  __m512d g2 = zero, bb = zero;
+  __mmask8 ch = 0;
+  for (std::size_t k = 0; k < ng; ++k) {
+    const RowCells8& g = G[k];
+    const int c = g.c0;
+    __m512d b = _mm512_div_pd(_mm512_mul_pd(nvol, _mm512_sub_pd(_mm512_loadu_pd(E + c), _mm512_loadu_pd(EO + c))), vdt);
+    __m512d gross = _mm512_abs_pd(b), dsum = zero, ap = zero;
+    __m512d S[2 * NP];
+    S[2 * NP - 1] = zero;  // (K odd: the last pair's second source)
+    for (int a = 0; a < 3; ++a) {
+      if (!O::on[a]) continue;
+      {
+        const __m512d cf = _mm512_loadu_pd(FC[a] + c), q = _mm512_loadu_pd(FQ[a] + c);
+        b = _mm512_sub_pd(b, q);
+        gross = _mm512_add_pd(gross, _mm512_abs_pd(q));
+        dsum = _mm512_add_pd(dsum, cf);
+        S[O::pos_hi(a)] = _mm512_sub_pd(zero, cf);
+        ap = _mm512_add_pd(ap, _mm512_mul_pd(cf, _mm512_loadu_pd(P + c + g.hi[a])));
+      }
+      {
+        const int M = c + g.lo[a];
+        const __m512d cf = _mm512_loadu_pd(FC[a] + M), q = _mm512_loadu_pd(FQ[a] + M);
+        b = _mm512_add_pd(b, q);
+        gross = _mm512_add_pd(gross, _mm512_abs_pd(q));
+        dsum = _mm512_add_pd(dsum, cf);
+        S[O::pos_lo(a)] = _mm512_sub_pd(zero, cf);
+        ap = _mm512_add_pd(ap, _mm512_mul_pd(cf, _mm512_loadu_pd(P + M)));
+      }
+    }
+    S[O::pos_diag] = dsum;
+    _mm512_storeu_pd(RHS + c,
+                     delta ? _mm512_sub_pd(b, _mm512_sub_pd(_mm512_mul_pd(dsum, _mm512_loadu_pd(P + c)), ap)) : b);
+    g2 = _mm512_add_pd(g2, _mm512_mul_pd(gross, gross));
+    bb = _mm512_add_pd(bb, _mm512_mul_pd(b, b));
+    double* v = V + g.k0;
+    for (int o = 0; o < K; ++o) {
+      __m512d w = _mm512_permutex2var_pd(S[0], idx[o][0], S[1]);
+      for (int pr = 1; pr < NP; ++pr)
+        w = _mm512_mask_mov_pd(w, msk[o][pr], _mm512_permutex2var_pd(S[2 * pr], idx[o][pr], S[2 * pr + 1]));
+      ch |= _mm512_cmp_pd_mask(w, _mm512_loadu_pd(v + 8 * o), _CMP_NEQ_UQ);
+      _mm512_storeu_pd(v + 8 * o, w);
+    }
+  }
+  _mm512_storeu_pd(g2l, g2);
+  _mm512_storeu_pd(bbl, bb);
+  *changed = ch != 0;
+}
+#endif
 }  // namespace
 
 GasParams GasParams::from_case(const Case& c) {
@@ -831,6 +935,10 @@ struct GasSolver::Impl {
   // neighbour columns, no neighbour that is the cell itself): then it writes rows.val in place,
   // comparing each value with the one it replaces (no next_vals, no comparison pass)
   bool slots_unique = false;
+  // build_rows' vector kernel: groups of eight inner cells with packed rows (RowOrder; set up
+  // when slots_unique) and the owned cells no group holds, in increasing order
+  std::vector<RowCells8> row_cells;
+  std::vector<int> rows_rest;
   // The pressure equation solved for the step's change of p from zero (saves KSP the product
   // of its initial residual: build_rows forms b - A p^n as it makes the rows); not with a
   // singular matrix (no outlet), whose tolerance is relative to the projected right-hand side.
@@ -896,6 +1004,7 @@ struct GasSolver::Impl {
   template <int a, bool lagged>
   void predict_faces(double dt, double uin_new);
   bool build_rows(double dt, double uin_new);
+  void find_row_cells();
   void correct(double dt, double uin_new);
   void outputs(double uin_new);
   void update_flux();
@@ -1115,6 +1224,7 @@ void GasSolver::Impl::setup() {
       }
     }
   }
+  find_row_cells();
   detail::LinearSolverConfig pc;
   pc.symmetric = true;
   pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
@@ -1742,6 +1852,48 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 
 // Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
 // matrix value changed (collective).
+// The groups of eight cells of the inner runs whose rows sit in RowOrder, packed: row c0 + l at
+// k0 + K l with K entries (a grid numbered x fastest on one rank; a rank's slab of it where
+// its local numbering keeps that order); every other owned cell in rows_rest.
+void GasSolver::Impl::find_row_cells() {
+  row_cells.clear();
+  rows_rest.clear();
+  std::vector<char> covered(std::size_t(no), 0);
+  if (slots_unique)
+    with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
+      using O = RowOrder<X, Y>;
+      const auto packed = [&](int c, int k) {  // row c's K entries at k .. k + K - 1 in RowOrder
+        if (rows.ptr[std::size_t(c)] != k || rows.ptr[std::size_t(c) + 1] != k + O::K) return false;
+        if (diag_slot[std::size_t(c)] != k + O::pos_diag) return false;
+        for (int a = 0; a < 3; ++a) {
+          if (!O::on[a]) continue;
+          if (slot[std::size_t(c) * 6 + std::size_t(2 * a)] != k + O::pos_lo(a)) return false;
+          if (slot[std::size_t(c) * 6 + std::size_t(2 * a + 1)] != k + O::pos_hi(a)) return false;
+        }
+        return true;
+      };
+      const auto group_at = [&](const CellRun& r, int c) {
+        const int k0 = rows.ptr[std::size_t(c)];
+        bool ok = true;
+        for (int l = 0; l < 8 && ok; ++l) ok = packed(c + l, k0 + O::K * l);
+        if (!ok) return;
+        RowCells8 g{c, k0, {0, 0, 0}, {0, 0, 0}};
+        for (int a = 0; a < 3; ++a) {
+          g.lo[a] = r.lo[a];
+          g.hi[a] = r.hi[a];
+        }
+        row_cells.push_back(g);
+        for (int l = 0; l < 8; ++l) covered[std::size_t(c + l)] = 1;
+      };
+      // (a run's last cells one by one: a group shifted back to end with the run, overlapping
+      // the one before, was slower than those cells in the scalar loop)
+      for (const CellRun& r : inner_runs)
+        for (int c = r.c0; c + 8 <= r.c0 + r.n; c += 8) group_at(r, c);
+    });
+  for (int c = 0; c < no; ++c)
+    if (!covered[std::size_t(c)]) rows_rest.push_back(c);
+}
+
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // Each face once (its two cells read the same numbers): the coefficient ef A d / h and the
   // volume flux ef A u** of the high faces of every local cell (active axes only: no other
@@ -1827,7 +1979,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const double* P = p.data();
     const bool delta = delta_form;
     double g2 = 0, bb = 0;
-    for (int c = 0; c < no; ++c) {
+    const auto row = [&](int c) {
       const int* sl = SL + std::size_t(c) * 6;
       double b = -k_vol * (E[c] - EO[c]) / dt;
       double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
@@ -1869,6 +2021,25 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       RHS[c] = delta ? b - (dsum * P[c] - ap) : b;
       g2 += gross * gross;
       bb += b * b;
+    };
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (InPlace && predict_avx512 && !row_cells.empty()) {
+      // the groups in lanes, then the other cells in order; the sums of squares add the lanes'
+      // partial sums to the other cells' (the norms move at round-off against the scalar loop)
+      alignas(64) double g2l[8], bbl[8];
+      bool chv = false;
+      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), FC, FQ, E, EO, P, k_vol, dt, delta, V, RHS, g2l, bbl,
+                               &chv);
+      ch |= chv;
+      for (const int c : rows_rest) row(c);
+      for (int k = 0; k < 8; ++k) {
+        g2 += g2l[k];
+        bb += bbl[k];
+      }
+    } else
+#endif
+    {
+      for (int c = 0; c < no; ++c) row(c);
     }
     gross2 = g2;
     b2 = bb;

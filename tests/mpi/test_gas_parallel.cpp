@@ -108,7 +108,8 @@ void iterations_as_serial(const CellGrid& grid, bool irregular) {
   EXPECT_LE(total_w, total_s + 3);
 }
 // The gas step's AVX-512F kernels (the predictor's interior faces in rows of 8, the per-cell
-// loops over runs of interior cells 8 cells at a time) give the scalar loops' doubles: the same
+// loops over runs of interior cells 8 cells at a time, the pressure rows of 8 interior cells
+// with packed entries) give the scalar loops' doubles: the same
 // problem stepped with and without them, every field bit for bit, model A and B,
 // quasi-2D (two active axes) and 3D (three), on every rank count and partition shape.
 void vector_predictor_as_scalar(Formulation f, const CellGrid& grid, bool irregular) {
