@@ -17,6 +17,10 @@
 // answer to the bit.
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_BAND_AVX2 1
+// GCC 12's intrinsics pass _mm512_undefined_pd() as the unused source of unmasked operations,
+// which -Wmaybe-uninitialized reports at every use.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
 #endif
 
 namespace ccdm::gas::detail {
@@ -195,6 +199,52 @@ __attribute__((target("avx512f"))) void solve_avx512(const SolveData& sd, const 
   solve_groups<true>(sd, b, x);
 }
 #endif
+
+// A row group's own blocks for the solves (see factor), from T = L_gg, P = L_g,g-1 and Pn =
+// L_g+1,g (row-major 8 x 8, in double): the columns of T^-1 and of T^-T into tg[0..16), those
+// of M = T^-1 P and N = T^-T Pn^T into mg[0..16). T^-1 by rows (lane u of row t: (T^-1)(t, u)):
+// row t = (e_t - sum_{k < t} T(t, k) row k) / T(t, t), the forward substitution of every unit
+// vector at once; lane u takes the terms k = u .. t - 1 of its own substitution in their order,
+// the terms k < u before them are T(t, k) 0 taken off a value that is still its start (+0, or 1
+// for t = u): no change. M's and N's columns are sums over k in ascending order.
+inline __attribute__((always_inline)) void group_blocks(const double* T, const double* P, const double* Pn, F8* tg,
+                                                        F8* mg) {
+  V8 row[8], col[8];
+  for (int t = 0; t < 8; ++t) {
+    V8 z = {};
+    z[t] = 1.0;
+    for (int k = 0; k < t; ++k) z -= T[8 * t + k] * row[k];
+    row[t] = z / T[9 * t];
+  }
+  for (int k = 0; k < 8; ++k)
+    for (int t = 0; t < 8; ++t) col[k][t] = row[t][k];  // column k of T^-1
+  for (int u = 0; u < 8; ++u) {
+    tg[u] = __builtin_convertvector(col[u], F8);
+    tg[8 + u] = __builtin_convertvector(row[u], F8);  // column u of T^-T
+  }
+  for (int u = 0; u < 8; ++u) {
+    V8 mv = {}, nv = {};
+    for (int k = 0; k < 8; ++k) {
+      mv += col[k] * P[8 * k + u];   // (T^-1 P)(t, u) += (T^-1)(t, k) P(k, u)
+      nv += row[k] * Pn[8 * u + k];  // (T^-T Pn^T)(t, u) += (T^-1)(k, t) Pn(u, k)
+    }
+    mg[u] = __builtin_convertvector(mv, F8);
+    mg[8 + u] = __builtin_convertvector(nv, F8);
+  }
+}
+void group_blocks_generic(const double* T, const double* P, const double* Pn, F8* tg, F8* mg) {
+  group_blocks(T, P, Pn, tg, mg);
+}
+#ifdef CCDM_BAND_AVX2
+__attribute__((target("avx2"))) void group_blocks_avx2(const double* T, const double* P, const double* Pn, F8* tg,
+                                                       F8* mg) {
+  group_blocks(T, P, Pn, tg, mg);
+}
+__attribute__((target("avx512f"))) void group_blocks_avx512(const double* T, const double* P, const double* Pn, F8* tg,
+                                                            F8* mg) {
+  group_blocks(T, P, Pn, tg, mg);
+}
+#endif
 }  // namespace
 
 bool BandCholesky::enable_avx2(bool enabled) {
@@ -269,49 +319,23 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   // with P_g = L_g,g-1 and P_g+1 (P(t, u) = L(8g + t, 8(g - 1) + u); zero for the first group and
   // past the last)
   for (int g = 0; g < ng; ++g) {
-    double T[64], inv[64], P[64], Pn[64];
+    double T[64], P[64], Pn[64];
     for (int t = 0; t < 8; ++t)
       for (int u = 0; u < 8; ++u) {
         T[8 * t + u] = 8 * g + t < n ? lij(8 * g + t, 8 * g + u) : (t == u ? 1.0 : 0.0);
         P[8 * t + u] = lij(8 * g + t, 8 * (g - 1) + u);
         Pn[8 * t + u] = lij(8 * (g + 1) + t, 8 * g + u);
       }
-    for (int u = 0; u < 8; ++u)
-      for (int t = 0; t < 8; ++t) {
-        if (t < u) {
-          inv[8 * t + u] = 0.0;
-          continue;
-        }
-        double z = t == u ? 1.0 : 0.0;
-        for (int k = u; k < t; ++k) z -= T[8 * t + k] * inv[8 * k + u];
-        inv[8 * t + u] = z / T[9 * t];
-      }
     F8* tg = tri8 + std::size_t(g) * 16;
     F8* mg = nb8 + std::size_t(g) * 16;
-    for (int u = 0; u < 8; ++u)
-      for (int t = 0; t < 8; ++t) {
-        tg[u][t] = float(inv[8 * t + u]);      // column u of T^-1
-        tg[8 + u][t] = float(inv[8 * u + t]);  // column u of T^-T
-      }
-    // (T^-1 P)(t, u) = sum_k (T^-1)(t, k) P(k, u) and (T^-T Pn^T)(t, u) = sum_k (T^-1)(k, t) Pn(u, k),
-    // each sum over k in ascending order, eight t at a time
-    double invc[64];  // the columns of T^-1: (T^-1)(t, k) at [8 k + t]
-    for (int k = 0; k < 8; ++k)
-      for (int t = 0; t < 8; ++t) invc[8 * k + t] = inv[8 * t + k];
-    for (int u = 0; u < 8; ++u) {
-      double mv[8] = {0, 0, 0, 0, 0, 0, 0, 0}, nv[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-      for (int k = 0; k < 8; ++k) {
-        const double pk = P[8 * k + u], qk = Pn[8 * u + k];
-        for (int t = 0; t < 8; ++t) {
-          mv[t] += invc[8 * k + t] * pk;
-          nv[t] += inv[8 * k + t] * qk;
-        }
-      }
-      for (int t = 0; t < 8; ++t) {
-        mg[u][t] = float(mv[t]);
-        mg[8 + u][t] = float(nv[t]);
-      }
-    }
+#ifdef CCDM_BAND_AVX2
+    if (band_avx512())
+      group_blocks_avx512(T, P, Pn, tg, mg);
+    else if (band_avx2())
+      group_blocks_avx2(T, P, Pn, tg, mg);
+    else
+#endif
+      group_blocks_generic(T, P, Pn, tg, mg);
   }
   n_ = n;
   w_ = w;
