@@ -278,6 +278,16 @@ void Driver::add_gas_run_json(nlohmann::json& j, std::int64_t clipped) const {
   g["max_relative_mass_residual"] = max_rel_mass_residual_;
   g["voidage_clipped_cell_steps"] = clipped;
   g["cells"] = {grid_.n[0], grid_.n[1], grid_.n[2]};
+  // profiling builds (CCDM_GAS_PHASE_TIMERS): the gas timer split by the step's phases, in
+  // proportion to their TSC ticks (this rank; us per step, over the solver's life)
+  const auto phases = gas::detail::phase_ticks(*gas_);
+  double ticks = 0;
+  for (const auto& ph : phases) ticks += ph.second;
+  if (ticks > 0 && gas_steps_ > 0) {
+    nlohmann::json ph;
+    for (const auto& [name, t] : phases) ph[name] = 1e6 * timers_.gas * (t / ticks) / double(gas_steps_);
+    g["phase_us_per_step"] = ph;
+  }
   j["gas"] = g;
 }
 
