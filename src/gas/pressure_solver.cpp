@@ -529,6 +529,8 @@ struct PressureSolver::Impl {
   bool singular = false;
   bool symmetric = true;
   bool have_matrix = false;
+  bool operators_set = false;  // KSPSetOperators(A, A) done (A is made once: later changes are its values)
+  int reuse_set = -1;          // the KSPSetReusePreconditioner flag last set (-1: none)
   // Entries of the sparsity pattern given to MatSetPreallocationCOO on the first set_matrix
   // (CSR order of the rows: global row and column per entry); every later set_matrix only hands
   // PETSc the values (MatSetValuesCOO: one call instead of one MatSetValues per row and the
@@ -834,8 +836,17 @@ void PressureSolver::matrix_changed() {
     m.since_rebuild = 0;
     m.base_iterations = -1;
   }
-  CCDM_PETSC(KSPSetReusePreconditioner(m.ksp, rebuild ? PETSC_FALSE : PETSC_TRUE));
-  CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
+  // The operator once: new values raise the matrix's state, from which PCSetUp (in KSPSolve)
+  // knows to set up again unless told to reuse; the flag only when it changes.
+  const int reuse = rebuild ? 0 : 1;
+  if (reuse != m.reuse_set) {
+    CCDM_PETSC(KSPSetReusePreconditioner(m.ksp, reuse ? PETSC_TRUE : PETSC_FALSE));
+    m.reuse_set = reuse;
+  }
+  if (!m.operators_set) {
+    CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
+    m.operators_set = true;
+  }
 }
 
 PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol, double rhs_norm, bool zero_guess) {
