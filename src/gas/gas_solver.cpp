@@ -891,6 +891,14 @@ struct GasSolver::Impl {
   // inner_cells as runs of consecutive cells whose neighbours sit at the same offsets (the
   // per-cell kernels above)
   std::vector<CellRun> inner_runs;
+  // The same for the kernels that read one side only, with a wall face taken as a lane: hi_runs
+  // (the new velocity and flux of each cell's high faces: a wall face's u** and d are +0, so
+  // u** - d (p_N - p_c) / h gives +0 with any finite p_N, the offset's cell) and lo_runs (the
+  // mass residual: a low wall face's flux is read from the cell at the offset, whose high face
+  // on that axis is a wall, flux +0); hi_edge / lo_edge the other owned cells (make_side_runs)
+  std::vector<CellRun> hi_runs, lo_runs;
+  std::vector<int> hi_edge, lo_edge;
+  void make_side_runs(bool hi, std::vector<CellRun>& runs, std::vector<int>& rest);
 
   // inputs
   std::vector<double> eps, beta;
@@ -1161,6 +1169,13 @@ void GasSolver::Impl::setup() {
     }
     inner_runs.push_back(r);
   }
+  if (prm.implicit_momentum) {  // (u** of a wall face from a linear solve: not exactly +0)
+    hi_runs = inner_runs;
+    hi_edge = edge_cells;
+  } else {
+    make_side_runs(true, hi_runs, hi_edge);
+  }
+  make_side_runs(false, lo_runs, lo_edge);
   eps.assign(std::size_t(nl), 1.0);
   beta.assign(std::size_t(nl), 0.0);
   us.assign(std::size_t(nl), Vec3{});
@@ -1768,16 +1783,17 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
   // div u of every local cell once (each face needs it at both of its cells)
   if (mu > 0) {
     divu.resize(std::size_t(nl));
-    // inner cells: div_u's terms with the low face a cell (the same operations; u's SoA copy
-    // where the step keeps one); the rest as is
+    // lo_runs' cells: div_u's terms with the low face a cell's or a wall's (read from the cell
+    // at the run's offset, whose high face there is a wall: u = +0, u_lo's value; the same
+    // operations; u's SoA copy where the step keeps one); the rest as is
     std::vector<double>& D = divu;
     const double H[3] = {h[0], h[1], h[2]};
     const auto SU = soa_out(0);
     const double* const SUc[3] = {SU[0], SU[1], SU[2]};
     with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
-      runs_div_u<X, Y>(inner_runs.data(), inner_runs.size(), uf.data(), SUc, H, D.data());
+      runs_div_u<X, Y>(lo_runs.data(), lo_runs.size(), uf.data(), SUc, H, D.data());
     });
-    for (const int c : edge_cells) D[std::size_t(c)] = div_u(c);
+    for (const int c : lo_edge) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
   }
   if (prm.implicit_momentum) {
@@ -1852,6 +1868,64 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
 
 // Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
 // matrix value changed (collective).
+// Runs of consecutive owned cells at fixed neighbour offsets for a kernel reading the high (hi)
+// or the low side of each cell along the active axes: each such neighbour a local cell at the
+// run's offset, or a wall; a wall lane reads the cell at the run's offset instead (a local
+// cell; on the low side one whose high face on that axis is a wall: its stored flux is +0). The
+// run's offsets come from its first cells' neighbours (a run of high walls only: offset 0).
+void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::vector<int>& rest) {
+  runs.clear();
+  rest.clear();
+  // 1: a cell at offset o; 0: a wall; -1: neither (an inlet, an outlet, a cell not in the halo)
+  const auto side = [&](int c, int a, int& o) {
+    const int q = nbr(hi ? 2 * a + 1 : 2 * a, c);
+    if (q >= 0) {
+      o = q - c;
+      return 1;
+    }
+    return q == kWall ? 0 : -1;
+  };
+  const auto fits = [&](int c, const int* off) {
+    for (int a = 0; a < 3; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      int o = 0;
+      const int k = side(c, a, o);
+      if (k < 0 || (k == 1 && o != off[a])) return false;
+      if (k == 0) {
+        const int t = c + off[a];
+        if (t < 0 || t >= nl || (!hi && nbr(2 * a + 1, t) != kWall)) return false;
+      }
+    }
+    return true;
+  };
+  for (int c = 0; c < no;) {
+    int off[3] = {0, 0, 0};
+    bool ok = true;
+    for (int a = 0; a < 3 && ok; ++a) {
+      if (!active[std::size_t(a)]) continue;
+      bool found = false;
+      for (int t = c; t < std::min(no, c + 64) && !found; ++t) {
+        int o = 0;
+        if (side(t, a, o) == 1) {
+          off[a] = o;
+          found = true;
+        }
+      }
+      ok = found || hi;
+    }
+    if (!ok || !fits(c, off)) {
+      rest.push_back(c++);
+      continue;
+    }
+    int e = c + 1;
+    while (e < no && fits(e, off)) ++e;
+    CellRun r{c, e - c, {0, 0, 0}, {0, 0, 0}};
+    for (int a = 0; a < 3; ++a) (hi ? r.hi : r.lo)[a] = off[a];
+    runs.push_back(r);
+    c = e;
+  }
+}
+
 // The groups of eight cells of the inner runs whose rows sit in RowOrder, packed: row c0 + l at
 // k0 + K l with K entries (a grid numbered x fastest on one rank; a rank's slab of it where
 // its local numbering keeps that order); every other owned cell in rows_rest.
@@ -2084,15 +2158,15 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
           SD[a] = dsoa[std::size_t(a)].data();
           SUS[a] = usoa[std::size_t(a)].data();
         }
-    // the inner cells' fluxes at once (update_flux takes the edge cells)
+    // the fluxes of hi_runs' cells at once (update_flux takes hi_edge)
     const double A3[3] = {area[0], area[1], area[2]};
     const auto SOF = soa_out(1);
     const double* const FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
-    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // every active neighbour a cell
-      runs_correct_u<X, Y>(inner_runs.data(), inner_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), FE, A3,
-                           flux.data(), SOF.data());
+    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // a cell or a wall on every high side
+      runs_correct_u<X, Y>(hi_runs.data(), hi_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), FE, A3, flux.data(),
+                           SOF.data());
     });
-    for (const int c : edge_cells) {
+    for (const int c : hi_edge) {
       for (int a = 0; a < 3; ++a) {
         const int N = NB[2 * a + 1][c];
         if (!act[a] || N == kWall) {
@@ -2126,9 +2200,9 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   const auto SF = soa_out(1);  // (this step's: written above)
   const double* const SFc[3] = {SF[0], SF[1], SF[2]};
   with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // the same terms in the same order as below
-    runs_mass_res<X, Y>(inner_runs.data(), inner_runs.size(), E, EO, FL, SFc, k_vol, dt, MR);
+    runs_mass_res<X, Y>(lo_runs.data(), lo_runs.size(), E, EO, FL, SFc, k_vol, dt, MR);
   });
-  for (const int c : edge_cells) {
+  for (const int c : lo_edge) {
     double r = k_vol * (E[c] - EO[c]) / dt;
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
@@ -2145,8 +2219,8 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
 }
 
 // Volume fluxes eps^{n+1} u^{n+1} A of the owned high faces (with the step's face eps): the mass
-// fluxes of the next step's convection. Here those of the edge cells; correct()'s kernel wrote
-// the inner cells' with their velocities.
+// fluxes of the next step's convection. Here those of hi_edge; correct()'s kernel wrote
+// hi_runs' with their velocities.
 void GasSolver::Impl::update_flux() {
   const int* NB[3] = {nb[1].data(), nb[3].data(), nb[5].data()};
   const bool act[3] = {active[0], active[1], active[2]};
@@ -2156,7 +2230,7 @@ void GasSolver::Impl::update_flux() {
   Vec3* FL = flux.data();
   soa_fresh = false;           // (correct() makes it true again)
   const auto SO = soa_out(1);  // the SoA copy of the flux for the next predictor
-  for (const int c : edge_cells) {
+  for (const int c : hi_edge) {
     for (int a = 0; a < 3; ++a) {
       const int N = NB[a][c];
       FL[c][a] = (act[a] && (N >= 0 || N == kOutlet)) ? FE[a][c] * U[c][a] * A3[a] : 0.0;
@@ -2498,6 +2572,8 @@ void GasSolver::set_state(const GasState& s) {
   for (int c = 0; c < m.no; ++c) {
     m.uf[std::size_t(c)] = {ux[std::size_t(c)], uy[std::size_t(c)], uz[std::size_t(c)]};
     m.flux[std::size_t(c)] = {fx[std::size_t(c)], fy[std::size_t(c)], fz[std::size_t(c)]};
+    for (int a = 0; a < 3; ++a)  // a wall face carries nothing (+0: the side runs read it so)
+      if (m.nbr(2 * a + 1, c) == kWall) m.uf[std::size_t(c)][a] = m.flux[std::size_t(c)][a] = 0.0;
     m.p[std::size_t(c)] = pp[std::size_t(c)];
     m.eps_old[std::size_t(c)] = eo[std::size_t(c)];
     m.eps[std::size_t(c)] = ev[std::size_t(c)];
