@@ -857,7 +857,8 @@ struct GasSolver::Impl {
   std::array<std::vector<int>, 6> nb;  // direction d = 2 a + (0 lo, 1 hi)
   // Interior faces of the momentum predictor: the owned high a-face of cell c whose cells c and
   // N, the low neighbour M and, along each other active axis (j = 0, 1 in increasing order),
-  // the neighbours of c and N on both sides are all local cells, so no boundary branch applies.
+  // the neighbours of c and N on both sides are all local cells, so no boundary branch applies
+  // (M may stand for a wall behind c: see setup).
   struct FaceStencil {
     int c, N, M;
     int cp[2], cm[2], np[2], nm[2];  // +b / -b neighbours of c and of N along other axis j
@@ -1079,6 +1080,14 @@ void GasSolver::Impl::setup() {
       f.c = c;
       f.N = nbr(2 * a + 1, c);
       f.M = nbr(2 * a, c);
+      // A wall behind the face (lagged neighbours only): M is then the cell across at N's
+      // mirrored offset whose high a-face is a wall (u and flux +0 there, as u_lo and the
+      // flux of a wall): its terms kn u_M and the back face's flux add +0 where the boundary
+      // code adds k 0 (the same doubles)
+      if (f.M == kWall && f.N >= 0 && !prm.implicit_momentum) {
+        const int t = c - (f.N - c);
+        if (t >= 0 && t < nl && nbr(2 * a + 1, t) == kWall) f.M = t;
+      }
       bool interior = f.N >= 0 && f.M >= 0;
       for (int b = 0, j = 0; b < 3 && interior; ++b) {
         if (b == a) continue;
