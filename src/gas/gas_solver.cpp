@@ -2375,9 +2375,12 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
         FE[a][c] = N >= 0 ? 0.5 * (E[c] + E[N]) : (N == kOutlet && U[c][a] < 0 ? 1.0 : E[c]);
       }
     };
+    // hi_runs' cells eight at a time: a wall face's lane takes the mean with the cell at the
+    // run's offset instead of E[c] (a value read nowhere but in products with the wall face's +0
+    // u, u** and d: its flux and the rows' coefficients stay +0)
     with_active_xy(m.active[0], m.active[1],
-                   [&]<bool X, bool Y>() { runs_feps<X, Y>(m.inner_runs.data(), m.inner_runs.size(), E, FE); });
-    for (const int c : m.edge_cells) face(c);
+                   [&]<bool X, bool Y>() { runs_feps<X, Y>(m.hi_runs.data(), m.hi_runs.size(), E, FE); });
+    for (const int c : m.hi_edge) face(c);
     for (int c = m.no; c < m.nl; ++c) face(c);
   }
   CCDM_PHASE(m, 1);
