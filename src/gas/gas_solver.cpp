@@ -894,9 +894,11 @@ struct GasSolver::Impl {
   std::vector<CellRun> inner_runs;
   // The same for the kernels that read one side only, with a wall face taken as a lane: hi_runs
   // (the new velocity and flux of each cell's high faces: a wall face's u** and d are +0, so
-  // u** - d (p_N - p_c) / h gives +0 with any finite p_N, the offset's cell) and lo_runs (the
-  // mass residual: a low wall face's flux is read from the cell at the offset, whose high face
-  // on that axis is a wall, flux +0); hi_edge / lo_edge the other owned cells (make_side_runs)
+  // u** - d (p_N - p_c) / h gives +0 with any finite p_N, the offset's cell; also the face
+  // voidage, read at a wall face only in products with those zeros) and lo_runs (the mass
+  // residual and div u: a low wall face's flux and u are read from the cell at the offset, whose
+  // high face on that axis is a wall, +0 there); hi_edge / lo_edge the other owned cells
+  // (make_side_runs)
   std::vector<CellRun> hi_runs, lo_runs;
   std::vector<int> hi_edge, lo_edge;
   void make_side_runs(bool hi, std::vector<CellRun>& runs, std::vector<int>& rest);
@@ -1875,12 +1877,11 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
   update_ghost_pair(ustar, dcoef);
 }
 
-// Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
-// matrix value changed (collective).
 // Runs of consecutive owned cells at fixed neighbour offsets for a kernel reading the high (hi)
 // or the low side of each cell along the active axes: each such neighbour a local cell at the
 // run's offset, or a wall; a wall lane reads the cell at the run's offset instead (a local
-// cell; on the low side one whose high face on that axis is a wall: its stored flux is +0). The
+// cell; on the low side one whose high face on that axis is a wall: its stored u and flux are
+// +0, what the boundary code takes for a low wall). The
 // run's offsets come from its first cells' neighbours (a run of high walls only: offset 0).
 void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::vector<int>& rest) {
   runs.clear();
@@ -1977,6 +1978,8 @@ void GasSolver::Impl::find_row_cells() {
     if (!covered[std::size_t(c)]) rows_rest.push_back(c);
 }
 
+// Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
+// matrix value changed (collective).
 bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   // Each face once (its two cells read the same numbers): the coefficient ef A d / h and the
   // volume flux ef A u** of the high faces of every local cell (active axes only: no other
