@@ -109,6 +109,9 @@ struct PredictData {
   double mu_bb[3], mu_ab[3];
 };
 
+// solvers made from now on take wall faces as lanes (detail::set_side_runs)
+bool side_runs_enabled = true;
+
 #if defined(__x86_64__) && defined(__GNUC__)
 typedef __m512d V8d;
 struct Lanes8 {
@@ -1086,7 +1089,7 @@ void GasSolver::Impl::setup() {
       // mirrored offset whose high a-face is a wall (u and flux +0 there, as u_lo and the
       // flux of a wall): its terms kn u_M and the back face's flux add +0 where the boundary
       // code adds k 0 (the same doubles)
-      if (f.M == kWall && f.N >= 0 && !prm.implicit_momentum) {
+      if (f.M == kWall && f.N >= 0 && !prm.implicit_momentum && side_runs_enabled) {
         const int t = c - (f.N - c);
         if (t >= 0 && t < nl && nbr(2 * a + 1, t) == kWall) f.M = t;
       }
@@ -1180,13 +1183,18 @@ void GasSolver::Impl::setup() {
     }
     inner_runs.push_back(r);
   }
-  if (prm.implicit_momentum) {  // (u** of a wall face from a linear solve: not exactly +0)
+  if (prm.implicit_momentum || !side_runs_enabled) {  // (implicit: u** of a wall face from a linear solve)
     hi_runs = inner_runs;
     hi_edge = edge_cells;
   } else {
     make_side_runs(true, hi_runs, hi_edge);
   }
-  make_side_runs(false, lo_runs, lo_edge);
+  if (side_runs_enabled) {
+    make_side_runs(false, lo_runs, lo_edge);
+  } else {
+    lo_runs = inner_runs;
+    lo_edge = edge_cells;
+  }
   eps.assign(std::size_t(nl), 1.0);
   beta.assign(std::size_t(nl), 0.0);
   us.assign(std::size_t(nl), Vec3{});
@@ -2490,6 +2498,11 @@ std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver&
   (void)g;
 #endif
   return t;
+}
+
+bool detail::set_side_runs(bool enabled) {
+  side_runs_enabled = enabled;
+  return side_runs_enabled;
 }
 
 bool detail::set_predict_lanes(bool vector) {

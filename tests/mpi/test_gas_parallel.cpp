@@ -152,6 +152,74 @@ TEST(GasParallel, VectorPredictorAsScalar3d) {  // rows of 20 cells: groups of 8
   vector_predictor_as_scalar(Formulation::A, make_grid({0, 0, 0}, {0.065, 0.013, 0.13}, {20, 4, 40}), false);
 }
 
+// Wall faces as lanes (detail::set_side_runs: the one-sided per-cell kernels and the predictor's
+// rows read a real cell where a wall's +0 stands) give the boundary code's doubles: the same
+// problem stepped by a solver made with them and one made without, every field bit for bit,
+// from rest and after a restart from the other's state (set_state zeroes the wall faces), model A
+// and B, no-slip and free-slip walls, quasi-2D and 3D, slab and irregular partitions.
+void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregular, GasWalls walls) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
+  parallel::CellHalo h(pw, 1, world);
+  GasParams prm = bed_params(f, grid);
+  prm.walls = walls;
+  prm.petsc_options = "-pc_type jacobi";  // (a set-up reproducible between two solvers)
+  detail::set_side_runs(true);
+  GasSolver gv(prm, h, world);
+  detail::set_side_runs(false);
+  GasSolver gs(prm, h, world);
+  const auto compare = [&](const char* when) {
+    for (int c = 0; c < h.n_local(); ++c) {
+      ASSERT_EQ(gv.pressure()[std::size_t(c)], gs.pressure()[std::size_t(c)]) << when << " cell " << c;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(gv.face_velocity()[std::size_t(c)][k], gs.face_velocity()[std::size_t(c)][k])
+            << when << " cell " << c;
+        ASSERT_EQ(gv.cell_velocity()[std::size_t(c)][k], gs.cell_velocity()[std::size_t(c)][k])
+            << when << " cell " << c;
+      }
+    }
+    for (int c = 0; c < h.n_owned(); ++c)
+      ASSERT_EQ(gv.mass_residual()[std::size_t(c)], gs.mass_residual()[std::size_t(c)]) << when << " cell " << c;
+  };
+  for (int s = 0; s < 15; ++s) {
+    fill_inputs(gv, h, s);
+    fill_inputs(gs, h, s);
+    const auto a = gv.step(2e-4, 1.3), b = gs.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
+  }
+  compare("from rest");
+  // a restart of each from the other's state, then more steps
+  detail::set_side_runs(true);
+  GasSolver rv(prm, h, world);
+  detail::set_side_runs(false);
+  GasSolver rs(prm, h, world);
+  detail::set_side_runs(true);
+  rv.set_state(gs.state());
+  rs.set_state(gv.state());
+  for (int s = 15; s < 25; ++s) {
+    fill_inputs(rv, h, s);
+    fill_inputs(rs, h, s);
+    const auto a = rv.step(2e-4, 1.3), b = rs.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+  }
+  for (int c = 0; c < h.n_local(); ++c) {
+    ASSERT_EQ(rv.pressure()[std::size_t(c)], rs.pressure()[std::size_t(c)]) << "restart cell " << c;
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(rv.face_velocity()[std::size_t(c)][k], rs.face_velocity()[std::size_t(c)][k]) << "restart cell " << c;
+  }
+}
+TEST(GasParallel, SideRunsAsBoundaryCodeModelB) {
+  side_runs_as_boundary_code(Formulation::B, kBed, false, GasWalls::no_slip);
+}
+TEST(GasParallel, SideRunsAsBoundaryCodeModelAFreeSlipIrregular) {
+  side_runs_as_boundary_code(Formulation::A, kBed, true, GasWalls::free_slip);
+}
+TEST(GasParallel, SideRunsAsBoundaryCode3d) {
+  side_runs_as_boundary_code(Formulation::A, make_grid({0, 0, 0}, {0.065, 0.013, 0.13}, {20, 4, 40}), false,
+                             GasWalls::no_slip);
+}
+
 // The KSP's reductions in vector lanes (detail::use_lane_reductions) against PETSc's own on
 // the same distributed vectors: dot products and 2-norms to round-off (the local sums' order
 // differs), the 1- and max-norms unchanged; local sizes of 0 (a rank without cells), below one

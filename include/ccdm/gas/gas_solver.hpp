@@ -202,6 +202,10 @@ namespace detail {
 // (correction, mass residual, fluxes, cell fields, div u) for runs of interior cells (the scalar
 // loops' doubles either way); returns whether they are now used.
 bool set_predict_lanes(bool vector);
+// Whether solvers made from now on take wall faces as lanes of the one-sided per-cell kernels
+// and of the predictor's rows (the default; false: the boundary code for every cell next to a
+// wall, as before). The same doubles either way; for tests. Returns the setting.
+bool set_side_runs(bool enabled);
 // Profiling builds (CMake option CCDM_GAS_PHASE_TIMERS): the TSC ticks of each phase of
 // GasSolver::step summed over g's steps so far, in the step's order (name, ticks); empty in other
 // builds.
