@@ -168,18 +168,16 @@ void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregu
   GasSolver gv(prm, h, world);
   detail::set_side_runs(false);
   GasSolver gs(prm, h, world);
-  const auto compare = [&](const char* when) {
+  const auto compare = [&](const GasSolver& x, const GasSolver& y, const char* when) {
     for (int c = 0; c < h.n_local(); ++c) {
-      ASSERT_EQ(gv.pressure()[std::size_t(c)], gs.pressure()[std::size_t(c)]) << when << " cell " << c;
+      ASSERT_EQ(x.pressure()[std::size_t(c)], y.pressure()[std::size_t(c)]) << when << " cell " << c;
       for (int k = 0; k < 3; ++k) {
-        ASSERT_EQ(gv.face_velocity()[std::size_t(c)][k], gs.face_velocity()[std::size_t(c)][k])
-            << when << " cell " << c;
-        ASSERT_EQ(gv.cell_velocity()[std::size_t(c)][k], gs.cell_velocity()[std::size_t(c)][k])
-            << when << " cell " << c;
+        ASSERT_EQ(x.face_velocity()[std::size_t(c)][k], y.face_velocity()[std::size_t(c)][k]) << when << " cell " << c;
+        ASSERT_EQ(x.cell_velocity()[std::size_t(c)][k], y.cell_velocity()[std::size_t(c)][k]) << when << " cell " << c;
       }
     }
     for (int c = 0; c < h.n_owned(); ++c)
-      ASSERT_EQ(gv.mass_residual()[std::size_t(c)], gs.mass_residual()[std::size_t(c)]) << when << " cell " << c;
+      ASSERT_EQ(x.mass_residual()[std::size_t(c)], y.mass_residual()[std::size_t(c)]) << when << " cell " << c;
   };
   for (int s = 0; s < 15; ++s) {
     fill_inputs(gv, h, s);
@@ -188,7 +186,7 @@ void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregu
     ASSERT_TRUE(a.converged && b.converged);
     ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
   }
-  compare("from rest");
+  compare(gv, gs, "from rest");
   // a restart of each from the other's state, then more steps
   detail::set_side_runs(true);
   GasSolver rv(prm, h, world);
@@ -203,11 +201,7 @@ void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregu
     const auto a = rv.step(2e-4, 1.3), b = rs.step(2e-4, 1.3);
     ASSERT_TRUE(a.converged && b.converged);
   }
-  for (int c = 0; c < h.n_local(); ++c) {
-    ASSERT_EQ(rv.pressure()[std::size_t(c)], rs.pressure()[std::size_t(c)]) << "restart cell " << c;
-    for (int k = 0; k < 3; ++k)
-      ASSERT_EQ(rv.face_velocity()[std::size_t(c)][k], rs.face_velocity()[std::size_t(c)][k]) << "restart cell " << c;
-  }
+  compare(rv, rs, "after the restart");
 }
 TEST(GasParallel, SideRunsAsBoundaryCodeModelB) {
   side_runs_as_boundary_code(Formulation::B, kBed, false, GasWalls::no_slip);
