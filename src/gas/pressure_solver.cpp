@@ -23,6 +23,7 @@
 #include "band_cholesky.hpp"
 #include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
+#include "fused_cg.hpp"
 #include "row_mult.hpp"
 
 namespace ccdm::gas::detail {
@@ -555,6 +556,9 @@ struct PressureSolver::Impl {
   int since_rebuild = 0;        // matrix updates since the last rebuild
   int base_iterations = -1;     // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
+  bool factor_pc = false;    // the preconditioner is one of the band factor shells
+  int factor_extra = 0;      // their rebuild budget of extra iterations (0: none)
+  int extra_iterations = 0;  // iterations beyond base_iterations since the last rebuild
   double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
   std::vector<std::string> inserted;  // option names this solver put into the database
   Mat A = nullptr;
@@ -595,7 +599,9 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   CCDM_PETSC(VecDuplicate(m.x, &m.r));
   CCDM_PETSC(KSPCreate(halo.comm(), &m.ksp));
   if (cfg.prefix) CCDM_PETSC(KSPSetOptionsPrefix(m.ksp, cfg.prefix));
-  CCDM_PETSC(KSPSetType(m.ksp, cfg.symmetric ? KSPCG : KSPBCGS));
+  // SPD: ccdm's fused CG (fused_cg.hpp; `-ksp_type cg` for PETSc's own)
+  if (cfg.symmetric) register_fused_cg();
+  CCDM_PETSC(KSPSetType(m.ksp, cfg.symmetric ? kFusedCG : KSPBCGS));
   PC pc = nullptr;
   CCDM_PETSC(KSPGetPC(m.ksp, &pc));
   // Default preconditioner: algebraic multigrid (GAMG, scalable: bounded iterations on large
@@ -617,6 +623,7 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
       CCDM_PETSC(PCShellSetApply(pc, band_pc_apply));
       CCDM_PETSC(PCShellSetDestroy(pc, band_pc_destroy));
       CCDM_PETSC(PCShellSetName(pc, "ccdm band Cholesky"));
+      m.factor_pc = true;
     }
   } else if (halo.size() > 1 && !cfg.singular && halo.n_global() <= kSmallDirect &&
              natural_bandwidth(halo.grid(), halo.periodic()) <= kBandMax && !user_pc_options(cfg.prefix)) {
@@ -638,6 +645,7 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
     CCDM_PETSC(PCShellSetApply(pc, redundant_pc_apply));
     CCDM_PETSC(PCShellSetDestroy(pc, redundant_pc_destroy));
     CCDM_PETSC(PCShellSetName(pc, "ccdm band Cholesky of the whole matrix on every rank"));
+    m.factor_pc = true;
   } else {
     CCDM_PETSC(PCSetType(pc, PCGAMG));
     // reusing the interpolation makes the preconditioner depend on history; pc_lag = 1 asks for
@@ -646,6 +654,10 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   }
   // No divergence tolerance: a warm start far from a tiny right-hand side is legitimate (steady
   // flow); failures show as NaN or the iteration limit.
+  if (m.factor_pc && m.pc_lag > 1) {
+    m.pc_lag = std::max(m.pc_lag, cfg.factor_lag);
+    m.factor_extra = std::max(0, cfg.factor_extra);
+  }
   m.rtol = cfg.rtol;
   m.atol = cfg.atol;
   CCDM_PETSC(KSPSetTolerances(m.ksp, cfg.rtol, cfg.atol, m.dtol, PETSC_DEFAULT));
@@ -663,10 +675,11 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   // residual itself; other methods keep their default norm.
   KSPType type = nullptr;
   CCDM_PETSC(KSPGetType(m.ksp, &type));
-  PetscBool is_cg = PETSC_FALSE, user_norm = PETSC_FALSE;
+  PetscBool is_cg = PETSC_FALSE, is_fused = PETSC_FALSE, user_norm = PETSC_FALSE;
   CCDM_PETSC(PetscStrcmp(type, KSPCG, &is_cg));
+  CCDM_PETSC(PetscStrcmp(type, kFusedCG, &is_fused));
   CCDM_PETSC(PetscOptionsHasName(nullptr, cfg.prefix, "-ksp_norm_type", &user_norm));
-  if (is_cg && !user_norm) CCDM_PETSC(KSPSetNormType(m.ksp, KSP_NORM_UNPRECONDITIONED));
+  if ((is_cg || is_fused) && !user_norm) CCDM_PETSC(KSPSetNormType(m.ksp, KSP_NORM_UNPRECONDITIONED));
 }
 
 PressureSolver::~PressureSolver() {
@@ -829,12 +842,17 @@ void PressureSolver::matrix_changed() {
   auto& m = *impl_;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
-  // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up.
-  bool rebuild =
-      m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag || m.last_iterations > (3 * m.base_iterations) / 2 + 2;
+  // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up, or
+  // (a band factor) once the solves since the set-up have spent factor_extra iterations beyond
+  // its first solve's count: about what a set-up costs, so that neither the set-ups nor the
+  // stale factor's iterations dominate. The counts are the same on every rank (collective).
+  bool rebuild = m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag ||
+                 m.last_iterations > (3 * m.base_iterations) / 2 + 2 ||
+                 (m.factor_extra > 0 && m.extra_iterations >= m.factor_extra);
   if (rebuild) {
     m.since_rebuild = 0;
     m.base_iterations = -1;
+    m.extra_iterations = 0;
   }
   // The operator once: new values raise the matrix's state, from which PCSetUp (in KSPSolve)
   // knows to set up again unless told to reuse; the flag only when it changes.
@@ -930,6 +948,7 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   res.iterations = int(its);
   m.last_iterations = res.iterations;
   if (m.base_iterations < 0) m.base_iterations = res.iterations;
+  m.extra_iterations += std::max(0, res.iterations - m.base_iterations);
   res.reason = int(reason);
   PetscReal rn = 0, bn = PetscReal(rhs_norm);
   CCDM_PETSC(KSPGetResidualNorm(m.ksp, &rn));

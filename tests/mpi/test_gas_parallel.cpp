@@ -1,6 +1,7 @@
 // Gas solver in parallel: the same answers on any rank count and partition shape (against a
 // serial solve of the same problem on each rank), checkpoint state round trip, PETSc options
 // honoured and misspelled options reported.
+#include <petscksp.h>
 #include <petscmat.h>
 #include <petscvec.h>
 
@@ -8,6 +9,7 @@
 #include <cstring>
 #include <limits>
 
+#include "../../src/gas/fused_cg.hpp"
 #include "../../src/gas/pressure_solver.hpp"
 #include "ccdm/core/error.hpp"
 #include "test_gas_common.hpp"
@@ -379,6 +381,148 @@ TEST(GasParallel, RowMultAsPetscs) {
     EXPECT_FALSE(detail::use_row_mult(B));
   }
   MatDestroy(&B);
+}
+
+// ccdm's fused CG (the pressure solver's default KSP type) against PETSc's KSPCG with the
+// unpreconditioned norm on the same distributed SPD system (a variable-coefficient five-point
+// Laplacian with a diagonal shift on a 23 x 31 grid, rows split by PETSc over the ranks): for
+// preconditioners none, Jacobi and GAMG, from a zero and a nonzero guess, the same convergence
+// reason and iteration count, residual histories equal to round-off, solutions to the
+// tolerance; and the same outcome where CG stops early: b = 0 (converged before an iteration),
+// the iteration limit, no norm (-ksp_norm_type none: max_it iterations), an indefinite matrix.
+namespace fcg {
+constexpr int kNx = 23, kNz = 31, kN = kNx * kNz;
+Mat laplacian(bool indefinite) {
+  Mat A = nullptr;
+  MatCreateAIJ(MPI_COMM_WORLD, PETSC_DECIDE, PETSC_DECIDE, kN, kN, 5, nullptr, 4, nullptr, &A);
+  PetscInt lo = 0, hi = 0;
+  MatGetOwnershipRange(A, &lo, &hi);
+  const auto k = [](int i, int j) { return 1.0 + 0.8 * std::sin(0.31 * i + 0.17 * j); };  // face coefficient
+  for (PetscInt r = lo; r < hi; ++r) {
+    const int i = int(r % kNx), j = int(r / kNx);
+    double diag = 1e-3 * (1 + (r % 5));
+    const auto add = [&](int ii, int jj, double c) {
+      diag += c;
+      if (ii < 0 || ii >= kNx || jj < 0 || jj >= kNz) return;  // Dirichlet: the diagonal only
+      MatSetValue(A, r, PetscInt(jj * kNx + ii), -c, INSERT_VALUES);
+    };
+    add(i - 1, j, k(2 * i - 1, 2 * j));
+    add(i + 1, j, k(2 * i + 1, 2 * j));
+    add(i, j - 1, k(2 * i, 2 * j - 1));
+    add(i, j + 1, k(2 * i, 2 * j + 1));
+    if (indefinite && r % 3 == 1) diag = -diag;
+    MatSetValue(A, r, r, diag, INSERT_VALUES);
+  }
+  MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
+  MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
+  return A;
+}
+void fill(Vec v, double a, double b) {
+  PetscInt lo = 0, hi = 0;
+  VecGetOwnershipRange(v, &lo, &hi);
+  PetscScalar* x = nullptr;
+  VecGetArray(v, &x);
+  for (PetscInt r = lo; r < hi; ++r) x[r - lo] = std::sin(a * double(r) + b) + 0.3 * std::cos(0.05 * double(r));
+  VecRestoreArray(v, &x);
+}
+struct Solve {
+  KSPConvergedReason reason{};
+  PetscInt its = 0;
+  std::vector<PetscReal> hist;
+  Vec x = nullptr;
+};
+// one solve of A x = b by `type` with the given options (from x0 if given, else from 0)
+Solve solve(Mat A, Vec b, Vec x0, const char* type, const char* pc, double rtol, PetscInt max_it, bool no_norm) {
+  Solve r;
+  KSP ksp = nullptr;
+  KSPCreate(MPI_COMM_WORLD, &ksp);
+  KSPSetOperators(ksp, A, A);
+  KSPSetType(ksp, type);
+  PC p = nullptr;
+  KSPGetPC(ksp, &p);
+  PCSetType(p, pc);
+  KSPSetNormType(ksp, no_norm ? KSP_NORM_NONE : KSP_NORM_UNPRECONDITIONED);
+  KSPSetTolerances(ksp, rtol, 1e-50, 1e300, max_it);
+  r.hist.assign(std::size_t(max_it) + 2, -1.0);
+  KSPSetResidualHistory(ksp, r.hist.data(), PetscInt(r.hist.size()), PETSC_TRUE);
+  VecDuplicate(b, &r.x);
+  if (x0) {
+    VecCopy(x0, r.x);
+    KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
+  }
+  EXPECT_EQ(KSPSolve(ksp, b, r.x), 0) << type;
+  KSPGetConvergedReason(ksp, &r.reason);
+  KSPGetIterationNumber(ksp, &r.its);
+  const PetscReal* h = nullptr;
+  PetscInt nh = 0;
+  KSPGetResidualHistory(ksp, &h, &nh);
+  r.hist.resize(std::size_t(nh));
+  KSPDestroy(&ksp);
+  return r;
+}
+}  // namespace fcg
+
+TEST(GasParallel, FusedCgAsPetscCg) {
+  using namespace fcg;
+  detail::register_fused_cg();
+  Mat A = laplacian(false);
+  Vec b = nullptr, x0 = nullptr, zero = nullptr;
+  MatCreateVecs(A, &b, &x0);
+  VecDuplicate(b, &zero);
+  VecSet(zero, 0.0);
+  fill(b, 0.37, 0.2);
+  fill(x0, 0.11, 1.3);
+  const auto compare = [&](const char* pc, Vec rhs, Vec guess, double rtol, PetscInt max_it, bool no_norm,
+                           const std::string& what) -> fcg::Solve {
+    fcg::Solve p = solve(A, rhs, guess, KSPCG, pc, rtol, max_it, no_norm);
+    fcg::Solve f = solve(A, rhs, guess, detail::kFusedCG, pc, rtol, max_it, no_norm);
+    EXPECT_EQ(f.reason, p.reason) << what;
+    EXPECT_EQ(f.its, p.its) << what;
+    EXPECT_EQ(f.hist.size(), p.hist.size()) << what;
+    for (std::size_t i = 0; i < std::min(p.hist.size(), f.hist.size()); ++i)
+      EXPECT_NEAR(f.hist[i], p.hist[i], 1e-8 * p.hist[0] + 1e-300) << what << ", iteration " << i;
+    PetscReal xn = 0, dn = 0;
+    VecNorm(p.x, NORM_2, &xn);
+    VecAXPY(f.x, -1.0, p.x);
+    VecNorm(f.x, NORM_2, &dn);
+    EXPECT_LE(dn, 1e-7 * xn + 1e-300) << what;
+    VecDestroy(&p.x);
+    VecDestroy(&f.x);
+    return p;
+  };
+  for (const char* pc : {PCNONE, PCJACOBI, PCGAMG})
+    for (const bool guess : {false, true}) {
+      const std::string what = std::string("pc ") + pc + (guess ? ", nonzero guess" : ", zero guess");
+      const fcg::Solve p = compare(pc, b, guess ? x0 : nullptr, 1e-9, 500, false, what);
+      EXPECT_GT(p.reason, 0) << what;
+      EXPECT_GT(p.its, 1) << what;
+    }
+  {  // b = 0 from 0: converged at iteration 0, x = 0
+    const fcg::Solve p = compare(PCJACOBI, zero, nullptr, 1e-9, 500, false, "b = 0");
+    EXPECT_EQ(p.its, 0);
+  }
+  {  // the iteration limit
+    const fcg::Solve p = compare(PCNONE, b, x0, 1e-12, 3, false, "max_it 3");
+    EXPECT_EQ(p.reason, KSP_DIVERGED_ITS);
+    EXPECT_EQ(p.its, 3);
+  }
+  {  // no norm: max_it iterations
+    const fcg::Solve p = compare(PCJACOBI, b, nullptr, 1e-9, 4, true, "norm none");
+    EXPECT_EQ(p.its, 4);
+  }
+  MatDestroy(&A);
+  {  // an indefinite matrix: the same breakdown
+    Mat M = laplacian(true);
+    fcg::Solve p = solve(M, b, nullptr, KSPCG, PCNONE, 1e-9, 500, false);
+    fcg::Solve f = solve(M, b, nullptr, detail::kFusedCG, PCNONE, 1e-9, 500, false);
+    EXPECT_LT(p.reason, 0);
+    EXPECT_EQ(f.reason, p.reason);
+    EXPECT_EQ(f.its, p.its);
+    VecDestroy(&p.x);
+    VecDestroy(&f.x);
+    MatDestroy(&M);
+  }
+  for (Vec* v : {&b, &x0, &zero}) VecDestroy(v);
 }
 
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }

@@ -96,6 +96,14 @@ struct GasParams {
   // per step in ~99 % of the steps, two in the rest (docs/performance-gas-coupling.md "Session
   // 16" for 60, "Session 21" for 150).
   int pc_lag = 150;
+  // The band factor preconditioners (one rank, or redundant on several, on narrow-band grids)
+  // with pc_lag > 1: set up again after at most max(pc_lag, factor_pc_lag) updates, and as soon
+  // as the solves since the last set-up have taken factor_pc_extra iterations more than the
+  // first one after it (0: no such rule). A set-up there costs ~20 one-iteration solves, so
+  // calm beds keep a factor for up to 1000 steps and a fast-changing bed pays at most about one
+  // set-up's worth of extra iterations per set-up ("Session 24").
+  int factor_pc_lag = 1000;
+  int factor_pc_extra = 20;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
   // Both are stable at any step; implicit reaches a steady state in a few large steps.
