@@ -1267,7 +1267,7 @@ void GasSolver::Impl::setup() {
   pc.atol = prm.atol;
   pc.pc_lag = prm.pc_lag;
   pc.factor_lag = prm.factor_pc_lag;
-  pc.factor_extra = prm.factor_pc_extra;
+  pc.factor_cost = prm.factor_pc_cost;
   // The pressure solver first: it inserts gas.solver.petsc_options into the database.
   pcfg = pc;
   psolver = std::make_unique<detail::PressureSolver>(halo, pc, prm.petsc_options);

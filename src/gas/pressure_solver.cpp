@@ -557,8 +557,12 @@ struct PressureSolver::Impl {
   int base_iterations = -1;     // KSP iterations of the first solve after a rebuild
   int last_iterations = 0;
   bool factor_pc = false;    // the preconditioner is one of the band factor shells
-  int factor_extra = 0;      // their rebuild budget of extra iterations (0: none)
+  int factor_cost = 0;       // their set-up's cost in iterations (0: no cost rule)
   int extra_iterations = 0;  // iterations beyond base_iterations since the last rebuild
+  int solves = 0;            // solves since the last rebuild
+  static constexpr int kWindow = 32;
+  std::array<int, kWindow> recent{};  // the last solves' extra iterations (ring, by solves % kWindow)
+  int recent_sum = 0;
   double rtol = 1e-8, atol = 1e-50, dtol = 1e300;
   std::vector<std::string> inserted;  // option names this solver put into the database
   Mat A = nullptr;
@@ -656,7 +660,7 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
   // flow); failures show as NaN or the iteration limit.
   if (m.factor_pc && m.pc_lag > 1) {
     m.pc_lag = std::max(m.pc_lag, cfg.factor_lag);
-    m.factor_extra = std::max(0, cfg.factor_extra);
+    m.factor_cost = std::max(0, cfg.factor_cost);
   }
   m.rtol = cfg.rtol;
   m.atol = cfg.atol;
@@ -843,16 +847,27 @@ void PressureSolver::matrix_changed() {
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
   // updates, or as soon as the iteration count grows past 1.5x (+2) that of a fresh set-up, or
-  // (a band factor) once the solves since the set-up have spent factor_extra iterations beyond
-  // its first solve's count: about what a set-up costs, so that neither the set-ups nor the
-  // stale factor's iterations dominate. The counts are the same on every rank (collective).
+  // (a band factor, factor_cost > 0) when the stale factor's extra iterations now cost more per
+  // solve than the factor has cost on average since its set-up: the extra iterations of the
+  // last (up to kWindow) solves per solve above (factor_cost + all extra iterations since the
+  // set-up) per solve since it, everything counted in iterations. The factor is then renewed
+  // near the age of least cost per step whether the bed changes fast (a few hundred steps) or
+  // slowly (up to pc_lag), and an isolated extra iteration does not renew it. The counts are
+  // the same on every rank (the decision is collective).
+  bool cost_rule = false;
+  if (m.factor_cost > 0 && m.solves > 0) {
+    const int w = std::min(m.solves, Impl::kWindow);
+    cost_rule = std::int64_t(m.recent_sum) * m.solves > std::int64_t(w) * (m.factor_cost + m.extra_iterations);
+  }
   bool rebuild = m.base_iterations < 0 || ++m.since_rebuild >= m.pc_lag ||
-                 m.last_iterations > (3 * m.base_iterations) / 2 + 2 ||
-                 (m.factor_extra > 0 && m.extra_iterations >= m.factor_extra);
+                 m.last_iterations > (3 * m.base_iterations) / 2 + 2 || cost_rule;
   if (rebuild) {
     m.since_rebuild = 0;
     m.base_iterations = -1;
     m.extra_iterations = 0;
+    m.solves = 0;
+    m.recent.fill(0);
+    m.recent_sum = 0;
   }
   // The operator once: new values raise the matrix's state, from which PCSetUp (in KSPSolve)
   // knows to set up again unless told to reuse; the flag only when it changes.
@@ -948,7 +963,14 @@ PressureSolveResult PressureSolver::solve(const double* b, double* x, double ato
   res.iterations = int(its);
   m.last_iterations = res.iterations;
   if (m.base_iterations < 0) m.base_iterations = res.iterations;
-  m.extra_iterations += std::max(0, res.iterations - m.base_iterations);
+  {
+    const int extra = std::max(0, res.iterations - m.base_iterations);
+    int& slot = m.recent[std::size_t(m.solves % Impl::kWindow)];
+    m.recent_sum += extra - slot;
+    slot = extra;
+    m.extra_iterations += extra;
+    ++m.solves;
+  }
   res.reason = int(reason);
   PetscReal rn = 0, bn = PetscReal(rhs_norm);
   CCDM_PETSC(KSPGetResidualNorm(m.ksp, &rn));

@@ -54,11 +54,12 @@ struct LinearSolverConfig {
   const char* prefix = nullptr;  // PETSc options prefix (nullptr: none)
   double rtol = 1e-8, atol = 1e-50;
   int pc_lag = 1;
-  // The direct (band factor) preconditioners: with pc_lag > 1 set up again after at most
-  // max(pc_lag, factor_lag) matrix updates, and as soon as the solves since the last set-up have
-  // taken factor_extra (> 0) iterations more than the first solve after it (a set-up costs ~20
-  // of their iterations: docs/performance-gas-coupling.md "Session 24").
-  int factor_lag = 0, factor_extra = 0;
+  // The direct (band factor) preconditioners, with pc_lag > 1: set up again after at most
+  // max(pc_lag, factor_lag) matrix updates, and (factor_cost > 0: a set-up's cost in solver
+  // iterations) when the extra iterations of the last solves cost more per solve than the
+  // factor has on average since its set-up (see matrix_changed; docs/performance-gas-coupling.md
+  // "Session 24").
+  int factor_lag = 0, factor_cost = 0;
   bool check_options = true;  // report unused options after the first solve
 };
 

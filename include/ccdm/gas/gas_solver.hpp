@@ -97,13 +97,14 @@ struct GasParams {
   // 16" for 60, "Session 21" for 150).
   int pc_lag = 150;
   // The band factor preconditioners (one rank, or redundant on several, on narrow-band grids)
-  // with pc_lag > 1: set up again after at most max(pc_lag, factor_pc_lag) updates, and as soon
-  // as the solves since the last set-up have taken factor_pc_extra iterations more than the
-  // first one after it (0: no such rule). A set-up there costs ~20 one-iteration solves, so
-  // calm beds keep a factor for up to 1000 steps and a fast-changing bed pays at most about one
-  // set-up's worth of extra iterations per set-up ("Session 24").
+  // with pc_lag > 1: set up again after at most max(pc_lag, factor_pc_lag) updates, and when
+  // the stale factor's extra CG iterations of the last 32 solves cost more per solve than the
+  // factor has cost on average since its set-up, a set-up counted as factor_pc_cost iterations
+  // (0: no such rule). In the paper's bed a set-up costs ~16 extra iterations (~170 against
+  // ~11 us): the factor is kept ~200 steps in the lifted bed and up to 1000 in calmer ones,
+  // with ~1.00 iterations per step ("Session 24").
   int factor_pc_lag = 1000;
-  int factor_pc_extra = 20;
+  int factor_pc_cost = 16;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
   // Both are stable at any step; implicit reaches a steady state in a few large steps.
