@@ -2413,10 +2413,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // The change of the pressure over the step (delta form: A dp = b - A p^n, from dp = 0), or the
   // pressure itself from p^n. Mass-balance tolerance relative to the throughput:
   // ||r|| <= rtol max(||b||, ||gross flux||), r the residual of A p = b either way.
-  if (m.delta_form)
-    std::fill(m.xbuf.begin(), m.xbuf.end(), 0.0);
-  else
-    std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
+  // (the delta form solves from zero: the KSP sets x = 0 itself, and does not read xbuf)
+  if (!m.delta_form) std::copy(m.p.begin(), m.p.begin() + m.no, m.xbuf.begin());
   const auto res = m.psolver->solve(m.rhs.data(), m.xbuf.data(), m.prm.rtol * m.gross_norm,
                                     m.prm.periodic[2] ? -1.0 : m.rhs_norm, m.delta_form);
   CCDM_PHASE(m, 5);
