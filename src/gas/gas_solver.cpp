@@ -1358,12 +1358,13 @@ void GasSolver::Impl::check_inputs() {
   // tests are false for NaN (eps's and beta's are false for +-inf too: they need no probe); only
   // a rank that finds something looks for the first bad cell. The source's pass also tells
   // whether it is zero in every local cell (src_zero: the predictor then reads none of it).
+  // Without a source (GasParams::source false) S stays +0 everywhere: nothing to read.
   const std::size_t nc = std::size_t(no);
-  bool owned_zero = false;
-  const double probe =
-      nonfinite_probe(as_doubles(us.data()), 3 * nc) + probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero);
+  bool owned_zero = !prm.source;
+  const double probe = nonfinite_probe(as_doubles(us.data()), 3 * nc) +
+                       (prm.source ? probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero) : 0.0);
   src_zero = owned_zero;
-  for (int c = no; c < nl && src_zero; ++c) {  // the ghosts (their owners check them)
+  for (int c = no; c < nl && src_zero && prm.source; ++c) {  // the ghosts (their owners check them)
     const Vec3& q = src[std::size_t(c)];
     for (int a = 0; a < 3; ++a) src_zero = src_zero && std::signbit(q[a]) == false && q[a] == 0.0;
   }
@@ -2325,7 +2326,10 @@ const parallel::CellHalo& GasSolver::halo() const { return impl_->halo; }
 std::vector<double>& GasSolver::voidage() { return impl_->eps; }
 std::vector<double>& GasSolver::beta() { return impl_->beta; }
 std::vector<Vec3>& GasSolver::particle_velocity() { return impl_->us; }
-std::vector<Vec3>& GasSolver::source() { return impl_->src; }
+std::vector<Vec3>& GasSolver::source() {
+  if (!impl_->prm.source) throw Error(ExitCode::other, "GasSolver::source: this solver was made without a source");
+  return impl_->src;
+}
 const std::vector<Vec3>& GasSolver::cell_velocity() const { return impl_->ucell; }
 const std::vector<double>& GasSolver::pressure() const { return impl_->p; }
 const std::vector<Vec3>& GasSolver::pressure_gradient() const { return impl_->gradp; }

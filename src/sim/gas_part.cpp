@@ -27,7 +27,9 @@ void Driver::build_gas_on_partition() {
   // migrations, and its trilinear / divided-volume stencil reaches one cell further.
   gas_.reset();  // the solver refers to the halo
   halo_ = std::make_unique<parallel::CellHalo>(exchange_->partition(), 2, comm_, periodic_);
-  gas_ = std::make_unique<gas::GasSolver>(gas::GasParams::from_case(c_), *halo_, comm_);
+  gas::GasParams prm = gas::GasParams::from_case(c_);
+  prm.source = false;  // the particle-fluid force: beta and u_s (coupling.hpp); no other source
+  gas_ = std::make_unique<gas::GasSolver>(prm, *halo_, comm_);
   local_of_global_.resize(std::size_t(grid_.count()));
   for (std::int64_t g = 0; g < grid_.count(); ++g) local_of_global_[std::size_t(g)] = halo_->local_of_global(g);
   map_.grid = grid_;

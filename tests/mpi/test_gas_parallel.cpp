@@ -23,7 +23,7 @@ const CellGrid kBed = make_grid({0, 0, 0}, {0.065, 0.0081, 0.13}, {20, 1, 40});
 const CellGrid kBed3d = make_grid({0, 0, 0}, {0.026, 0.013, 0.13}, {8, 4, 40});
 
 // A bed-like problem: a packed region with a moving bump, drag, particle velocity, a source.
-void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step) {
+void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step, bool with_source = true) {
   const CellGrid& grid = halo.grid();
   for (int c = 0; c < halo.n_owned(); ++c) {
     const auto ijk = grid.ijk(halo.global_of_local(c));
@@ -35,7 +35,7 @@ void fill_inputs(GasSolver& g, const parallel::CellHalo& halo, int step) {
     g.beta()[std::size_t(c)] = eps < 1 ? 3000.0 * (1 - eps) / (eps * eps) : 0.0;
     g.particle_velocity()[std::size_t(c)] = {0.01 * std::sin(100 * z), 0.01 * std::cos(90 * z),
                                              0.05 * std::cos(80 * x)};
-    g.source()[std::size_t(c)] = {0.5 * std::sin(50 * z), 0, 0};
+    if (with_source) g.source()[std::size_t(c)] = {0.5 * std::sin(50 * z), 0, 0};
   }
 }
 
@@ -523,6 +523,35 @@ TEST(GasParallel, FusedCgAsPetscCg) {
     MatDestroy(&M);
   }
   for (Vec* v : {&b, &x0, &zero}) VecDestroy(v);
+}
+
+// A solver made without a source (GasParams::source = false, as the driver makes it) steps
+// bit for bit as one whose source is left at zero, and refuses to hand out a source.
+TEST(GasParallel, NoSourceAsZeroSource) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = irregular_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasParams prm = bed_params(Formulation::B);
+  GasSolver with(prm, h, world);
+  prm.source = false;
+  GasSolver without(prm, h, world);
+  EXPECT_THROW(without.source(), Error);
+  for (int s = 0; s < 12; ++s) {
+    fill_inputs(with, h, s, false);
+    fill_inputs(without, h, s, false);
+    const auto a = with.step(2e-4, 1.3), b = without.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
+  }
+  int differ = 0;
+  for (int c = 0; c < h.n_local(); ++c) {
+    differ += with.pressure()[std::size_t(c)] != without.pressure()[std::size_t(c)];
+    for (int k = 0; k < 3; ++k) {
+      differ += with.face_velocity()[std::size_t(c)][k] != without.face_velocity()[std::size_t(c)][k];
+      differ += with.cell_velocity()[std::size_t(c)][k] != without.cell_velocity()[std::size_t(c)][k];
+    }
+  }
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }

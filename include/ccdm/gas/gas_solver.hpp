@@ -110,6 +110,10 @@ struct GasParams {
   // Both are stable at any step; implicit reaches a steady state in a few large steps.
   bool implicit_momentum = false;
   double momentum_rtol = 1e-10;  // KSP relative tolerance of the implicit momentum solves
+  // The solver takes a volumetric source S per cell (source()). false: S = 0 for the solver's
+  // life, source() throws, and no step reads or checks it (the driver: the particle-fluid force
+  // enters through beta and u_s alone).
+  bool source = true;
 
   // The case's gas block: grid over the domain box, periodic axes from domain.boundaries.
   static GasParams from_case(const Case& c);
@@ -156,7 +160,8 @@ class GasSolver {
 
   // Inputs per local cell (n_local entries; owned values must be valid, ghosts are filled by
   // step()). voidage in (0, 1], default 1; beta >= 0 (kg m^-3 s^-1), default 0; particle
-  // velocity u_s (m/s) and volumetric source S (N/m^3), default 0.
+  // velocity u_s (m/s) and volumetric source S (N/m^3), default 0 (source() throws an Error if
+  // the solver was made with GasParams::source = false).
   std::vector<double>& voidage();
   std::vector<double>& beta();
   std::vector<Vec3>& particle_velocity();
