@@ -95,6 +95,8 @@ inline double sum_of_quotients(const double* n, const double* h) {
 struct FaceGroup {
   int c0;
   int dN, dM, dcp[2], dcm[2], dnp[2], dnm[2];
+  // lanes whose edge towards -b (wm) / +b (wp) of other axis j is a side wall (FaceStencil::wall)
+  unsigned char wm[2], wp[2];
 };
 
 // The inputs and outputs of the kernel: the step's fields component by component (SoA copies:
@@ -107,6 +109,7 @@ struct PredictData {
   double area, ha;    // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
+  bool no_slip;  // the side walls' shear (the wall lanes of FaceGroup)
 };
 
 // solvers made from now on take wall faces as lanes (detail::set_side_runs)
@@ -137,18 +140,25 @@ __attribute__((target("avx512f"), always_inline)) inline void conv_edges8(const 
     L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
   }
 }
+// A wall lane (FaceGroup::wm / wp) takes the boundary code's wall terms instead: k = +0 (kn and
+// diag as they were), diag += (ec + eN) mu_bb on a no-slip wall (+0 on a free-slip one); its
+// transpose term reads the wall faces' u (+0: r - (+0) or r + (+0), r as it was).
 template <int a, int b, int j>
 __attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const FaceGroup& g, const PredictData& P,
                                                                           V8d ec, V8d eN, Lanes8& L) {
   const V8d quarter = _mm512_set1_pd(0.25);
   const V8d mu_bb = _mm512_set1_pd(P.mu_bb[b]), mu_ab = _mm512_set1_pd(P.mu_ab[b]);
   const double* Ub = P.U[b];
+  // the wall lanes' diagonal term: (ec + eN) mu_bb (no-slip) or +0 (free-slip)
+  const V8d wd = P.no_slip ? _mm512_mul_pd(_mm512_add_pd(ec, eN), mu_bb) : _mm512_setzero_pd();
+  const V8d zero = _mm512_setzero_pd();
   {  // s = 0: the -b edge
     const V8d ee = _mm512_mul_pd(
         quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcm[j])), at(P.e, g.c0, g.dnm[j])));
     const V8d k = _mm512_mul_pd(ee, mu_bb);
-    L.diag = _mm512_add_pd(L.diag, k);
-    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
+    const __mmask8 m = g.wm[j];
+    L.diag = _mm512_add_pd(L.diag, _mm512_mask_mov_pd(k, m, wd));
+    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], _mm512_mask_mov_pd(k, m, zero));
     L.r = _mm512_sub_pd(
         L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dnm[j]), at(Ub, g.c0, g.dcm[j]))));
   }
@@ -156,8 +166,9 @@ __attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const 
     const V8d ee = _mm512_mul_pd(
         quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcp[j])), at(P.e, g.c0, g.dnp[j])));
     const V8d k = _mm512_mul_pd(ee, mu_bb);
-    L.diag = _mm512_add_pd(L.diag, k);
-    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
+    const __mmask8 m = g.wp[j];
+    L.diag = _mm512_add_pd(L.diag, _mm512_mask_mov_pd(k, m, wd));
+    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], _mm512_mask_mov_pd(k, m, zero));
     L.r =
         _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))));
   }
@@ -865,6 +876,9 @@ struct GasSolver::Impl {
   struct FaceStencil {
     int c, N, M;
     int cp[2], cm[2], np[2], nm[2];  // +b / -b neighbours of c and of N along other axis j
+    // bit 0 / 1: the -b / +b neighbours of c and N along other axis j are a side wall, and
+    // cm, nm / cp, np stand for it (see setup; lagged neighbours only)
+    unsigned char wall[2];
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
   // The vector kernel's share of fast_faces (groups of 8 faces in a row) and the rest (indices
@@ -1094,6 +1108,8 @@ void GasSolver::Impl::setup() {
         if (t >= 0 && t < nl && nbr(2 * a + 1, t) == kWall) f.M = t;
       }
       bool interior = f.N >= 0 && f.M >= 0;
+      const bool subst = !prm.implicit_momentum && side_runs_enabled;
+      const auto local = [&](int t) { return t >= 0 && t < nl; };
       for (int b = 0, j = 0; b < 3 && interior; ++b) {
         if (b == a) continue;
         if (active[std::size_t(b)]) {
@@ -1101,6 +1117,28 @@ void GasSolver::Impl::setup() {
           f.cm[j] = nbr(2 * b, c);
           f.np[j] = nbr(2 * b + 1, f.N);
           f.nm[j] = nbr(2 * b, f.N);
+          // A side wall along b next to both c and N (lagged neighbours only): the wall lanes'
+          // terms (visc_edges8) read cells in its place. Towards -b: the cells at the mirrored
+          // offsets of c's and N's +b neighbours, whose high b-faces are that wall (u and flux
+          // +0: the edge's convective flux and transpose term add +0 where the boundary code
+          // adds nothing); towards +b: any local cells at the mirrored offsets of the -b ones
+          // (the edge reads c's and N's own high b-faces, the wall: +0; the lagged term is k = +0
+          // times the cell's finite u).
+          if (subst && f.cm[j] == kWall && f.nm[j] == kWall && f.cp[j] >= 0 && f.np[j] >= 0) {
+            const int t = c - (f.cp[j] - c), tn = f.N - (f.np[j] - f.N);
+            if (local(t) && local(tn) && nbr(2 * b + 1, t) == kWall && nbr(2 * b + 1, tn) == kWall) {
+              f.cm[j] = t;
+              f.nm[j] = tn;
+              f.wall[j] |= 1;
+            }
+          } else if (subst && f.cp[j] == kWall && f.np[j] == kWall && f.cm[j] >= 0 && f.nm[j] >= 0) {
+            const int t = c + (c - f.cm[j]), tn = f.N + (f.N - f.nm[j]);
+            if (local(t) && local(tn)) {
+              f.cp[j] = t;
+              f.np[j] = tn;
+              f.wall[j] |= 2;
+            }
+          }
           interior = f.cp[j] >= 0 && f.cm[j] >= 0 && f.np[j] >= 0 && f.nm[j] >= 0;
         }
         ++j;
@@ -1138,6 +1176,11 @@ void GasSolver::Impl::setup() {
         g.dcm[j] = f0.cm[j] - f0.c;
         g.dnp[j] = f0.np[j] - f0.c;
         g.dnm[j] = f0.nm[j] - f0.c;
+        for (int l = 0; l < 8; ++l) {
+          const unsigned w = ff[k + std::size_t(l)].wall[j];
+          g.wm[j] = (unsigned char)(g.wm[j] | ((w & 1u) << l));
+          g.wp[j] = (unsigned char)(g.wp[j] | (((w >> 1) & 1u) << l));
+        }
       }
       groups.push_back(g);
     };
@@ -1599,7 +1642,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     // after every store to the output arrays (which could alias them)
     const double k_rho_dt = rho_dt, k_conv = conv, k_mu = mu, k_mu_aa = mu_aa, k_inv_ha = inv_ha, k_Ga = Ga;
     const std::array<double, 3> k_mu_bb = mu_bb, k_mu_ab = mu_ab;
-    const bool k_model_a = model_a, viscous = mu > 0;
+    const bool k_model_a = model_a, viscous = mu > 0, k_no_slip = no_slip;
     const auto th = [k_model_a](double x) { return k_model_a ? x : 1.0; };
     const double* e = eps.data();
     const double* bt = beta.data();
@@ -1641,6 +1684,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       P.mu_aa = k_mu_aa;
       P.inv_ha = k_inv_ha;
       P.Ga = k_Ga;
+      P.no_slip = k_no_slip;
       const auto& groups = face_groups[std::size_t(a)];
       if (viscous && k_model_a)
         predict_groups8<a, B0, B1, true, true>(groups, P);
@@ -1721,21 +1765,30 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
           constexpr int b = decltype(b_)::value;
           constexpr int j = b < a ? b : b - 1;
           if constexpr (j == 0 ? B0 : B1) {
+            // (a side wall: the boundary code's terms, as the vector kernel's wall lanes)
             {  // s = 0: the -b edge
               const int Q = f.cm[j], QN = f.nm[j];
-              const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
-              const double k = ee * k_mu_bb[std::size_t(b)];
-              diag += k;
-              kn[2 * b] += k;
-              r -= ee * k_mu_ab[std::size_t(b)] * (U[QN][b] - U[Q][b]);
+              if (f.wall[j] & 1) {
+                if (k_no_slip) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
+              } else {
+                const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
+                const double k = ee * k_mu_bb[std::size_t(b)];
+                diag += k;
+                kn[2 * b] += k;
+                r -= ee * k_mu_ab[std::size_t(b)] * (U[QN][b] - U[Q][b]);
+              }
             }
             {  // s = 1: the +b edge
               const int Q = f.cp[j], QN = f.np[j];
-              const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
-              const double k = ee * k_mu_bb[std::size_t(b)];
-              diag += k;
-              kn[2 * b + 1] += k;
-              r += ee * k_mu_ab[std::size_t(b)] * (U[N][b] - U[c][b]);
+              if (f.wall[j] & 2) {
+                if (k_no_slip) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
+              } else {
+                const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
+                const double k = ee * k_mu_bb[std::size_t(b)];
+                diag += k;
+                kn[2 * b + 1] += k;
+                r += ee * k_mu_ab[std::size_t(b)] * (U[N][b] - U[c][b]);
+              }
             }
           }
         });
