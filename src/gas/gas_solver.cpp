@@ -95,8 +95,10 @@ inline double sum_of_quotients(const double* n, const double* h) {
 struct FaceGroup {
   int c0;
   int dN, dM, dcp[2], dcm[2], dnp[2], dnm[2];
-  // lanes whose edge towards -b (wm) / +b (wp) of other axis j is a side wall (FaceStencil::wall)
+  // lanes whose edge towards -b (wm) / +b (wp) of other axis j is the domain's boundary
+  // (FaceStencil::bnd), and its kind there (km, kp: kWall, kInlet or kOutlet; one per group)
   unsigned char wm[2], wp[2];
+  signed char km[2], kp[2];
 };
 
 // The inputs and outputs of the kernel: the step's fields component by component (SoA copies:
@@ -109,7 +111,8 @@ struct PredictData {
   double area, ha;    // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
-  bool no_slip;  // the side walls' shear (the wall lanes of FaceGroup)
+  double cin[3];  // an inlet edge along b: the inflow's rho u_in A_b / V
+  bool no_slip;   // the walls' shear (the boundary lanes of FaceGroup)
 };
 
 // solvers made from now on take wall faces as lanes (detail::set_side_runs)
@@ -123,54 +126,63 @@ struct Lanes8 {
 __attribute__((target("avx512f"), always_inline)) inline V8d at(const double* x, int c0, int off) {
   return _mm512_loadu_pd(x + c0 + off);
 }
+// A boundary lane (FaceGroup::wm / wp) adds what the boundary code adds: nothing through a
+// wall or the outlet (k = +0: diag and kn as they were), the inflow's rho u_in A_b / V to diag
+// through the inlet.
 template <int a, int b, int j>
 __attribute__((target("avx512f"), always_inline)) inline void conv_edges8(const FaceGroup& g, const PredictData& P,
                                                                           Lanes8& L) {
   const V8d zero = _mm512_setzero_pd(), conv = _mm512_set1_pd(P.conv), nconv = _mm512_set1_pd(-P.conv);
   const double* Fb = P.F[b];
   {  // +b edge
-    const V8d k = _mm512_mul_pd(nconv, _mm512_min_pd(_mm512_add_pd(at(Fb, g.c0, 0), at(Fb, g.c0, g.dN)), zero));
+    const V8d k = _mm512_mask_mov_pd(
+        _mm512_mul_pd(nconv, _mm512_min_pd(_mm512_add_pd(at(Fb, g.c0, 0), at(Fb, g.c0, g.dN)), zero)), g.wp[j], zero);
     L.diag = _mm512_add_pd(L.diag, k);
     L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
   }
   {  // -b edge
-    const V8d k =
-        _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(at(Fb, g.c0, g.dcm[j]), at(Fb, g.c0, g.dnm[j])), zero));
-    L.diag = _mm512_add_pd(L.diag, k);
+    const V8d k = _mm512_mask_mov_pd(
+        _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(at(Fb, g.c0, g.dcm[j]), at(Fb, g.c0, g.dnm[j])), zero)),
+        g.wm[j], zero);
+    const V8d kd = g.km[j] == kInlet ? _mm512_mask_mov_pd(k, g.wm[j], _mm512_set1_pd(P.cin[b])) : k;
+    L.diag = _mm512_add_pd(L.diag, kd);
     L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
   }
 }
-// A wall lane (FaceGroup::wm / wp) takes the boundary code's wall terms instead: k = +0 (kn and
-// diag as they were), diag += (ec + eN) mu_bb on a no-slip wall (+0 on a free-slip one); its
-// transpose term reads the wall faces' u (+0: r - (+0) or r + (+0), r as it was).
+// A boundary lane (FaceGroup::wm / wp) takes the boundary code's terms instead: k = +0 (kn and
+// diag as they were), diag += (ec + eN) mu_bb at the inlet and a no-slip wall (+0 at a
+// free-slip wall and the outlet), no transpose term (+0 taken off r, -0 added: r as it was).
 template <int a, int b, int j>
 __attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const FaceGroup& g, const PredictData& P,
                                                                           V8d ec, V8d eN, Lanes8& L) {
   const V8d quarter = _mm512_set1_pd(0.25);
   const V8d mu_bb = _mm512_set1_pd(P.mu_bb[b]), mu_ab = _mm512_set1_pd(P.mu_ab[b]);
   const double* Ub = P.U[b];
-  // the wall lanes' diagonal term: (ec + eN) mu_bb (no-slip) or +0 (free-slip)
-  const V8d wd = P.no_slip ? _mm512_mul_pd(_mm512_add_pd(ec, eN), mu_bb) : _mm512_setzero_pd();
-  const V8d zero = _mm512_setzero_pd();
+  const V8d zero = _mm512_setzero_pd(), nzero = _mm512_set1_pd(-0.0);
+  const V8d shear = _mm512_mul_pd(_mm512_add_pd(ec, eN), mu_bb);
+  const auto sheared = [&](int kind) { return kind == kInlet || (kind == kWall && P.no_slip); };
   {  // s = 0: the -b edge
+    const __mmask8 m = g.wm[j];
     const V8d ee = _mm512_mul_pd(
         quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcm[j])), at(P.e, g.c0, g.dnm[j])));
-    const V8d k = _mm512_mul_pd(ee, mu_bb);
-    const __mmask8 m = g.wm[j];
-    L.diag = _mm512_add_pd(L.diag, _mm512_mask_mov_pd(k, m, wd));
-    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], _mm512_mask_mov_pd(k, m, zero));
-    L.r = _mm512_sub_pd(
-        L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dnm[j]), at(Ub, g.c0, g.dcm[j]))));
+    const V8d k = _mm512_mask_mov_pd(_mm512_mul_pd(ee, mu_bb), m, zero);
+    L.diag = _mm512_add_pd(L.diag, m && sheared(g.km[j]) ? _mm512_mask_mov_pd(k, m, shear) : k);
+    L.kn[2 * b] = _mm512_add_pd(L.kn[2 * b], k);
+    const V8d t = _mm512_mask_mov_pd(
+        _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dnm[j]), at(Ub, g.c0, g.dcm[j]))), m,
+        zero);
+    L.r = _mm512_sub_pd(L.r, t);
   }
   {  // s = 1: the +b edge
+    const __mmask8 m = g.wp[j];
     const V8d ee = _mm512_mul_pd(
         quarter, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(ec, eN), at(P.e, g.c0, g.dcp[j])), at(P.e, g.c0, g.dnp[j])));
-    const V8d k = _mm512_mul_pd(ee, mu_bb);
-    const __mmask8 m = g.wp[j];
-    L.diag = _mm512_add_pd(L.diag, _mm512_mask_mov_pd(k, m, wd));
-    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], _mm512_mask_mov_pd(k, m, zero));
-    L.r =
-        _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))));
+    const V8d k = _mm512_mask_mov_pd(_mm512_mul_pd(ee, mu_bb), m, zero);
+    L.diag = _mm512_add_pd(L.diag, m && sheared(g.kp[j]) ? _mm512_mask_mov_pd(k, m, shear) : k);
+    L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
+    const V8d t = _mm512_mask_mov_pd(
+        _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))), m, nzero);
+    L.r = _mm512_add_pd(L.r, t);
   }
 }
 template <int a, int b, int j>
@@ -876,9 +888,12 @@ struct GasSolver::Impl {
   struct FaceStencil {
     int c, N, M;
     int cp[2], cm[2], np[2], nm[2];  // +b / -b neighbours of c and of N along other axis j
-    // bit 0 / 1: the -b / +b neighbours of c and N along other axis j are a side wall, and
-    // cm, nm / cp, np stand for it (see setup; lagged neighbours only)
-    unsigned char wall[2];
+    // bit 0 / 1: the -b / +b neighbours of c and N along other axis j are the domain's
+    // boundary, of kind km / kp (kWall, kInlet, kOutlet), and cm, nm / cp, np are local cells
+    // in their place, read only in terms the boundary code's replace (see setup; lagged
+    // neighbours only)
+    unsigned char bnd[2];
+    int km[2], kp[2];
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
   // The vector kernel's share of fast_faces (groups of 8 faces in a row) and the rest (indices
@@ -1117,27 +1132,27 @@ void GasSolver::Impl::setup() {
           f.cm[j] = nbr(2 * b, c);
           f.np[j] = nbr(2 * b + 1, f.N);
           f.nm[j] = nbr(2 * b, f.N);
-          // A side wall along b next to both c and N (lagged neighbours only): the wall lanes'
-          // terms (visc_edges8) read cells in its place. Towards -b: the cells at the mirrored
-          // offsets of c's and N's +b neighbours, whose high b-faces are that wall (u and flux
-          // +0: the edge's convective flux and transpose term add +0 where the boundary code
-          // adds nothing); towards +b: any local cells at the mirrored offsets of the -b ones
-          // (the edge reads c's and N's own high b-faces, the wall: +0; the lagged term is k = +0
-          // times the cell's finite u).
-          if (subst && f.cm[j] == kWall && f.nm[j] == kWall && f.cp[j] >= 0 && f.np[j] >= 0) {
-            const int t = c - (f.cp[j] - c), tn = f.N - (f.np[j] - f.N);
-            if (local(t) && local(tn) && nbr(2 * b + 1, t) == kWall && nbr(2 * b + 1, tn) == kWall) {
-              f.cm[j] = t;
-              f.nm[j] = tn;
-              f.wall[j] |= 1;
-            }
-          } else if (subst && f.cp[j] == kWall && f.np[j] == kWall && f.cm[j] >= 0 && f.nm[j] >= 0) {
-            const int t = c + (c - f.cm[j]), tn = f.N + (f.N - f.nm[j]);
-            if (local(t) && local(tn)) {
-              f.cp[j] = t;
-              f.np[j] = tn;
-              f.wall[j] |= 2;
-            }
+          // The domain's boundary along b on one side of both c and N (a wall, the inlet or
+          // the outlet; lagged neighbours only): the boundary lanes' terms (conv_edges8,
+          // visc_edges8) read local cells in its place, at the mirrored offsets of the other
+          // side's neighbours where those are local (the offsets of a row's inner faces),
+          // else c and N themselves.
+          const auto boundary = [](int code) { return code == kWall || code == kInlet || code == kOutlet; };
+          if (subst && boundary(f.cm[j]) && f.nm[j] == f.cm[j]) {
+            int t = f.cp[j] >= 0 ? c - (f.cp[j] - c) : c, tn = f.np[j] >= 0 ? f.N - (f.np[j] - f.N) : f.N;
+            if (!local(t) || !local(tn)) t = c, tn = f.N;
+            f.km[j] = f.cm[j];
+            f.cm[j] = t;
+            f.nm[j] = tn;
+            f.bnd[j] |= 1;
+          }
+          if (subst && boundary(f.cp[j]) && f.np[j] == f.cp[j]) {
+            int t = f.cm[j] >= 0 ? c + (c - f.cm[j]) : c, tn = f.nm[j] >= 0 ? f.N + (f.N - f.nm[j]) : f.N;
+            if ((f.bnd[j] & 1) || !local(t) || !local(tn)) t = c, tn = f.N;
+            f.kp[j] = f.cp[j];
+            f.cp[j] = t;
+            f.np[j] = tn;
+            f.bnd[j] |= 2;
           }
           interior = f.cp[j] >= 0 && f.cm[j] >= 0 && f.np[j] >= 0 && f.nm[j] >= 0;
         }
@@ -1177,16 +1192,28 @@ void GasSolver::Impl::setup() {
         g.dnp[j] = f0.np[j] - f0.c;
         g.dnm[j] = f0.nm[j] - f0.c;
         for (int l = 0; l < 8; ++l) {
-          const unsigned w = ff[k + std::size_t(l)].wall[j];
+          const FaceStencil& fl = ff[k + std::size_t(l)];
+          const unsigned w = fl.bnd[j];
           g.wm[j] = (unsigned char)(g.wm[j] | ((w & 1u) << l));
           g.wp[j] = (unsigned char)(g.wp[j] | (((w >> 1) & 1u) << l));
+          if (w & 1u) g.km[j] = (signed char)fl.km[j];
+          if (w & 2u) g.kp[j] = (signed char)fl.kp[j];
         }
       }
       groups.push_back(g);
     };
+    // (a run's boundary lanes have one kind per edge: the vector kernel's per-group kinds)
+    const auto same_kinds = [&](std::size_t s0, std::size_t e) {
+      for (int j = 0; j < 2; ++j)
+        for (std::size_t k = s0; k < e; ++k) {
+          if ((ff[k].bnd[j] & 1) && (ff[e].bnd[j] & 1) && ff[k].km[j] != ff[e].km[j]) return false;
+          if ((ff[k].bnd[j] & 2) && (ff[e].bnd[j] & 2) && ff[k].kp[j] != ff[e].kp[j]) return false;
+        }
+      return true;
+    };
     for (std::size_t s0 = 0; s0 < ff.size();) {
       std::size_t e = s0 + 1;
-      while (e < ff.size() && ff[e].c == ff[e - 1].c + 1 && same_offsets(ff[s0], ff[e])) ++e;
+      while (e < ff.size() && ff[e].c == ff[e - 1].c + 1 && same_offsets(ff[s0], ff[e]) && same_kinds(s0, e)) ++e;
       if (e - s0 >= 8) {
         for (std::size_t k = s0; k + 8 <= e; k += 8) group_at(k);
         if ((e - s0) % 8 != 0) group_at(e - 8);
@@ -1642,6 +1669,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     // after every store to the output arrays (which could alias them)
     const double k_rho_dt = rho_dt, k_conv = conv, k_mu = mu, k_mu_aa = mu_aa, k_inv_ha = inv_ha, k_Ga = Ga;
     const std::array<double, 3> k_mu_bb = mu_bb, k_mu_ab = mu_ab;
+    std::array<double, 3> k_cin{};  // inflow through an inlet edge along b, as the boundary code's
+    for (int b = 0; b < 3; ++b) k_cin[std::size_t(b)] = rho * u_in * area[std::size_t(b)] * inv_vol;
     const bool k_model_a = model_a, viscous = mu > 0, k_no_slip = no_slip;
     const auto th = [k_model_a](double x) { return k_model_a ? x : 1.0; };
     const double* e = eps.data();
@@ -1669,6 +1698,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         P.FE[k] = feps[std::size_t(k)].data();
         P.mu_bb[k] = k_mu_bb[std::size_t(k)];
         P.mu_ab[k] = k_mu_ab[std::size_t(k)];
+        P.cin[k] = k_cin[std::size_t(k)];
       }
       P.SD = SD;
       P.SUST = SUS;
@@ -1731,7 +1761,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         constexpr int b = decltype(b_)::value;
         constexpr int j = b < a ? b : b - 1;
         if constexpr (j == 0 ? B0 : B1) {
-          {  // +b edge
+          // (the domain's boundary: the boundary code's terms, as the vector kernel's boundary lanes)
+          if (!(f.bnd[j] & 2)) {  // +b edge
             const double q = F[c][b] + F[N][b];
             if (q < 0) {
               const double k = -k_conv * q;
@@ -1739,13 +1770,15 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
               kn[2 * b + 1] += k;
             }
           }
-          {  // -b edge
+          if (!(f.bnd[j] & 1)) {  // -b edge
             const double q = F[f.cm[j]][b] + F[f.nm[j]][b];
             if (q > 0) {
               const double k = k_conv * q;
               diag += k;
               kn[2 * b] += k;
             }
+          } else if (f.km[j] == kInlet) {
+            diag += k_cin[std::size_t(b)];
           }
         }
       });
@@ -1765,11 +1798,11 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
           constexpr int b = decltype(b_)::value;
           constexpr int j = b < a ? b : b - 1;
           if constexpr (j == 0 ? B0 : B1) {
-            // (a side wall: the boundary code's terms, as the vector kernel's wall lanes)
+            // (the domain's boundary: the boundary code's terms, as the vector kernel's boundary lanes)
             {  // s = 0: the -b edge
               const int Q = f.cm[j], QN = f.nm[j];
-              if (f.wall[j] & 1) {
-                if (k_no_slip) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
+              if (f.bnd[j] & 1) {
+                if (f.km[j] == kInlet || (f.km[j] == kWall && k_no_slip)) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
               } else {
                 const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
                 const double k = ee * k_mu_bb[std::size_t(b)];
@@ -1780,8 +1813,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
             }
             {  // s = 1: the +b edge
               const int Q = f.cp[j], QN = f.np[j];
-              if (f.wall[j] & 2) {
-                if (k_no_slip) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
+              if (f.bnd[j] & 2) {
+                if (f.kp[j] == kInlet || (f.kp[j] == kWall && k_no_slip)) diag += (ec + eN) * k_mu_bb[std::size_t(b)];
               } else {
                 const double ee = 0.25 * (ec + eN + e[Q] + e[QN]);
                 const double k = ee * k_mu_bb[std::size_t(b)];

@@ -158,8 +158,10 @@ TEST(GasParallel, VectorPredictorAsScalar3d) {  // rows of 20 cells: groups of 8
 // rows read a real cell where a wall's +0 stands) give the boundary code's doubles: the same
 // problem stepped by a solver made with them and one made without, every field bit for bit,
 // from rest and after a restart from the other's state (set_state zeroes the wall faces), model A
-// and B, no-slip and free-slip walls, quasi-2D and 3D, slab and irregular partitions.
-void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregular, GasWalls walls) {
+// and B, no-slip and free-slip walls, quasi-2D and 3D, slab and irregular partitions, and a flow
+// drawn in through the outlet (the inlet and outlet edges of the faces next to them).
+void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregular, GasWalls walls,
+                                double inlet = 1.3) {
   MPI_Comm world = MPI_COMM_WORLD;
   const Partition pw = irregular ? irregular_partition(grid, world) : slab_partition(grid, world);
   parallel::CellHalo h(pw, 1, world);
@@ -184,7 +186,7 @@ void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregu
   for (int s = 0; s < 15; ++s) {
     fill_inputs(gv, h, s);
     fill_inputs(gs, h, s);
-    const auto a = gv.step(2e-4, 1.3), b = gs.step(2e-4, 1.3);
+    const auto a = gv.step(2e-4, inlet), b = gs.step(2e-4, inlet);
     ASSERT_TRUE(a.converged && b.converged);
     ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
   }
@@ -200,7 +202,7 @@ void side_runs_as_boundary_code(Formulation f, const CellGrid& grid, bool irregu
   for (int s = 15; s < 25; ++s) {
     fill_inputs(rv, h, s);
     fill_inputs(rs, h, s);
-    const auto a = rv.step(2e-4, 1.3), b = rs.step(2e-4, 1.3);
+    const auto a = rv.step(2e-4, inlet), b = rs.step(2e-4, inlet);
     ASSERT_TRUE(a.converged && b.converged);
   }
   compare(rv, rs, "after the restart");
@@ -210,6 +212,9 @@ TEST(GasParallel, SideRunsAsBoundaryCodeModelB) {
 }
 TEST(GasParallel, SideRunsAsBoundaryCodeModelAFreeSlipIrregular) {
   side_runs_as_boundary_code(Formulation::A, kBed, true, GasWalls::free_slip);
+}
+TEST(GasParallel, SideRunsAsBoundaryCodeOutletInflow) {  // gas drawn in through the outlet
+  side_runs_as_boundary_code(Formulation::B, kBed, true, GasWalls::no_slip, -0.6);
 }
 TEST(GasParallel, SideRunsAsBoundaryCode3d) {
   side_runs_as_boundary_code(Formulation::A, make_grid({0, 0, 0}, {0.065, 0.013, 0.13}, {20, 4, 40}), false,
