@@ -152,7 +152,9 @@ __attribute__((target("avx512f"), always_inline)) inline void conv_edges8(const 
 // A boundary lane (FaceGroup::wm / wp) takes the boundary code's terms instead: k = +0 (kn and
 // diag as they were), diag += (ec + eN) mu_bb at the inlet and a no-slip wall (+0 at a
 // free-slip wall and the outlet), no transpose term (+0 taken off r, -0 added: r as it was).
-template <int a, int b, int j>
+// Outlet (the face's front is the outlet, N = c): no transpose terms (the -b one reads
+// U[Q] - U[Q] = +0, taken off r; the +b one is -0, added).
+template <int a, int b, int j, bool Outlet>
 __attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const FaceGroup& g, const PredictData& P,
                                                                           V8d ec, V8d eN, Lanes8& L) {
   const V8d quarter = _mm512_set1_pd(0.25);
@@ -180,8 +182,10 @@ __attribute__((target("avx512f"), always_inline)) inline void visc_edges8(const 
     const V8d k = _mm512_mask_mov_pd(_mm512_mul_pd(ee, mu_bb), m, zero);
     L.diag = _mm512_add_pd(L.diag, m && sheared(g.kp[j]) ? _mm512_mask_mov_pd(k, m, shear) : k);
     L.kn[2 * b + 1] = _mm512_add_pd(L.kn[2 * b + 1], k);
-    const V8d t = _mm512_mask_mov_pd(
-        _mm512_mul_pd(_mm512_mul_pd(ee, mu_ab), _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))), m, nzero);
+    const V8d t = Outlet ? nzero
+                         : _mm512_mask_mov_pd(_mm512_mul_pd(_mm512_mul_pd(ee, mu_ab),
+                                                            _mm512_sub_pd(at(Ub, g.c0, g.dN), at(Ub, g.c0, 0))),
+                                              m, nzero);
     L.r = _mm512_add_pd(L.r, t);
   }
 }
@@ -198,7 +202,7 @@ __attribute__((target("avx512f"), always_inline)) inline void lag_edges8(const F
 // the upwind selections as max / min (an outflow face adds k = +-0, which leaves diag (> 0) and
 // kn (+0) as they are: the scalar loop's doubles). B0 / B1: the other axes b0 < b1 of a are
 // active.
-template <int a, bool B0, bool B1, bool Viscous, bool ModelA>
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA, bool Outlet>
 __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGroup>& groups, const PredictData& P) {
   constexpr int b0 = a == 0 ? 1 : 0, b1 = a == 2 ? 1 : 2;
   const V8d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5);
@@ -229,7 +233,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
       L.diag = _mm512_add_pd(L.diag, k);
       L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], k);
     }
-    {  // front face: inflow when q < 0
+    if constexpr (!Outlet) {  // front face: inflow when q < 0 (the outlet: zero gradient, none)
       const V8d k = _mm512_mul_pd(nconv, _mm512_min_pd(_mm512_add_pd(at(Fa, c0, 0), at(Fa, c0, g.dN)), zero));
       L.diag = _mm512_add_pd(L.diag, k);
       L.kn[2 * a + 1] = _mm512_add_pd(L.kn[2 * a + 1], k);
@@ -243,16 +247,21 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
       const V8d dudx_c = _mm512_mul_pd(_mm512_sub_pd(uo, at(Ua, c0, g.dM)), inv_ha);
       const V8d tau_c =
           _mm512_mul_pd(_mm512_mul_pd(ec, mu), _mm512_sub_pd(dudx_c, _mm512_mul_pd(two3, at(P.dv, c0, 0))));
-      const V8d uNN = at(Ua, c0, g.dN);
-      const V8d kN = _mm512_mul_pd(eN, mu_aa);
-      L.diag = _mm512_add_pd(L.diag, kN);
-      L.kn[2 * a + 1] = _mm512_add_pd(L.kn[2 * a + 1], kN);
-      const V8d tau_N = _mm512_mul_pd(
-          _mm512_mul_pd(eN, mu),
-          _mm512_sub_pd(_mm512_mul_pd(_mm512_sub_pd(uNN, uo), inv_ha), _mm512_mul_pd(two3, at(P.dv, c0, g.dN))));
-      L.r = _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_sub_pd(tau_N, tau_c), inv_ha));
-      if constexpr (B0) visc_edges8<a, b0, 0>(g, P, ec, eN, L);
-      if constexpr (B1) visc_edges8<a, b1, 1>(g, P, ec, eN, L);
+      if constexpr (Outlet) {  // traction-free outlet: tau_N = tau_c = 0, r += (0 - 0) / h
+        (void)tau_c;
+        L.r = _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_sub_pd(zero, zero), inv_ha));
+      } else {
+        const V8d uNN = at(Ua, c0, g.dN);
+        const V8d kN = _mm512_mul_pd(eN, mu_aa);
+        L.diag = _mm512_add_pd(L.diag, kN);
+        L.kn[2 * a + 1] = _mm512_add_pd(L.kn[2 * a + 1], kN);
+        const V8d tau_N = _mm512_mul_pd(
+            _mm512_mul_pd(eN, mu),
+            _mm512_sub_pd(_mm512_mul_pd(_mm512_sub_pd(uNN, uo), inv_ha), _mm512_mul_pd(two3, at(P.dv, c0, g.dN))));
+        L.r = _mm512_add_pd(L.r, _mm512_mul_pd(_mm512_sub_pd(tau_N, tau_c), inv_ha));
+      }
+      if constexpr (B0) visc_edges8<a, b0, 0, Outlet>(g, P, ec, eN, L);
+      if constexpr (B1) visc_edges8<a, b1, 1, Outlet>(g, P, ec, eN, L);
     }
     const V8d inv_diag = _mm512_div_pd(one, L.diag);
     const V8d dc = _mm512_mul_pd(th, inv_diag);
@@ -261,7 +270,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     if constexpr (B0 && b0 < a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 < a) lag_edges8<a, b1, 1>(g, P, L);
     L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a], at(Ua, c0, g.dM)));
-    L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a + 1], at(Ua, c0, g.dN)));
+    if constexpr (!Outlet) L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a + 1], at(Ua, c0, g.dN)));
     if constexpr (B0 && b0 > a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 > a) lag_edges8<a, b1, 1>(g, P, L);
     const V8d u = _mm512_mul_pd(L.r, inv_diag);
@@ -282,7 +291,7 @@ bool predict_avx512 = [] {
   return cpu_avx512 && !(v && (std::string(v) == "0" || std::string(v) == "scalar"));
 }();
 #else
-template <int a, bool B0, bool B1, bool Viscous, bool ModelA>
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA, bool Outlet>
 void predict_groups8(const std::vector<FaceGroup>&, const PredictData&) {}
 constexpr bool cpu_avx512 = false;
 bool predict_avx512 = false;
@@ -894,11 +903,14 @@ struct GasSolver::Impl {
     // neighbours only)
     unsigned char bnd[2];
     int km[2], kp[2];
+    // the face's front is the outlet: N is c itself (the boundary code's N-side values are c's),
+    // no front-face or traction terms (lagged neighbours only; predict_groups8<..., true>)
+    bool outlet;
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
   // The vector kernel's share of fast_faces (groups of 8 faces in a row) and the rest (indices
   // into fast_faces); the step's fields component by component for it (predict()).
-  std::array<std::vector<FaceGroup>, 3> face_groups;
+  std::array<std::vector<FaceGroup>, 3> face_groups, outlet_groups;  // (outlet: FaceStencil::outlet)
   std::array<std::vector<int>, 3> rest_faces;
   std::array<std::array<std::vector<double>, 3>, 4> soa;  // U, F, US, S
   // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
@@ -1122,8 +1134,12 @@ void GasSolver::Impl::setup() {
         const int t = c - (f.N - c);
         if (t >= 0 && t < nl && nbr(2 * a + 1, t) == kWall) f.M = t;
       }
-      bool interior = f.N >= 0 && f.M >= 0;
       const bool subst = !prm.implicit_momentum && side_runs_enabled;
+      if (subst && f.N == kOutlet && f.M >= 0) {  // N's values are c's (QN = Q, eN = ec, ...)
+        f.N = c;
+        f.outlet = true;
+      }
+      bool interior = f.N >= 0 && f.M >= 0;
       const auto local = [&](int t) { return t >= 0 && t < nl; };
       for (int b = 0, j = 0; b < 3 && interior; ++b) {
         if (b == a) continue;
@@ -1169,12 +1185,14 @@ void GasSolver::Impl::setup() {
     // shorter than 8 go to the scalar loop
     const auto& ff = fast_faces[std::size_t(a)];
     auto& groups = face_groups[std::size_t(a)];
+    auto& ogroups = outlet_groups[std::size_t(a)];
     auto& rest = rest_faces[std::size_t(a)];
     groups.clear();
+    ogroups.clear();
     rest.clear();
     const bool other_active[2] = {active[std::size_t(a == 0 ? 1 : 0)], active[std::size_t(a == 2 ? 1 : 2)]};
     const auto same_offsets = [&](const FaceStencil& f0, const FaceStencil& fk) {
-      bool ok = fk.N - fk.c == f0.N - f0.c && fk.M - fk.c == f0.M - f0.c;
+      bool ok = fk.N - fk.c == f0.N - f0.c && fk.M - fk.c == f0.M - f0.c && fk.outlet == f0.outlet;
       for (int j = 0; j < 2 && ok; ++j)  // the stencil of an inactive axis is not set
         ok = !other_active[j] || (fk.cp[j] - fk.c == f0.cp[j] - f0.c && fk.cm[j] - fk.c == f0.cm[j] - f0.c &&
                                   fk.np[j] - fk.c == f0.np[j] - f0.c && fk.nm[j] - fk.c == f0.nm[j] - f0.c);
@@ -1200,7 +1218,7 @@ void GasSolver::Impl::setup() {
           if (w & 2u) g.kp[j] = (signed char)fl.kp[j];
         }
       }
-      groups.push_back(g);
+      (f0.outlet ? ogroups : groups).push_back(g);
     };
     // (a run's boundary lanes have one kind per edge: the vector kernel's per-group kinds)
     const auto same_kinds = [&](std::size_t s0, std::size_t e) {
@@ -1684,7 +1702,8 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     Vec3* D = dcoef.data();
     Vec3* UST = ustar.data();
     const std::vector<FaceStencil>& faces = fast_faces[std::size_t(a)];
-    const bool vec = lagged && predict_avx512 && !face_groups[std::size_t(a)].empty();
+    const bool vec =
+        lagged && predict_avx512 && !(face_groups[std::size_t(a)].empty() && outlet_groups[std::size_t(a)].empty());
     if (vec) {
       PredictData P{};
       P.e = e;
@@ -1715,15 +1734,19 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       P.inv_ha = k_inv_ha;
       P.Ga = k_Ga;
       P.no_slip = k_no_slip;
-      const auto& groups = face_groups[std::size_t(a)];
-      if (viscous && k_model_a)
-        predict_groups8<a, B0, B1, true, true>(groups, P);
-      else if (viscous)
-        predict_groups8<a, B0, B1, true, false>(groups, P);
-      else if (k_model_a)
-        predict_groups8<a, B0, B1, false, true>(groups, P);
-      else
-        predict_groups8<a, B0, B1, false, false>(groups, P);
+      const auto run = [&]<bool Outlet>(const std::vector<FaceGroup>& groups) {
+        if (groups.empty()) return;
+        if (viscous && k_model_a)
+          predict_groups8<a, B0, B1, true, true, Outlet>(groups, P);
+        else if (viscous)
+          predict_groups8<a, B0, B1, true, false, Outlet>(groups, P);
+        else if (k_model_a)
+          predict_groups8<a, B0, B1, false, true, Outlet>(groups, P);
+        else
+          predict_groups8<a, B0, B1, false, false, Outlet>(groups, P);
+      };
+      run.template operator()<false>(face_groups[std::size_t(a)]);
+      run.template operator()<true>(outlet_groups[std::size_t(a)]);
       fc_done[std::size_t(a)] = true;
     }
     const std::size_t n_scalar = vec ? rest_faces[std::size_t(a)].size() : faces.size();
@@ -1749,7 +1772,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
           kn[2 * a] += k;
         }
       }
-      {  // front face
+      if (!f.outlet) {  // front face (the outlet: zero gradient, none)
         const double q = F[c][a] + F[N][a];
         if (q < 0) {
           const double k = -k_conv * q;
@@ -1788,12 +1811,17 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
         kn[2 * a] += kc;
         const double dudx_c = (uo - U[M][a]) * k_inv_ha;
         const double tau_c = ec * k_mu * (dudx_c - (2.0 / 3.0) * dv[c]);
-        const double uNN = U[N][a];
-        const double kN = eN * k_mu_aa;
-        diag += kN;
-        kn[2 * a + 1] += kN;
-        const double tau_N = eN * k_mu * ((uNN - uo) * k_inv_ha - (2.0 / 3.0) * dv[N]);
-        r += (tau_N - tau_c) * k_inv_ha;
+        if (f.outlet) {  // traction-free outlet, as the boundary code: (0 - 0) / h
+          (void)tau_c;
+          r += (0.0 - 0.0) * k_inv_ha;
+        } else {
+          const double uNN = U[N][a];
+          const double kN = eN * k_mu_aa;
+          diag += kN;
+          kn[2 * a + 1] += kN;
+          const double tau_N = eN * k_mu * ((uNN - uo) * k_inv_ha - (2.0 / 3.0) * dv[N]);
+          r += (tau_N - tau_c) * k_inv_ha;
+        }
         for_other_axes<a>([&](auto b_) {
           constexpr int b = decltype(b_)::value;
           constexpr int j = b < a ? b : b - 1;
@@ -1808,7 +1836,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
                 const double k = ee * k_mu_bb[std::size_t(b)];
                 diag += k;
                 kn[2 * b] += k;
-                r -= ee * k_mu_ab[std::size_t(b)] * (U[QN][b] - U[Q][b]);
+                if (!f.outlet) r -= ee * k_mu_ab[std::size_t(b)] * (U[QN][b] - U[Q][b]);
               }
             }
             {  // s = 1: the +b edge
@@ -1820,7 +1848,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
                 const double k = ee * k_mu_bb[std::size_t(b)];
                 diag += k;
                 kn[2 * b + 1] += k;
-                r += ee * k_mu_ab[std::size_t(b)] * (U[N][b] - U[c][b]);
+                if (!f.outlet) r += ee * k_mu_ab[std::size_t(b)] * (U[N][b] - U[c][b]);
               }
             }
           }
@@ -1841,7 +1869,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
           }
         });
         r += kn[2 * a] * U[M][a];
-        r += kn[2 * a + 1] * U[N][a];
+        if (!f.outlet) r += kn[2 * a + 1] * U[N][a];
         for_other_axes<a>([&](auto b_) {
           constexpr int b = decltype(b_)::value;
           constexpr int j = b < a ? b : b - 1;
