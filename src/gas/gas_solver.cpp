@@ -111,8 +111,10 @@ struct PredictData {
   double area, ha;    // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
-  double cin[3];  // an inlet edge along b: the inflow's rho u_in A_b / V
-  bool no_slip;   // the walls' shear (the boundary lanes of FaceGroup)
+  double cin[3];              // an inlet edge along b: the inflow's rho u_in A_b / V
+  const double* eo;           // the voidage at the step's start (the inlet's old U / eps)
+  double u_in, uin_new, fin;  // the inlet's old and new velocity, its old flux u_in A_a
+  bool no_slip;               // the walls' shear (the boundary lanes of FaceGroup)
 };
 
 // solvers made from now on take wall faces as lanes (detail::set_side_runs)
@@ -202,8 +204,11 @@ __attribute__((target("avx512f"), always_inline)) inline void lag_edges8(const F
 // the upwind selections as max / min (an outflow face adds k = +-0, which leaves diag (> 0) and
 // kn (+0) as they are: the scalar loop's doubles). B0 / B1: the other axes b0 < b1 of a are
 // active.
-template <int a, bool B0, bool B1, bool Viscous, bool ModelA, bool Outlet>
+// Kind: 0 inner faces, 1 the outlet in front (FaceStencil::outlet), 2 the inlet behind
+// (FaceStencil::inlet).
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA, int Kind>
 __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGroup>& groups, const PredictData& P) {
+  constexpr bool Outlet = Kind == 1, Inlet = Kind == 2;
   constexpr int b0 = a == 0 ? 1 : 0, b1 = a == 2 ? 1 : 2;
   const V8d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5);
   const V8d one = _mm512_set1_pd(1.0), two3 = _mm512_set1_pd(2.0 / 3.0);
@@ -228,7 +233,13 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
         _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(rho_dt, ef), uo), _mm512_mul_pd(bf, usf)), sf),
         _mm512_mul_pd(th, Ga));
     for (int d = 0; d < 6; ++d) L.kn[d] = zero;
-    {  // convection, back face: inflow when q > 0
+    // the inlet behind: its velocity U / eps (new, for the implicit terms; old, for the strain)
+    [[maybe_unused]] const V8d ulo = Inlet ? _mm512_div_pd(_mm512_set1_pd(P.uin_new), ec) : zero;
+    if constexpr (Inlet) {  // convection, back face: the inlet's flux U A; its k times U / eps into r
+      const V8d k = _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(_mm512_set1_pd(P.fin), at(Fa, c0, 0)), zero));
+      L.diag = _mm512_add_pd(L.diag, k);
+      L.r = _mm512_add_pd(L.r, _mm512_mul_pd(k, ulo));
+    } else {  // convection, back face: inflow when q > 0
       const V8d k = _mm512_mul_pd(conv, _mm512_max_pd(_mm512_add_pd(at(Fa, c0, g.dM), at(Fa, c0, 0)), zero));
       L.diag = _mm512_add_pd(L.diag, k);
       L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], k);
@@ -243,8 +254,12 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     if constexpr (Viscous) {
       const V8d kc = _mm512_mul_pd(ec, mu_aa);
       L.diag = _mm512_add_pd(L.diag, kc);
-      L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], kc);
-      const V8d dudx_c = _mm512_mul_pd(_mm512_sub_pd(uo, at(Ua, c0, g.dM)), inv_ha);
+      if constexpr (Inlet)
+        L.r = _mm512_add_pd(L.r, _mm512_mul_pd(kc, ulo));
+      else
+        L.kn[2 * a] = _mm512_add_pd(L.kn[2 * a], kc);
+      const V8d u_m = Inlet ? _mm512_div_pd(_mm512_set1_pd(P.u_in), at(P.eo, c0, 0)) : at(Ua, c0, g.dM);
+      const V8d dudx_c = _mm512_mul_pd(_mm512_sub_pd(uo, u_m), inv_ha);
       const V8d tau_c =
           _mm512_mul_pd(_mm512_mul_pd(ec, mu), _mm512_sub_pd(dudx_c, _mm512_mul_pd(two3, at(P.dv, c0, 0))));
       if constexpr (Outlet) {  // traction-free outlet: tau_N = tau_c = 0, r += (0 - 0) / h
@@ -269,7 +284,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     // the lagged neighbours in the order d = 0..5
     if constexpr (B0 && b0 < a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 < a) lag_edges8<a, b1, 1>(g, P, L);
-    L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a], at(Ua, c0, g.dM)));
+    if constexpr (!Inlet) L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a], at(Ua, c0, g.dM)));
     if constexpr (!Outlet) L.r = _mm512_add_pd(L.r, _mm512_mul_pd(L.kn[2 * a + 1], at(Ua, c0, g.dN)));
     if constexpr (B0 && b0 > a) lag_edges8<a, b0, 0>(g, P, L);
     if constexpr (B1 && b1 > a) lag_edges8<a, b1, 1>(g, P, L);
@@ -291,7 +306,7 @@ bool predict_avx512 = [] {
   return cpu_avx512 && !(v && (std::string(v) == "0" || std::string(v) == "scalar"));
 }();
 #else
-template <int a, bool B0, bool B1, bool Viscous, bool ModelA, bool Outlet>
+template <int a, bool B0, bool B1, bool Viscous, bool ModelA, int Kind>
 void predict_groups8(const std::vector<FaceGroup>&, const PredictData&) {}
 constexpr bool cpu_avx512 = false;
 bool predict_avx512 = false;
@@ -906,11 +921,13 @@ struct GasSolver::Impl {
     // the face's front is the outlet: N is c itself (the boundary code's N-side values are c's),
     // no front-face or traction terms (lagged neighbours only; predict_groups8<..., true>)
     bool outlet;
+    // the face's back is the inlet: M is c itself and not read (predict_groups8<..., 2>)
+    bool inlet;
   };
   std::array<std::vector<FaceStencil>, 3> fast_faces;
   // The vector kernel's share of fast_faces (groups of 8 faces in a row) and the rest (indices
   // into fast_faces); the step's fields component by component for it (predict()).
-  std::array<std::vector<FaceGroup>, 3> face_groups, outlet_groups;  // (outlet: FaceStencil::outlet)
+  std::array<std::vector<FaceGroup>, 3> face_groups, outlet_groups, inlet_groups;  // (FaceStencil::outlet, inlet)
   std::array<std::vector<int>, 3> rest_faces;
   std::array<std::array<std::vector<double>, 3>, 4> soa;  // U, F, US, S
   // soa_step: this step's predictor took them (the vector kernels); soa_fresh: soa[0] and soa[1]
@@ -1138,6 +1155,9 @@ void GasSolver::Impl::setup() {
       if (subst && f.N == kOutlet && f.M >= 0) {  // N's values are c's (QN = Q, eN = ec, ...)
         f.N = c;
         f.outlet = true;
+      } else if (subst && f.M == kInlet && f.N >= 0) {  // the inlet's terms instead of M's
+        f.M = c;
+        f.inlet = true;
       }
       bool interior = f.N >= 0 && f.M >= 0;
       const auto local = [&](int t) { return t >= 0 && t < nl; };
@@ -1186,13 +1206,16 @@ void GasSolver::Impl::setup() {
     const auto& ff = fast_faces[std::size_t(a)];
     auto& groups = face_groups[std::size_t(a)];
     auto& ogroups = outlet_groups[std::size_t(a)];
+    auto& igroups = inlet_groups[std::size_t(a)];
     auto& rest = rest_faces[std::size_t(a)];
     groups.clear();
     ogroups.clear();
+    igroups.clear();
     rest.clear();
     const bool other_active[2] = {active[std::size_t(a == 0 ? 1 : 0)], active[std::size_t(a == 2 ? 1 : 2)]};
     const auto same_offsets = [&](const FaceStencil& f0, const FaceStencil& fk) {
-      bool ok = fk.N - fk.c == f0.N - f0.c && fk.M - fk.c == f0.M - f0.c && fk.outlet == f0.outlet;
+      bool ok =
+          fk.N - fk.c == f0.N - f0.c && fk.M - fk.c == f0.M - f0.c && fk.outlet == f0.outlet && fk.inlet == f0.inlet;
       for (int j = 0; j < 2 && ok; ++j)  // the stencil of an inactive axis is not set
         ok = !other_active[j] || (fk.cp[j] - fk.c == f0.cp[j] - f0.c && fk.cm[j] - fk.c == f0.cm[j] - f0.c &&
                                   fk.np[j] - fk.c == f0.np[j] - f0.c && fk.nm[j] - fk.c == f0.nm[j] - f0.c);
@@ -1218,7 +1241,7 @@ void GasSolver::Impl::setup() {
           if (w & 2u) g.kp[j] = (signed char)fl.kp[j];
         }
       }
-      (f0.outlet ? ogroups : groups).push_back(g);
+      (f0.outlet ? ogroups : f0.inlet ? igroups : groups).push_back(g);
     };
     // (a run's boundary lanes have one kind per edge: the vector kernel's per-group kinds)
     const auto same_kinds = [&](std::size_t s0, std::size_t e) {
@@ -1702,8 +1725,9 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
     Vec3* D = dcoef.data();
     Vec3* UST = ustar.data();
     const std::vector<FaceStencil>& faces = fast_faces[std::size_t(a)];
-    const bool vec =
-        lagged && predict_avx512 && !(face_groups[std::size_t(a)].empty() && outlet_groups[std::size_t(a)].empty());
+    const bool vec = lagged && predict_avx512 &&
+                     !(face_groups[std::size_t(a)].empty() && outlet_groups[std::size_t(a)].empty() &&
+                       inlet_groups[std::size_t(a)].empty());
     if (vec) {
       PredictData P{};
       P.e = e;
@@ -1734,19 +1758,24 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       P.inv_ha = k_inv_ha;
       P.Ga = k_Ga;
       P.no_slip = k_no_slip;
-      const auto run = [&]<bool Outlet>(const std::vector<FaceGroup>& groups) {
+      P.eo = eps_old.data();
+      P.u_in = u_in;
+      P.uin_new = uin_new;
+      P.fin = u_in * area[std::size_t(a)];
+      const auto run = [&]<int Kind>(const std::vector<FaceGroup>& groups) {
         if (groups.empty()) return;
         if (viscous && k_model_a)
-          predict_groups8<a, B0, B1, true, true, Outlet>(groups, P);
+          predict_groups8<a, B0, B1, true, true, Kind>(groups, P);
         else if (viscous)
-          predict_groups8<a, B0, B1, true, false, Outlet>(groups, P);
+          predict_groups8<a, B0, B1, true, false, Kind>(groups, P);
         else if (k_model_a)
-          predict_groups8<a, B0, B1, false, true, Outlet>(groups, P);
+          predict_groups8<a, B0, B1, false, true, Kind>(groups, P);
         else
-          predict_groups8<a, B0, B1, false, false, Outlet>(groups, P);
+          predict_groups8<a, B0, B1, false, false, Kind>(groups, P);
       };
-      run.template operator()<false>(face_groups[std::size_t(a)]);
-      run.template operator()<true>(outlet_groups[std::size_t(a)]);
+      run.template operator()<0>(face_groups[std::size_t(a)]);
+      run.template operator()<1>(outlet_groups[std::size_t(a)]);
+      run.template operator()<2>(inlet_groups[std::size_t(a)]);
       fc_done[std::size_t(a)] = true;
     }
     const std::size_t n_scalar = vec ? rest_faces[std::size_t(a)].size() : faces.size();
@@ -1764,12 +1793,17 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       const double sf = src_zero ? 0.0 : 0.5 * (S[c][a] + S[N][a]);
       double diag = k_rho_dt * ef + bf;
       double r = k_rho_dt * ef * uo + bf * usf + sf + th(ef) * k_Ga;
+      // the inlet behind (f.inlet): the boundary code's terms with its velocity U / eps
+      const double ulo_bc = f.inlet ? uin_new / ec : 0.0;
       {  // convection, back face
-        const double q = F[M][a] + F[c][a];
+        const double q = (f.inlet ? u_in * area[std::size_t(a)] : F[M][a]) + F[c][a];
         if (q > 0) {
           const double k = k_conv * q;
           diag += k;
-          kn[2 * a] += k;
+          if (f.inlet)
+            r += k * ulo_bc;
+          else
+            kn[2 * a] += k;
         }
       }
       if (!f.outlet) {  // front face (the outlet: zero gradient, none)
@@ -1808,8 +1842,11 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       if (viscous) {
         const double kc = ec * k_mu_aa;
         diag += kc;
-        kn[2 * a] += kc;
-        const double dudx_c = (uo - U[M][a]) * k_inv_ha;
+        if (f.inlet)
+          r += kc * ulo_bc;
+        else
+          kn[2 * a] += kc;
+        const double dudx_c = (uo - (f.inlet ? u_in / eps_old[std::size_t(c)] : U[M][a])) * k_inv_ha;
         const double tau_c = ec * k_mu * (dudx_c - (2.0 / 3.0) * dv[c]);
         if (f.outlet) {  // traction-free outlet, as the boundary code: (0 - 0) / h
           (void)tau_c;
@@ -1868,7 +1905,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
             r += kn[2 * b + 1] * U[f.cp[j]][a];
           }
         });
-        r += kn[2 * a] * U[M][a];
+        if (!f.inlet) r += kn[2 * a] * U[M][a];
         if (!f.outlet) r += kn[2 * a + 1] * U[N][a];
         for_other_axes<a>([&](auto b_) {
           constexpr int b = decltype(b_)::value;
