@@ -656,12 +656,12 @@ PressureSolver::PressureSolver(const parallel::CellHalo& halo, const LinearSolve
     // a history-free solver (bitwise-exact restarts)
     CCDM_PETSC(PCGAMGSetReuseInterpolation(pc, cfg.pc_lag > 1 ? PETSC_TRUE : PETSC_FALSE));
   }
-  // No divergence tolerance: a warm start far from a tiny right-hand side is legitimate (steady
-  // flow); failures show as NaN or the iteration limit.
-  if (m.factor_pc && m.pc_lag > 1) {
+  if (m.factor_pc && m.pc_lag > 1) {  // a band factor's lag (see matrix_changed)
     m.pc_lag = std::max(m.pc_lag, cfg.factor_lag);
     m.factor_cost = std::max(0, cfg.factor_cost);
   }
+  // No divergence tolerance: a warm start far from a tiny right-hand side is legitimate (steady
+  // flow); failures show as NaN or the iteration limit.
   m.rtol = cfg.rtol;
   m.atol = cfg.atol;
   CCDM_PETSC(KSPSetTolerances(m.ksp, cfg.rtol, cfg.atol, m.dtol, PETSC_DEFAULT));

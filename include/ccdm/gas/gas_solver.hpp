@@ -101,8 +101,8 @@ struct GasParams {
   // the stale factor's extra CG iterations of the last 32 solves cost more per solve than the
   // factor has cost on average since its set-up, a set-up counted as factor_pc_cost iterations
   // (0: no such rule). In the paper's bed a set-up costs ~16 extra iterations (~170 against
-  // ~11 us): the factor is kept ~200 steps in the lifted bed and up to 1000 in calmer ones,
-  // with ~1.00 iterations per step ("Session 24").
+  // ~11 us): the factor is kept ~200-400 steps in the bed's first lift and up to 1000 in calmer
+  // states, at 1.00-1.03 iterations per step ("Session 24").
   int factor_pc_lag = 1000;
   int factor_pc_cost = 16;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
