@@ -416,9 +416,11 @@ PetscErrorCode KSPCreate_FusedCG(KSP ksp) {
 }  // namespace
 
 void register_fused_cg() {
-  static bool done = false;
-  if (done) return;
-  if (KSPRegister(kFusedCG, KSPCreate_FusedCG) == 0) done = true;
+  // looked up each time: PetscFinalize empties PETSc's list of types, and a later
+  // PetscInitialize in the same process starts a new one
+  if (KSPInitializePackage() != 0) return;  // (KSPSetType then reports the unknown type)
+  PetscErrorCode (*create)(KSP) = nullptr;
+  if (PetscFunctionListFind(KSPList, kFusedCG, &create) == 0 && !create) KSPRegister(kFusedCG, KSPCreate_FusedCG);
 }
 
 }  // namespace ccdm::gas::detail

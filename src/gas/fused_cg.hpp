@@ -13,7 +13,7 @@ namespace ccdm::gas::detail {
 
 inline constexpr const char* kFusedCG = "ccdmcg";
 
-// Registers the type with PETSc (once; after PetscInitialize).
+// Registers the type with PETSc (after PetscInitialize; again after a new PetscInitialize).
 void register_fused_cg();
 
 }  // namespace ccdm::gas::detail
