@@ -919,7 +919,7 @@ struct GasSolver::Impl {
     unsigned char bnd[2];
     int km[2], kp[2];
     // the face's front is the outlet: N is c itself (the boundary code's N-side values are c's),
-    // no front-face or traction terms (lagged neighbours only; predict_groups8<..., true>)
+    // no front-face or traction terms (lagged neighbours only; predict_groups8<..., 1>)
     bool outlet;
     // the face's back is the inlet: M is c itself and not read (predict_groups8<..., 2>)
     bool inlet;
