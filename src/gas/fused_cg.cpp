@@ -9,9 +9,10 @@
 // and PETSc's breakdown tests and reasons: beta = 0 (converged), beta of the other sign than the
 // last (indefinite PC), dpi = 0 or of the other sign than the last (indefinite matrix), Inf or
 // NaN (KSPCheckDot / KSPCheckNorm). Where PETSc's CG makes one reduction per dot or norm, the
-// fused passes reduce their two sums in one MPI_Allreduce (none on one rank). The local sums use
-// 32 partial sums (as the pressure solver's lane reductions): the results differ from KSPCG's at
-// round-off, and the iteration counts are the same but where a residual lands at the tolerance.
+// fused passes reduce their sums in one MPI_Allreduce (none on one rank); the single dots and the
+// first norm are the pressure solver's lane reductions (global_dot, lanes.hpp). The local sums
+// are in vector lanes: the results differ from KSPCG's at round-off, and the iteration counts are
+// the same but where a residual lands at the tolerance.
 #include "fused_cg.hpp"
 
 #include <petsc/private/kspimpl.h>
@@ -20,58 +21,15 @@
 #include <cstring>
 
 #include "ccdm/core/cpu.hpp"
+#include "lanes.hpp"
 
 namespace ccdm::gas::detail {
 
 namespace {
 
-using V8 = double __attribute__((vector_size(64)));
+using V8 = V8r;
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-inline __attribute__((always_inline)) V8 ld(const double* p) {
-  V8 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-inline __attribute__((always_inline)) void st(double* p, V8 v) { std::memcpy(p, &v, sizeof v); }
-inline __attribute__((always_inline)) double hsum(V8 a) {
-  return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
-}
-
-// sum x_i^2
-inline __attribute__((always_inline)) double sumsq_body(const double* x, std::size_t n) {
-  V8 a0{}, a1{}, a2{}, a3{};
-  std::size_t i = 0;
-  for (; i + 32 <= n; i += 32) {
-    const V8 x0 = ld(x + i), x1 = ld(x + i + 8), x2 = ld(x + i + 16), x3 = ld(x + i + 24);
-    a0 += x0 * x0;
-    a1 += x1 * x1;
-    a2 += x2 * x2;
-    a3 += x3 * x3;
-  }
-  for (; i + 8 <= n; i += 8) {
-    const V8 x0 = ld(x + i);
-    a0 += x0 * x0;
-  }
-  double s = hsum((a0 + a1) + (a2 + a3));
-  for (; i < n; ++i) s += x[i] * x[i];
-  return s;
-}
-
-// x'y
-inline __attribute__((always_inline)) double dot_body(const double* x, const double* y, std::size_t n) {
-  V8 a0{}, a1{};
-  std::size_t i = 0;
-  for (; i + 16 <= n; i += 16) {
-    a0 += ld(x + i) * ld(y + i);
-    a1 += ld(x + i + 8) * ld(y + i + 8);
-  }
-  for (; i + 8 <= n; i += 8) a0 += ld(x + i) * ld(y + i);
-  double s = hsum(a0 + a1);
-  for (; i < n; ++i) s += x[i] * y[i];
-  return s;
-}
-
 // o[0] = z'r, o[1] = z'w
 inline __attribute__((always_inline)) void dot2_body(const double* z, const double* r, const double* w, std::size_t n,
                                                      double* o) {
@@ -154,10 +112,6 @@ inline __attribute__((always_inline)) void aypx_body(double* p, const double* z,
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_FCG_AVX512 1
-__attribute__((target("avx512f"))) double sumsq_avx512(const double* x, std::size_t n) { return sumsq_body(x, n); }
-__attribute__((target("avx512f"))) double dot_avx512(const double* x, const double* y, std::size_t n) {
-  return dot_body(x, y, n);
-}
 __attribute__((target("avx512f"))) void dot2_avx512(const double* z, const double* r, const double* w, std::size_t n,
                                                     double* o) {
   dot2_body(z, r, w, n, o);
@@ -174,18 +128,6 @@ __attribute__((target("avx512f"))) void aypx_avx512(double* p, const double* z, 
 }
 #endif
 
-double sumsq(const double* x, std::size_t n) {
-#ifdef CCDM_FCG_AVX512
-  if (cpu_has_avx512f()) return sumsq_avx512(x, n);
-#endif
-  return sumsq_body(x, n);
-}
-double dot(const double* x, const double* y, std::size_t n) {
-#ifdef CCDM_FCG_AVX512
-  if (cpu_has_avx512f()) return dot_avx512(x, y, n);
-#endif
-  return dot_body(x, y, n);
-}
 void dot2(const double* z, const double* r, const double* w, std::size_t n, double* o) {
 #ifdef CCDM_FCG_AVX512
   if (cpu_has_avx512f()) return dot2_avx512(z, r, w, n, o);
@@ -267,8 +209,8 @@ PetscErrorCode KSPSolve_FusedCG(KSP ksp) {
              "Krylov method %s does not support transpose solves", reinterpret_cast<PetscObject>(ksp)->type_name);
   const bool norm = ksp->normtype != KSP_NORM_NONE;
   Vec X = ksp->vec_sol, B = ksp->vec_rhs, R = ksp->work[0], Z = ksp->work[1], Z2 = ksp->work[2], W = ksp->work[3];
-  Mat Amat = nullptr, Pmat = nullptr;
-  PetscCall(PCGetOperators(ksp->pc, &Amat, &Pmat));
+  Mat Amat = nullptr;
+  PetscCall(PCGetOperators(ksp->pc, &Amat, nullptr));
   PetscInt n = 0;
   PetscCall(VecGetLocalSize(B, &n));
   const std::size_t nn = std::size_t(n);
@@ -279,20 +221,20 @@ PetscErrorCode KSPSolve_FusedCG(KSP ksp) {
   ksp->its = 0;
   if (!ksp->guess_zero) {
     PetscCall(KSP_MatMult(ksp, Amat, X, R));
-    ReadArray b(B);
-    WriteArray r(R);
-    PetscCall(b.get());
-    PetscCall(r.get());
-    s[0] = residual(b.a, r.a, nn);
+    {
+      ReadArray b(B);
+      WriteArray r(R);
+      PetscCall(b.get());
+      PetscCall(r.get());
+      s[0] = residual(b.a, r.a, nn);
+    }
     R0 = R;
+    if (norm) PetscCall(reduce(ksp, s, 1));
   } else if (norm) {
-    ReadArray b(B);
-    PetscCall(b.get());
-    s[0] = sumsq(b.a, nn);
+    PetscCall(global_dot(B, B, &s[0]));
   }
   PetscReal dp = 0;
   if (norm) {
-    PetscCall(reduce(ksp, s, 1));
     dp = PetscSqrtReal(PetscReal(s[0]));
     KSPCheckNorm(ksp, dp);
   }
@@ -320,13 +262,7 @@ PetscErrorCode KSPSolve_FusedCG(KSP ksp) {
       dpi = s[1];
       KSPCheckDot(ksp, beta);
     } else {
-      {
-        ReadArray z(Zi), r(R0);
-        PetscCall(z.get());
-        PetscCall(r.get());
-        s[0] = dot(z.a, r.a, nn);
-      }
-      PetscCall(reduce(ksp, s, 1));
+      PetscCall(global_dot(Zi, R0, &s[0]));
       beta = s[0];
       KSPCheckDot(ksp, beta);
     }
@@ -349,13 +285,7 @@ PetscErrorCode KSPSolve_FusedCG(KSP ksp) {
         aypx(p.a, z.a, double(beta / betaold), nn);  // p = z + b p
       }
       PetscCall(KSP_MatMult(ksp, Amat, P, W));
-      {
-        ReadArray p(P), w(W);
-        PetscCall(p.get());
-        PetscCall(w.get());
-        s[0] = dot(p.a, w.a, nn);
-      }
-      PetscCall(reduce(ksp, s, 1));
+      PetscCall(global_dot(P, W, &s[0]));
       dpi = s[0];
     }
     betaold = beta;

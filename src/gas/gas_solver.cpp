@@ -1417,25 +1417,25 @@ void GasSolver::Impl::update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>&
 
 void GasSolver::Impl::exchange_inputs() {
   if (no_ghosts()) return;
-  constexpr int k = 8;
-  pack.resize(std::size_t(nl) * k);
+  const int k = prm.source ? 8 : 5;  // (without a source its ghosts stay +0: nothing to move)
+  pack.resize(std::size_t(nl) * std::size_t(k));
   for (int c = 0; c < no; ++c) {
-    double* q = &pack[std::size_t(c) * k];
+    double* q = &pack[std::size_t(c) * std::size_t(k)];
     q[0] = eps[std::size_t(c)];
     q[1] = beta[std::size_t(c)];
     for (int a = 0; a < 3; ++a) {
       q[2 + a] = us[std::size_t(c)][a];
-      q[5 + a] = src[std::size_t(c)][a];
+      if (prm.source) q[5 + a] = src[std::size_t(c)][a];
     }
   }
   halo.update_ghosts(pack.data(), k);
   for (int c = no; c < nl; ++c) {
-    const double* q = &pack[std::size_t(c) * k];
+    const double* q = &pack[std::size_t(c) * std::size_t(k)];
     eps[std::size_t(c)] = q[0];
     beta[std::size_t(c)] = q[1];
     for (int a = 0; a < 3; ++a) {
       us[std::size_t(c)][a] = q[2 + a];
-      src[std::size_t(c)][a] = q[5 + a];
+      if (prm.source) src[std::size_t(c)][a] = q[5 + a];
     }
   }
 }

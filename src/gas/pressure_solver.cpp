@@ -24,6 +24,7 @@
 #include "ccdm/core/cpu.hpp"
 #include "ccdm/core/error.hpp"
 #include "fused_cg.hpp"
+#include "lanes.hpp"
 #include "row_mult.hpp"
 
 namespace ccdm::gas::detail {
@@ -336,20 +337,14 @@ bool user_pc_options(const char* prefix) {
 }
 }  // namespace
 
-namespace {
 // The vector reductions of the Krylov iteration (dot products, 2-norms) with the local sums in
 // vector lanes (use_lane_reductions): Debian's PETSc calls the reference BLAS ddot_, one chain of
 // dependent additions (~1 us per call on the paper's 1 600 cells, four calls per CG iteration).
 // The same reduction over the ranks as PETSc's VecDot_MPI / VecNorm_MPI (one MPI_Allreduce of
 // the local sum); the local sum in another order (32 partial sums): results move at round-off.
-using V8r = double __attribute__((vector_size(64)));
+namespace {
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-inline __attribute__((always_inline)) V8r ld(const double* p) {
-  V8r v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
 inline __attribute__((always_inline)) double local_dot_body(const double* x, const double* y, std::size_t n) {
   V8r a0{}, a1{}, a2{}, a3{};
   std::size_t i = 0;
@@ -360,8 +355,7 @@ inline __attribute__((always_inline)) double local_dot_body(const double* x, con
     a3 += ld(x + i + 24) * ld(y + i + 24);
   }
   for (; i + 8 <= n; i += 8) a0 += ld(x + i) * ld(y + i);
-  const V8r a = (a0 + a1) + (a2 + a3);
-  double s = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+  double s = hsum((a0 + a1) + (a2 + a3));
   for (; i < n; ++i) s += x[i] * y[i];
   return s;
 }
@@ -371,12 +365,16 @@ __attribute__((target("avx512f"))) double local_dot_avx512(const double* x, cons
   return local_dot_body(x, y, n);
 }
 #endif
+}  // namespace
+
 double local_dot(const double* x, const double* y, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (cpu_has_avx512f()) return local_dot_avx512(x, y, n);
 #endif
   return local_dot_body(x, y, n);
 }
+
+namespace {
 // the norms of PETSc's MPI and sequential vectors (the other norm types go there)
 PetscErrorCode (*petsc_norm[2])(Vec, NormType, PetscReal*) = {nullptr, nullptr};
 int type_index(Vec v) {  // 0: VECMPI, 1: VECSEQ, -1: another type
@@ -386,6 +384,9 @@ int type_index(Vec v) {  // 0: VECMPI, 1: VECSEQ, -1: another type
   PetscObjectTypeCompare((PetscObject)v, VECSEQ, &is);
   return is ? 1 : -1;
 }
+}  // namespace
+
+// x'y over the ranks: the local sums in lanes (local_dot), one MPI_Allreduce (lanes.hpp)
 PetscErrorCode global_dot(Vec x, Vec y, double* out) {
   PetscFunctionBeginUser;
   PetscInt n = 0;
@@ -400,6 +401,8 @@ PetscErrorCode global_dot(Vec x, Vec y, double* out) {
   PetscCallMPI(MPI_Allreduce(&loc, out, 1, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)x)));
   PetscFunctionReturn(0);
 }
+
+namespace {
 PetscErrorCode fast_dot(Vec x, Vec y, PetscScalar* z) {
   PetscFunctionBeginUser;
   double d = 0;
