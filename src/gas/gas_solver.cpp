@@ -790,84 +790,109 @@ struct RowOrder {
     return q;
   }
 };
-// Eight consecutive owned cells c0 .. c0 + 7 of an inner run whose rows are packed: row
-// c0 + l's K entries at k0 + K l .. in RowOrder, its neighbours at c + lo[a] / c + hi[a].
+// Eight consecutive owned cells c0 .. c0 + 7 whose rows are packed from k0 on: row c0 + l's
+// entries those of RowOrder that it has. Along each active axis a, lane l's low neighbour is the
+// cell c + lo[a] (bit l of lo_cell[a]), the inlet (lo_inlet[a]) or none (a wall), its high one
+// the cell c + hi[a] (hi_cell[a]), the outlet (hi_out[a]) or none; shape: the group's pattern of
+// entries (its RowShape).
 struct RowCells8 {
-  int c0, k0;
+  int c0, k0, shape;
+  bool full;  // a cell on both sides of every lane along every active axis
   int lo[3], hi[3];
+  unsigned char lo_cell[3], lo_inlet[3], hi_cell[3], hi_out[3];
+};
+// The interleave of a group's entries (the vectors S[j] of entry j of RowOrder, lane l that of
+// row c0 + l) into its rows' consecutive values: output vector o (values k0 + 8 o ..) takes lane
+// q from the pair (S[2 pr], S[2 pr + 1]) where bit q of msk[o][pr] is set (pair 0 where none is),
+// at lane idx[o][pr][q] of the pair; nout vectors, of the last one the lanes in last.
+struct RowShape {
+  alignas(64) long long idx[7][4][8];
+  unsigned char msk[7][4];
+  int nout;
+  unsigned char last;
 };
 #if defined(__x86_64__) && defined(__GNUC__)
-// build_rows' cells eight at a time in AVX-512F lanes (its scalar loop's operations on every
-// cell, in its order: the same doubles), the K entries of the eight rows interleaved into their
-// 8 K consecutive values by two-source permutes and compared with the values they replace
-// (changed); the lanes' partial sums of gross^2 and b^2 into g2l / bbl (eight each).
-template <bool X, bool Y>
-__attribute__((target("avx512f"))) void rows_groups_avx512(const RowCells8* G, std::size_t ng, const double* const* FC,
-                                                           const double* const* FQ, const double* E, const double* EO,
-                                                           const double* P, double k_vol, double dt, bool delta,
-                                                           double* V, double* RHS, double* g2l, double* bbl,
-                                                           bool* changed) {
+// One group of rows_groups_avx512; Full: every lane has a cell on both sides along every active
+// axis (the masks all ones: plain operations).
+template <bool X, bool Y, bool Full>
+__attribute__((target("avx512f"), always_inline)) inline void rows_group8(
+    const RowCells8& g, const RowShape& sh, const double* const* FC, const double* const* FQ, const double* E,
+    const double* EO, const double* P, const double* uA, __m512d nvol, __m512d vdt, bool delta, double* V, double* RHS,
+    __m512d& g2, __m512d& bb, __mmask8& ch) {
   using O = RowOrder<X, Y>;
   constexpr int K = O::K, NP = (K + 1) / 2;
-  // output vector o, lane q: stream position s = 8 o + q, row l = s / K, entry j = s % K (source
-  // j's lane l), taken from source pair j / 2
-  __m512i idx[K][NP];
-  __mmask8 msk[K][NP];
-  for (int o = 0; o < K; ++o)
-    for (int pr = 0; pr < NP; ++pr) {
-      alignas(64) long long q8[8];
-      unsigned m = 0;
-      for (int q = 0; q < 8; ++q) {
-        const int s = 8 * o + q, l = s / K, j = s % K;
-        q8[q] = j / 2 == pr ? l + 8 * (j % 2) : 0;
-        if (j / 2 == pr) m |= 1u << q;
-      }
-      idx[o][pr] = _mm512_load_si512(q8);
-      msk[o][pr] = __mmask8(m);
+  const __m512d zero = _mm512_setzero_pd();
+  const int c = g.c0;
+  __m512d b = _mm512_div_pd(_mm512_mul_pd(nvol, _mm512_sub_pd(_mm512_loadu_pd(E + c), _mm512_loadu_pd(EO + c))), vdt);
+  __m512d gross = _mm512_abs_pd(b), dsum = zero, ap = zero;
+  __m512d S[2 * NP];
+  S[2 * NP - 1] = zero;  // (K odd: the last pair's second source)
+  for (int a = 0; a < 3; ++a) {
+    if (!O::on[a]) continue;
+    {  // the high face: a cell (an entry) or the outlet (p = 0 half a cell out)
+      const __mmask8 hc = Full ? __mmask8(0xff) : __mmask8(g.hi_cell[a]), ho = Full ? 0 : g.hi_out[a], h = hc | ho;
+      const __m512d cf = _mm512_maskz_loadu_pd(h, FC[a] + c), q = _mm512_maskz_loadu_pd(h, FQ[a] + c);
+      b = _mm512_mask_sub_pd(b, h, b, q);
+      gross = _mm512_mask_add_pd(gross, h, gross, _mm512_abs_pd(q));
+      dsum = _mm512_mask_add_pd(dsum, hc, dsum, cf);
+      if (ho) dsum = _mm512_mask_add_pd(dsum, ho, dsum, _mm512_mul_pd(_mm512_set1_pd(2.0), cf));
+      S[O::pos_hi(a)] = _mm512_sub_pd(zero, cf);
+      ap = _mm512_mask_add_pd(ap, hc, ap, _mm512_mul_pd(cf, _mm512_maskz_loadu_pd(hc, P + c + g.hi[a])));
     }
-  const __m512d zero = _mm512_setzero_pd(), nvol = _mm512_set1_pd(-k_vol), vdt = _mm512_set1_pd(dt);
-  __m512d g2 = zero, bb = zero;
+    {  // the low face: a cell or the inlet
+      const __mmask8 lc = Full ? __mmask8(0xff) : __mmask8(g.lo_cell[a]), li = Full ? 0 : g.lo_inlet[a];
+      const int M = c + g.lo[a];
+      const __m512d cf = _mm512_maskz_loadu_pd(lc, FC[a] + M), q = _mm512_maskz_loadu_pd(lc, FQ[a] + M);
+      b = _mm512_mask_add_pd(b, lc, b, q);
+      gross = _mm512_mask_add_pd(gross, lc, gross, _mm512_abs_pd(q));
+      dsum = _mm512_mask_add_pd(dsum, lc, dsum, cf);
+      S[O::pos_lo(a)] = _mm512_sub_pd(zero, cf);
+      ap = _mm512_mask_add_pd(ap, lc, ap, _mm512_mul_pd(cf, _mm512_maskz_loadu_pd(lc, P + M)));
+      if (li) {
+        const __m512d u = _mm512_set1_pd(uA[a]);
+        b = _mm512_mask_add_pd(b, li, b, u);
+        gross = _mm512_mask_add_pd(gross, li, gross, _mm512_abs_pd(u));
+      }
+    }
+  }
+  S[O::pos_diag] = dsum;
+  _mm512_storeu_pd(RHS + c,
+                   delta ? _mm512_sub_pd(b, _mm512_sub_pd(_mm512_mul_pd(dsum, _mm512_loadu_pd(P + c)), ap)) : b);
+  g2 = _mm512_add_pd(g2, _mm512_mul_pd(gross, gross));
+  bb = _mm512_add_pd(bb, _mm512_mul_pd(b, b));
+  double* v = V + g.k0;
+  for (int o = 0; o < sh.nout; ++o) {
+    __m512d w = _mm512_permutex2var_pd(S[0], _mm512_load_si512(sh.idx[o][0]), S[1]);
+    for (int pr = 1; pr < NP; ++pr)
+      w = _mm512_mask_mov_pd(w, sh.msk[o][pr],
+                             _mm512_permutex2var_pd(S[2 * pr], _mm512_load_si512(sh.idx[o][pr]), S[2 * pr + 1]));
+    const __mmask8 m = o + 1 < sh.nout ? __mmask8(0xff) : __mmask8(sh.last);
+    ch |= _mm512_mask_cmp_pd_mask(m, w, _mm512_maskz_loadu_pd(m, v + 8 * o), _CMP_NEQ_UQ);
+    _mm512_mask_storeu_pd(v + 8 * o, m, w);
+  }
+}
+// build_rows' cells eight at a time in AVX-512F lanes (its scalar loop's operations on every
+// cell, in its order: the same doubles; a term a lane's row does not have is masked off), the
+// entries of the eight rows interleaved into their consecutive values by two-source permutes
+// (the group's RowShape) and compared with the values they replace (changed); the lanes'
+// partial sums of gross^2 and b^2 into g2l / bbl (eight each). uA: the inlet's volume flux
+// through a cell's face along each axis (u_in A).
+template <bool X, bool Y>
+__attribute__((target("avx512f"))) void rows_groups_avx512(const RowCells8* G, std::size_t ng, const RowShape* SH,
+                                                           const double* const* FC, const double* const* FQ,
+                                                           const double* E, const double* EO, const double* P,
+                                                           const double* uA, double k_vol, double dt, bool delta,
+                                                           double* V, double* RHS, double* g2l, double* bbl,
+                                                           bool* changed) {
+  const __m512d nvol = _mm512_set1_pd(-k_vol), vdt = _mm512_set1_pd(dt);
+  __m512d g2 = _mm512_setzero_pd(), bb = _mm512_setzero_pd();
   __mmask8 ch = 0;
   for (std::size_t k = 0; k < ng; ++k) {
     const RowCells8& g = G[k];
-    const int c = g.c0;
-    __m512d b = _mm512_div_pd(_mm512_mul_pd(nvol, _mm512_sub_pd(_mm512_loadu_pd(E + c), _mm512_loadu_pd(EO + c))), vdt);
-    __m512d gross = _mm512_abs_pd(b), dsum = zero, ap = zero;
-    __m512d S[2 * NP];
-    S[2 * NP - 1] = zero;  // (K odd: the last pair's second source)
-    for (int a = 0; a < 3; ++a) {
-      if (!O::on[a]) continue;
-      {
-        const __m512d cf = _mm512_loadu_pd(FC[a] + c), q = _mm512_loadu_pd(FQ[a] + c);
-        b = _mm512_sub_pd(b, q);
-        gross = _mm512_add_pd(gross, _mm512_abs_pd(q));
-        dsum = _mm512_add_pd(dsum, cf);
-        S[O::pos_hi(a)] = _mm512_sub_pd(zero, cf);
-        ap = _mm512_add_pd(ap, _mm512_mul_pd(cf, _mm512_loadu_pd(P + c + g.hi[a])));
-      }
-      {
-        const int M = c + g.lo[a];
-        const __m512d cf = _mm512_loadu_pd(FC[a] + M), q = _mm512_loadu_pd(FQ[a] + M);
-        b = _mm512_add_pd(b, q);
-        gross = _mm512_add_pd(gross, _mm512_abs_pd(q));
-        dsum = _mm512_add_pd(dsum, cf);
-        S[O::pos_lo(a)] = _mm512_sub_pd(zero, cf);
-        ap = _mm512_add_pd(ap, _mm512_mul_pd(cf, _mm512_loadu_pd(P + M)));
-      }
-    }
-    S[O::pos_diag] = dsum;
-    _mm512_storeu_pd(RHS + c,
-                     delta ? _mm512_sub_pd(b, _mm512_sub_pd(_mm512_mul_pd(dsum, _mm512_loadu_pd(P + c)), ap)) : b);
-    g2 = _mm512_add_pd(g2, _mm512_mul_pd(gross, gross));
-    bb = _mm512_add_pd(bb, _mm512_mul_pd(b, b));
-    double* v = V + g.k0;
-    for (int o = 0; o < K; ++o) {
-      __m512d w = _mm512_permutex2var_pd(S[0], idx[o][0], S[1]);
-      for (int pr = 1; pr < NP; ++pr)
-        w = _mm512_mask_mov_pd(w, msk[o][pr], _mm512_permutex2var_pd(S[2 * pr], idx[o][pr], S[2 * pr + 1]));
-      ch |= _mm512_cmp_pd_mask(w, _mm512_loadu_pd(v + 8 * o), _CMP_NEQ_UQ);
-      _mm512_storeu_pd(v + 8 * o, w);
-    }
+    if (g.full)
+      rows_group8<X, Y, true>(g, SH[g.shape], FC, FQ, E, EO, P, uA, nvol, vdt, delta, V, RHS, g2, bb, ch);
+    else
+      rows_group8<X, Y, false>(g, SH[g.shape], FC, FQ, E, EO, P, uA, nvol, vdt, delta, V, RHS, g2, bb, ch);
   }
   _mm512_storeu_pd(g2l, g2);
   _mm512_storeu_pd(bbl, bb);
@@ -1007,9 +1032,11 @@ struct GasSolver::Impl {
   // neighbour columns, no neighbour that is the cell itself): then it writes rows.val in place,
   // comparing each value with the one it replaces (no next_vals, no comparison pass)
   bool slots_unique = false;
-  // build_rows' vector kernel: groups of eight inner cells with packed rows (RowOrder; set up
-  // when slots_unique) and the owned cells no group holds, in increasing order
+  // build_rows' vector kernel: groups of eight consecutive owned cells with packed rows
+  // (RowOrder; set up when slots_unique), their patterns of entries, and the owned cells no group
+  // holds, in increasing order (find_row_cells)
   std::vector<RowCells8> row_cells;
+  std::vector<RowShape> row_shapes;
   std::vector<int> rows_rest;
   // The pressure equation solved for the step's change of p from zero (saves KSP the product
   // of its initial residual: build_rows forms b - A p^n as it makes the rows); not with a
@@ -2098,46 +2125,100 @@ void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::v
   }
 }
 
-// The groups of eight cells of the inner runs whose rows sit in RowOrder, packed: row c0 + l at
-// k0 + K l with K entries (a grid numbered x fastest on one rank; a rank's slab of it where
-// its local numbering keeps that order); every other owned cell in rows_rest.
+// The owned cells in groups of eight consecutive ones (c0 = 0, 8, ..) whose neighbours are, lane
+// by lane, a boundary or the cell at one offset per axis and side (a grid numbered x fastest on
+// one rank, a rank's slab of it where its local numbering keeps that order), their rows packed
+// in RowOrder; the interleave of each distinct pattern of entries in row_shapes. Every other
+// owned cell (a neighbour elsewhere, the last no % 8) in rows_rest, in increasing order.
 void GasSolver::Impl::find_row_cells() {
   row_cells.clear();
+  row_shapes.clear();
   rows_rest.clear();
-  std::vector<char> covered(std::size_t(no), 0);
   if (slots_unique)
     with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
       using O = RowOrder<X, Y>;
-      const auto packed = [&](int c, int k) {  // row c's K entries at k .. k + K - 1 in RowOrder
-        if (rows.ptr[std::size_t(c)] != k || rows.ptr[std::size_t(c) + 1] != k + O::K) return false;
-        if (diag_slot[std::size_t(c)] != k + O::pos_diag) return false;
-        for (int a = 0; a < 3; ++a) {
-          if (!O::on[a]) continue;
-          if (slot[std::size_t(c) * 6 + std::size_t(2 * a)] != k + O::pos_lo(a)) return false;
-          if (slot[std::size_t(c) * 6 + std::size_t(2 * a + 1)] != k + O::pos_hi(a)) return false;
+      const auto same = [](const RowShape& x, const RowShape& y) {
+        return std::memcmp(x.idx, y.idx, sizeof x.idx) == 0 && std::memcmp(x.msk, y.msk, sizeof x.msk) == 0 &&
+               x.nout == y.nout && x.last == y.last;
+      };
+      const auto group_at = [&](int c0) {
+        RowCells8 g{};
+        g.c0 = c0;
+        g.k0 = rows.ptr[std::size_t(c0)];
+        bool has_lo[3] = {false, false, false}, has_hi[3] = {false, false, false};
+        bool present[8][7] = {};  // lane l has entry j of RowOrder
+        for (int l = 0; l < 8; ++l) {
+          const int c = c0 + l;
+          for (int a = 0; a < 3; ++a) {
+            if (!O::on[a]) continue;
+            const int M = nb[std::size_t(2 * a)][std::size_t(c)], N = nb[std::size_t(2 * a + 1)][std::size_t(c)];
+            // as build_rows' scalar row: a cell (at the group's offset), the inlet / the outlet, or
+            // nothing
+            if (M >= 0) {
+              if (has_lo[a] && c + g.lo[a] != M) return false;
+              has_lo[a] = true;
+              g.lo[a] = M - c;
+              g.lo_cell[a] |= 1u << l;
+              present[l][O::pos_lo(a)] = true;
+            } else if (M == kInlet) {
+              g.lo_inlet[a] |= 1u << l;
+            }
+            if (N >= 0) {
+              if (has_hi[a] && c + g.hi[a] != N) return false;
+              has_hi[a] = true;
+              g.hi[a] = N - c;
+              g.hi_cell[a] |= 1u << l;
+              present[l][O::pos_hi(a)] = true;
+            } else if (N == kOutlet) {
+              g.hi_out[a] |= 1u << l;
+            }
+          }
+          present[l][O::pos_diag] = true;
+          // the row's entries at consecutive slots from its start, in RowOrder
+          int k = rows.ptr[std::size_t(c)];
+          for (int j = 0; j < O::K; ++j) {
+            if (!present[l][j]) continue;
+            int want = -1;
+            if (j == O::pos_diag) want = diag_slot[std::size_t(c)];
+            for (int a = 0; a < 3; ++a) {
+              if (!O::on[a]) continue;
+              if (j == O::pos_lo(a)) want = slot[std::size_t(c) * 6 + std::size_t(2 * a)];
+              if (j == O::pos_hi(a)) want = slot[std::size_t(c) * 6 + std::size_t(2 * a + 1)];
+            }
+            if (want != k++) return false;
+          }
+          if (rows.ptr[std::size_t(c) + 1] != k) return false;
         }
+        // the interleave: stream position s = 8 o + q takes the next entry in row order
+        RowShape sh{};
+        int s = 0;
+        for (int l = 0; l < 8; ++l)
+          for (int j = 0; j < O::K; ++j) {
+            if (!present[l][j]) continue;
+            const int o = s / 8, q = s % 8, pr = j / 2;
+            sh.idx[o][pr][q] = l + 8 * (j % 2);
+            if (pr > 0) sh.msk[o][pr] = static_cast<unsigned char>(sh.msk[o][pr] | (1u << q));
+            ++s;
+          }
+        sh.nout = (s + 7) / 8;
+        sh.last = static_cast<unsigned char>(s % 8 == 0 ? 0xff : (1u << (s % 8)) - 1);
+        std::size_t id = 0;
+        while (id < row_shapes.size() && !same(row_shapes[id], sh)) ++id;
+        if (id == row_shapes.size()) row_shapes.push_back(sh);
+        g.shape = int(id);
+        g.full = true;
+        for (int a = 0; a < 3; ++a)
+          if (O::on[a]) g.full = g.full && g.lo_cell[a] == 0xff && g.hi_cell[a] == 0xff;
+        row_cells.push_back(g);
         return true;
       };
-      const auto group_at = [&](const CellRun& r, int c) {
-        const int k0 = rows.ptr[std::size_t(c)];
-        bool ok = true;
-        for (int l = 0; l < 8 && ok; ++l) ok = packed(c + l, k0 + O::K * l);
-        if (!ok) return;
-        RowCells8 g{c, k0, {0, 0, 0}, {0, 0, 0}};
-        for (int a = 0; a < 3; ++a) {
-          g.lo[a] = r.lo[a];
-          g.hi[a] = r.hi[a];
-        }
-        row_cells.push_back(g);
-        for (int l = 0; l < 8; ++l) covered[std::size_t(c + l)] = 1;
-      };
-      // (a run's last cells one by one: a group shifted back to end with the run, overlapping
-      // the one before, was slower than those cells in the scalar loop)
-      for (const CellRun& r : inner_runs)
-        for (int c = r.c0; c + 8 <= r.c0 + r.n; c += 8) group_at(r, c);
+      for (int c0 = 0; c0 + 8 <= no; c0 += 8)
+        if (!group_at(c0))
+          for (int c = c0; c < c0 + 8; ++c) rows_rest.push_back(c);
+      for (int c = no - no % 8; c < no; ++c) rows_rest.push_back(c);
     });
-  for (int c = 0; c < no; ++c)
-    if (!covered[std::size_t(c)]) rows_rest.push_back(c);
+  else
+    for (int c = 0; c < no; ++c) rows_rest.push_back(c);
 }
 
 // Continuity of every owned cell: sum_f c_f (p_P - p_nb) + c_out p_P = b_P. Returns whether any
@@ -2276,8 +2357,9 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       // partial sums to the other cells' (the norms move at round-off against the scalar loop)
       alignas(64) double g2l[8], bbl[8];
       bool chv = false;
-      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), FC, FQ, E, EO, P, k_vol, dt, delta, V, RHS, g2l, bbl,
-                               &chv);
+      const double uA[3] = {uin_new * A3[0], uin_new * A3[1], uin_new * A3[2]};
+      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), row_shapes.data(), FC, FQ, E, EO, P, uA, k_vol, dt,
+                               delta, V, RHS, g2l, bbl, &chv);
       ch |= chv;
       for (const int c : rows_rest) row(c);
       for (int k = 0; k < 8; ++k) {
