@@ -530,6 +530,42 @@ TEST(GasParallel, FusedCgAsPetscCg) {
   for (Vec* v : {&b, &x0, &zero}) VecDestroy(v);
 }
 
+// The gas solver's fused CG (with its own row product and band factor on one rank, the
+// redundant band factor on several) against PETSc's CG with the same product and factor: the
+// same iterations step by step while the factor is set up again every few steps and lagged in
+// between, the same pressures to the tolerance.
+TEST(GasParallel, FusedCgAsPetscCgInTheGasSolver) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = slab_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  GasParams prm = bed_params(Formulation::B);
+  prm.rtol = 1e-9;
+  prm.pc_lag = 4;  // a factor renewed every 4 matrix updates (the cap), lagged in between
+  prm.factor_pc_lag = 4;
+  GasSolver own(prm, h, world);
+  prm.petsc_options = "-ksp_type cg";
+  GasSolver petsc(prm, h, world);
+  int total = 0;
+  const int steps = 30;
+  for (int s = 0; s < steps; ++s) {
+    fill_inputs(own, h, s);
+    fill_inputs(petsc, h, s);
+    const auto a = own.step(2e-4, 1.3), b = petsc.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    EXPECT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
+    total += a.ksp_iterations;
+  }
+  EXPECT_GT(total, steps);  // the lagged factor leaves more than one iteration on some steps
+  double pscale = 0, diff = 0;
+  for (int c = 0; c < h.n_owned(); ++c) {
+    pscale = std::max(pscale, std::abs(petsc.pressure()[std::size_t(c)]));
+    diff = std::max(diff, std::abs(own.pressure()[std::size_t(c)] - petsc.pressure()[std::size_t(c)]));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &pscale, 1, MPI_DOUBLE, MPI_MAX, world);
+  ASSERT_GT(pscale, 100.0);  // a real bed pressure drop
+  EXPECT_LE(diff, 1e-7 * pscale);
+}
+
 // A solver made without a source (GasParams::source = false, as the driver makes it) steps
 // bit for bit as one whose source is left at zero, and refuses to hand out a source.
 TEST(GasParallel, NoSourceAsZeroSource) {
