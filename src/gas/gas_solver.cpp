@@ -71,21 +71,14 @@ inline void with_active_xy(bool x, bool y, F&& f) {
   with_flags(x, y, std::forward<F>(f));
 }
 
-// 0 + n[a] / h[a] summed over the active axes in increasing order (z always active), the
-// quotients of two axes as one 2-lane division (the same IEEE quotients as one at a time).
-using V2 = double __attribute__((vector_size(16)));
+// 0 + n[a] / h[a] summed over the active axes in increasing order (z always active), each
+// quotient as the product with ih[a] = 1 / h[a] (div_u's operations).
 template <bool X, bool Y>
-inline double sum_of_quotients(const double* n, const double* h) {
+inline double sum_of_quotients(const double* n, const double* ih) {
+  constexpr bool on[3] = {X, Y, true};
   double d = 0;
-  if constexpr (X || Y) {
-    constexpr int a = X ? 0 : 1, b = X && Y ? 1 : 2;
-    const V2 q = V2{n[a], n[b]} / V2{h[a], h[b]};
-    d += q[0];
-    d += q[1];
-    if constexpr (X && Y) d += n[2] / h[2];
-  } else {
-    d += n[2] / h[2];
-  }
+  for (int a = 0; a < 3; ++a)
+    if (on[a]) d += n[a] * ih[a];
   return d;
 }
 
@@ -108,7 +101,7 @@ struct PredictData {
   const double *U[3], *F[3], *US[3], *S[3], *FE[3];
   double *SD, *SUST;  // component a of d and u** (SoA: the kernel writes no Vec3)
   double *FC, *FQ;    // component a of the face coefficient and the volume flux (build_rows)
-  double area, ha;    // of the a-faces
+  double area;        // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
   double cin[3];              // an inlet edge along b: the inflow's rho u_in A_b / V
@@ -215,7 +208,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
   const V8d rho_dt = _mm512_set1_pd(P.rho_dt), conv = _mm512_set1_pd(P.conv), nconv = _mm512_set1_pd(-P.conv);
   const V8d mu = _mm512_set1_pd(P.mu), mu_aa = _mm512_set1_pd(P.mu_aa), inv_ha = _mm512_set1_pd(P.inv_ha);
   const V8d Ga = _mm512_set1_pd(P.Ga);
-  const V8d area = _mm512_set1_pd(P.area), ha = _mm512_set1_pd(P.ha);
+  const V8d area = _mm512_set1_pd(P.area);
   const double *Ua = P.U[a], *Fa = P.F[a];
   for (const FaceGroup& g : groups) {
     const int c0 = g.c0;
@@ -292,7 +285,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     _mm512_storeu_pd(P.SUST + c0, u);
     {  // build_rows' coefficient (ef A) d / h and flux (ef A) u**, as its scalar loop computes them
       const V8d efA = _mm512_mul_pd(ef, area);
-      _mm512_storeu_pd(P.FC + c0, _mm512_div_pd(_mm512_mul_pd(efA, dc), ha));
+      _mm512_storeu_pd(P.FC + c0, _mm512_mul_pd(_mm512_mul_pd(efA, dc), inv_ha));
       _mm512_storeu_pd(P.FQ + c0, _mm512_mul_pd(efA, u));
     }
   }
@@ -596,14 +589,14 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
                                                               const double* EO, const Vec3* FL, const double* const* SF,
-                                                              double k_vol, double dt, double* MR) {
+                                                              double vol_dt, double* MR) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
     int c = run.c0;
     for (; Vec && c + 8 <= end; c += 8) {
-      V8 r = k_vol * (load8(E + c) - load8(EO + c)) / dt;
+      V8 r = (load8(E + c) - load8(EO + c)) * vol_dt;
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
         const int M = c + run.lo[a];
@@ -618,7 +611,7 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
       store8(MR + c, r);
     }
     for (; c < end; ++c) {
-      double r = k_vol * (E[c] - EO[c]) / dt;
+      double r = (E[c] - EO[c]) * vol_dt;
       for (int a = 0; a < 3; ++a) {
         if (!on[a]) continue;
         r += FL[c][a];
@@ -693,10 +686,10 @@ inline __attribute__((always_inline)) void runs_cell_fields_body(const CellRun* 
     }
   }
 }
-// div u at the cell centre (predict()): sum_of_quotients' operations lane by lane
+// div u at the cell centre (predict(); IH: 1 / h): sum_of_quotients' operations lane by lane
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std::size_t nr, const Vec3* U,
-                                                           const double* const* SU, const double* H, double* D) {
+                                                           const double* const* SU, const double* IH, double* D) {
   constexpr bool on[3] = {X, Y, true};
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
@@ -707,21 +700,15 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
       for (int a = 0; a < 3; ++a)
         if (on[a]) num[a] = comp8_soa(U, SU, c, a) - comp8_soa(U, SU, c + run.lo[a], a);
       V8 d = V8{};
-      if constexpr (X || Y) {
-        constexpr int a = X ? 0 : 1, b = X && Y ? 1 : 2;
-        d += num[a] / H[a];
-        d += num[b] / H[b];
-        if constexpr (X && Y) d += num[2] / H[2];
-      } else {
-        d += num[2] / H[2];
-      }
+      for (int a = 0; a < 3; ++a)
+        if (on[a]) d += num[a] * IH[a];
       store8(D + c, d);
     }
     for (; c < end; ++c) {
       double num[3] = {0, 0, 0};
       for (int a = 0; a < 3; ++a)
         if (on[a]) num[a] = U[c][a] - U[c + run.lo[a]][a];
-      D[c] = sum_of_quotients<X, Y>(num, H);
+      D[c] = sum_of_quotients<X, Y>(num, IH);
     }
   }
 }
@@ -758,17 +745,17 @@ CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, A3, FL, SOF))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
-                     const double* const* SF, double k_vol, double dt, double* MR),
-                    (R, nr, E, EO, FL, SF, k_vol, dt, MR))
+                     const double* const* SF, double vol_dt, double* MR),
+                    (R, nr, E, EO, FL, SF, vol_dt, MR))
 CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, double* const* FE), (R, nr, E, FE))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* P,
                      const double* IH, Vec3 G, Vec3* UC, Vec3* GP),
                     (R, nr, U, SU, P, IH, G, UC, GP))
 CCDM_GAS_RUN_CLONES(runs_div_u,
-                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* H,
+                    (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* IH,
                      double* D),
-                    (R, nr, U, SU, H, D))
+                    (R, nr, U, SU, IH, D))
 #undef CCDM_GAS_RUN_CLONES
 
 // The pressure rows' entries of a cell in their CSR order (build_rows): the low neighbours
@@ -817,13 +804,13 @@ struct RowShape {
 template <bool X, bool Y, bool Full>
 __attribute__((target("avx512f"), always_inline)) inline void rows_group8(
     const RowCells8& g, const RowShape& sh, const double* const* FC, const double* const* FQ, const double* E,
-    const double* EO, const double* P, const double* uA, __m512d nvol, __m512d vdt, bool delta, double* V, double* RHS,
+    const double* EO, const double* P, const double* uA, __m512d nvol_dt, bool delta, double* V, double* RHS,
     __m512d& g2, __m512d& bb, __mmask8& ch) {
   using O = RowOrder<X, Y>;
   constexpr int K = O::K, NP = (K + 1) / 2;
   const __m512d zero = _mm512_setzero_pd();
   const int c = g.c0;
-  __m512d b = _mm512_div_pd(_mm512_mul_pd(nvol, _mm512_sub_pd(_mm512_loadu_pd(E + c), _mm512_loadu_pd(EO + c))), vdt);
+  __m512d b = _mm512_mul_pd(_mm512_sub_pd(_mm512_loadu_pd(E + c), _mm512_loadu_pd(EO + c)), nvol_dt);
   __m512d gross = _mm512_abs_pd(b), dsum = zero, ap = zero;
   __m512d S[2 * NP];
   S[2 * NP - 1] = zero;  // (K odd: the last pair's second source)
@@ -881,22 +868,58 @@ template <bool X, bool Y>
 __attribute__((target("avx512f"))) void rows_groups_avx512(const RowCells8* G, std::size_t ng, const RowShape* SH,
                                                            const double* const* FC, const double* const* FQ,
                                                            const double* E, const double* EO, const double* P,
-                                                           const double* uA, double k_vol, double dt, bool delta,
-                                                           double* V, double* RHS, double* g2l, double* bbl,
-                                                           bool* changed) {
-  const __m512d nvol = _mm512_set1_pd(-k_vol), vdt = _mm512_set1_pd(dt);
+                                                           const double* uA, double nvol_dt, bool delta, double* V,
+                                                           double* RHS, double* g2l, double* bbl, bool* changed) {
+  const __m512d vnd = _mm512_set1_pd(nvol_dt);
   __m512d g2 = _mm512_setzero_pd(), bb = _mm512_setzero_pd();
   __mmask8 ch = 0;
   for (std::size_t k = 0; k < ng; ++k) {
     const RowCells8& g = G[k];
     if (g.full)
-      rows_group8<X, Y, true>(g, SH[g.shape], FC, FQ, E, EO, P, uA, nvol, vdt, delta, V, RHS, g2, bb, ch);
+      rows_group8<X, Y, true>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, RHS, g2, bb, ch);
     else
-      rows_group8<X, Y, false>(g, SH[g.shape], FC, FQ, E, EO, P, uA, nvol, vdt, delta, V, RHS, g2, bb, ch);
+      rows_group8<X, Y, false>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, RHS, g2, bb, ch);
   }
   _mm512_storeu_pd(g2l, g2);
   _mm512_storeu_pd(bbl, bb);
   *changed = ch != 0;
+}
+// outputs()' cell-centre velocity and pressure gradient of groups of eight cells (lanes8) in
+// AVX-512F lanes: the edge cells' operations lane by lane (a wall's velocity +0, the inlet's
+// U / eps, the outlet's p = 0 half a cell out, the mean of the one-sided differences that exist),
+// a term a lane does not have masked off; SU: u by component (the SoA copy of every local cell).
+template <bool X, bool Y>
+__attribute__((target("avx512f"))) void fields_groups_avx512(const RowCells8* G, std::size_t ng,
+                                                             const double* const* SU, const double* P, const double* E,
+                                                             const double* IH, double uin, Vec3 Gd, Vec3* UC,
+                                                             Vec3* GP) {
+  constexpr bool on[3] = {X, Y, true};
+  const __m512d zero = _mm512_setzero_pd(), half = _mm512_set1_pd(0.5), m2 = _mm512_set1_pd(-2.0);
+  for (std::size_t k = 0; k < ng; ++k) {
+    const RowCells8& g = G[k];
+    const int c = g.c0;
+    const __m512d pc = _mm512_loadu_pd(P + c);
+    V8 u[3] = {V8{}, V8{}, V8{}}, gr[3];
+    for (int a = 0; a < 3; ++a) {
+      if (!on[a]) {
+        gr[a] = V8(_mm512_sub_pd(zero, _mm512_set1_pd(Gd[a])));
+        continue;
+      }
+      const __mmask8 hc = g.hi_cell[a], ho = g.hi_out[a], h = hc | ho, lc = g.lo_cell[a], li = g.lo_inlet[a];
+      const int N = c + g.hi[a], M = c + g.lo[a];
+      const __m512d uh = _mm512_maskz_loadu_pd(h, SU[a] + c);
+      __m512d ul = _mm512_maskz_loadu_pd(lc, SU[a] + M);
+      if (li) ul = _mm512_mask_div_pd(ul, li, _mm512_set1_pd(uin), _mm512_loadu_pd(E + c));
+      u[a] = V8(_mm512_mul_pd(half, _mm512_add_pd(uh, ul)));
+      __m512d sum = _mm512_mask_add_pd(zero, hc, zero, _mm512_sub_pd(_mm512_maskz_loadu_pd(hc, P + N), pc));
+      if (ho) sum = _mm512_mask_add_pd(sum, ho, sum, _mm512_mul_pd(m2, pc));
+      sum = _mm512_mask_add_pd(sum, lc, sum, _mm512_sub_pd(pc, _mm512_maskz_loadu_pd(lc, P + M)));
+      const __m512d f = _mm512_mask_blend_pd(h & lc, _mm512_set1_pd(IH[a]), _mm512_set1_pd(0.5 * IH[a]));
+      gr[a] = V8(_mm512_sub_pd(_mm512_mul_pd(sum, f), _mm512_set1_pd(Gd[a])));
+    }
+    put8(UC, c, u);
+    put8(GP, c, gr);
+  }
 }
 #endif
 }  // namespace
@@ -1089,7 +1112,7 @@ struct GasSolver::Impl {
     double d = 0;
     for (int a = 0; a < 3; ++a) {
       if (!active[std::size_t(a)]) continue;
-      d += (uf[std::size_t(c)][a] - u_lo(c, a, u_in, eps_old)) / h[std::size_t(a)];
+      d += (uf[std::size_t(c)][a] - u_lo(c, a, u_in, eps_old)) * inv_h[std::size_t(a)];
     }
     return d;
   }
@@ -1104,6 +1127,13 @@ struct GasSolver::Impl {
   void predict_faces(double dt, double uin_new);
   bool build_rows(double dt, double uin_new);
   void find_row_cells();
+  // The neighbours of owned cells c0 .. c0 + 7 as lanes (RowCells8's offsets and masks along the
+  // active axes); false where a lane's neighbour cell is not at the others' offset.
+  bool lanes8(int c0, RowCells8& g) const;
+  // outputs()' groups of eight consecutive owned cells (lanes8), and the other owned cells
+  void find_field_groups();
+  std::vector<RowCells8> field_groups;
+  std::vector<int> field_rest;
   void correct(double dt, double uin_new);
   void outputs(double uin_new);
   void update_flux();
@@ -1397,6 +1427,7 @@ void GasSolver::Impl::setup() {
     }
   }
   find_row_cells();
+  find_field_groups();
   detail::LinearSolverConfig pc;
   pc.symmetric = true;
   pc.singular = prm.periodic[2];  // no outlet: p is fixed up to a constant
@@ -1777,7 +1808,6 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       P.FC = fcoef[std::size_t(a)].data();
       P.FQ = fq[std::size_t(a)].data();
       P.area = area[std::size_t(a)];
-      P.ha = ha;
       P.rho_dt = k_rho_dt;
       P.conv = k_conv;
       P.mu = k_mu;
@@ -1987,11 +2017,11 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     // at the run's offset, whose high face there is a wall: u = +0, u_lo's value; the same
     // operations; u's SoA copy where the step keeps one); the rest as is
     std::vector<double>& D = divu;
-    const double H[3] = {h[0], h[1], h[2]};
+    const double IH[3] = {inv_h[0], inv_h[1], inv_h[2]};
     const auto SU = soa_out(0);
     const double* const SUc[3] = {SU[0], SU[1], SU[2]};
     with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
-      runs_div_u<X, Y>(lo_runs.data(), lo_runs.size(), uf.data(), SUc, H, D.data());
+      runs_div_u<X, Y>(lo_runs.data(), lo_runs.size(), uf.data(), SUc, IH, D.data());
     });
     for (const int c : lo_edge) D[std::size_t(c)] = div_u(c);
     for (int c = no; c < nl; ++c) D[std::size_t(c)] = div_u(c);
@@ -2130,6 +2160,49 @@ void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::v
 // one rank, a rank's slab of it where its local numbering keeps that order), their rows packed
 // in RowOrder; the interleave of each distinct pattern of entries in row_shapes. Every other
 // owned cell (a neighbour elsewhere, the last no % 8) in rows_rest, in increasing order.
+bool GasSolver::Impl::lanes8(int c0, RowCells8& g) const {
+  g.c0 = c0;
+  for (int a = 0; a < 3; ++a) {
+    if (!active[std::size_t(a)]) continue;
+    bool has_lo = false, has_hi = false;
+    for (int l = 0; l < 8; ++l) {
+      const int c = c0 + l;
+      const int M = nb[std::size_t(2 * a)][std::size_t(c)], N = nb[std::size_t(2 * a + 1)][std::size_t(c)];
+      // as the boundary code: a cell (at the group's offset), the inlet / the outlet, or nothing
+      if (M >= 0) {
+        if (has_lo && c + g.lo[a] != M) return false;
+        has_lo = true;
+        g.lo[a] = M - c;
+        g.lo_cell[a] = static_cast<unsigned char>(g.lo_cell[a] | (1u << l));
+      } else if (M == kInlet) {
+        g.lo_inlet[a] = static_cast<unsigned char>(g.lo_inlet[a] | (1u << l));
+      }
+      if (N >= 0) {
+        if (has_hi && c + g.hi[a] != N) return false;
+        has_hi = true;
+        g.hi[a] = N - c;
+        g.hi_cell[a] = static_cast<unsigned char>(g.hi_cell[a] | (1u << l));
+      } else if (N == kOutlet) {
+        g.hi_out[a] = static_cast<unsigned char>(g.hi_out[a] | (1u << l));
+      }
+    }
+  }
+  return true;
+}
+
+void GasSolver::Impl::find_field_groups() {
+  field_groups.clear();
+  field_rest.clear();
+  for (int c0 = 0; c0 + 8 <= no; c0 += 8) {
+    RowCells8 g{};
+    if (lanes8(c0, g))
+      field_groups.push_back(g);
+    else
+      for (int c = c0; c < c0 + 8; ++c) field_rest.push_back(c);
+  }
+  for (int c = no - no % 8; c < no; ++c) field_rest.push_back(c);
+}
+
 void GasSolver::Impl::find_row_cells() {
   row_cells.clear();
   row_shapes.clear();
@@ -2143,35 +2216,15 @@ void GasSolver::Impl::find_row_cells() {
       };
       const auto group_at = [&](int c0) {
         RowCells8 g{};
-        g.c0 = c0;
+        if (!lanes8(c0, g)) return false;
         g.k0 = rows.ptr[std::size_t(c0)];
-        bool has_lo[3] = {false, false, false}, has_hi[3] = {false, false, false};
         bool present[8][7] = {};  // lane l has entry j of RowOrder
         for (int l = 0; l < 8; ++l) {
           const int c = c0 + l;
           for (int a = 0; a < 3; ++a) {
             if (!O::on[a]) continue;
-            const int M = nb[std::size_t(2 * a)][std::size_t(c)], N = nb[std::size_t(2 * a + 1)][std::size_t(c)];
-            // as build_rows' scalar row: a cell (at the group's offset), the inlet / the outlet, or
-            // nothing
-            if (M >= 0) {
-              if (has_lo[a] && c + g.lo[a] != M) return false;
-              has_lo[a] = true;
-              g.lo[a] = M - c;
-              g.lo_cell[a] |= 1u << l;
-              present[l][O::pos_lo(a)] = true;
-            } else if (M == kInlet) {
-              g.lo_inlet[a] |= 1u << l;
-            }
-            if (N >= 0) {
-              if (has_hi[a] && c + g.hi[a] != N) return false;
-              has_hi[a] = true;
-              g.hi[a] = N - c;
-              g.hi_cell[a] |= 1u << l;
-              present[l][O::pos_hi(a)] = true;
-            } else if (N == kOutlet) {
-              g.hi_out[a] |= 1u << l;
-            }
+            present[l][O::pos_lo(a)] = (g.lo_cell[a] >> l) & 1u;
+            present[l][O::pos_hi(a)] = (g.hi_cell[a] >> l) & 1u;
           }
           present[l][O::pos_diag] = true;
           // the row's entries at consecutive slots from its start, in RowOrder
@@ -2246,7 +2299,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const Vec3* UST = ustar.data();
     double* FC[3] = {fcoef[0].data(), fcoef[1].data(), fcoef[2].data()};
     double* FQ[3] = {fq[0].data(), fq[1].data(), fq[2].data()};
-    const double A3[3] = {area[0], area[1], area[2]}, H3[3] = {h[0], h[1], h[2]};
+    const double A3[3] = {area[0], area[1], area[2]}, IH3[3] = {inv_h[0], inv_h[1], inv_h[2]};
     const double k_vol = vol;
     if (fc_done[0] || fc_done[1] || fc_done[2]) {
       // the faces the predictor's kernel did not take, axis by axis (the same IEEE operations)
@@ -2254,7 +2307,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         const double efA = FE[a][c] * A3[a];
         const double num = efA * D[c][a];
         FQ[a][c] = efA * UST[c][a];
-        FC[a][c] = num / H3[a];
+        FC[a][c] = num * IH3[a];
       };
       for (int a = 0; a < 3; ++a) {
         if (!act[a]) continue;
@@ -2274,15 +2327,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           num[a] = efA * D[c][a];
           FQ[a][c] = efA * UST[c][a];
         }
-        if constexpr (X != Y) {  // two active axes: their quotients in one 2-lane division
-          constexpr int a = X ? 0 : 1;
-          const V2 q = V2{num[a], num[2]} / V2{H3[a], H3[2]};
-          FC[a][c] = q[0];
-          FC[2][c] = q[1];
-        } else {
-          for (int a = 0; a < 3; ++a)
-            if (act[a]) FC[a][c] = num[a] / H3[a];
-        }
+        for (int a = 0; a < 3; ++a)
+          if (act[a]) FC[a][c] = num[a] * IH3[a];
       }
     }
     fc_done = {};
@@ -2307,10 +2353,11 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     double* RHS = rhs.data();
     const double* P = p.data();
     const bool delta = delta_form;
+    const double nvol_dt = -k_vol / dt;  // the voidage term's factor (one division per step)
     double g2 = 0, bb = 0;
     const auto row = [&](int c) {
       const int* sl = SL + std::size_t(c) * 6;
-      double b = -k_vol * (E[c] - EO[c]) / dt;
+      double b = (E[c] - EO[c]) * nvol_dt;
       double gross = std::abs(b);  // sum of the absolute volume fluxes of the cell
       double dsum = 0;
       double ap = 0;  // sum of cf p over the neighbour cells (the row's product with p^n)
@@ -2358,7 +2405,7 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       alignas(64) double g2l[8], bbl[8];
       bool chv = false;
       const double uA[3] = {uin_new * A3[0], uin_new * A3[1], uin_new * A3[2]};
-      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), row_shapes.data(), FC, FQ, E, EO, P, uA, k_vol, dt,
+      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), row_shapes.data(), FC, FQ, E, EO, P, uA, nvol_dt,
                                delta, V, RHS, g2l, bbl, &chv);
       ch |= chv;
       for (const int c : rows_rest) row(c);
@@ -2452,14 +2499,14 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   const double* EO = eps_old.data();
   const Vec3* FL = flux.data();
   double* MR = mass_res.data();
-  const double k_vol = vol;
-  const auto SF = soa_out(1);  // (this step's: written above)
+  const double vol_dt = vol / dt;  // the voidage term's factor (build_rows' with the other sign)
+  const auto SF = soa_out(1);      // (this step's: written above)
   const double* const SFc[3] = {SF[0], SF[1], SF[2]};
   with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // the same terms in the same order as below
-    runs_mass_res<X, Y>(lo_runs.data(), lo_runs.size(), E, EO, FL, SFc, k_vol, dt, MR);
+    runs_mass_res<X, Y>(lo_runs.data(), lo_runs.size(), E, EO, FL, SFc, vol_dt, MR);
   });
   for (const int c : lo_edge) {
-    double r = k_vol * (E[c] - EO[c]) / dt;
+    double r = (E[c] - EO[c]) * vol_dt;
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
       const int N = NB[2 * a + 1][c];
@@ -2508,10 +2555,23 @@ void GasSolver::Impl::outputs(double uin_new) {
   // u's SoA copy where the last correct() wrote one (ghosts included)
   const auto SU = soa_fresh ? soa_out(0) : std::array<double*, 3>{nullptr, nullptr, nullptr};
   const double* const SUc[3] = {SU[0], SU[1], SU[2]};
-  with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // both neighbours cells along every active axis: as below
-    runs_cell_fields<X, Y>(inner_runs.data(), inner_runs.size(), U, SUc, P, IH, G, UC, GP);
-  });
-  for (const int c : edge_cells) {
+  bool all_active = true;  // (every active component has its SoA copy)
+  for (int a = 0; a < 3; ++a) all_active = all_active && (!act[a] || SUc[a]);
+  const std::vector<int>* rest = &edge_cells;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (predict_avx512 && soa_fresh && all_active && !field_groups.empty()) {  // every owned cell in lanes
+    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
+      fields_groups_avx512<X, Y>(field_groups.data(), field_groups.size(), SUc, P, E, IH, uin_new, G, UC, GP);
+    });
+    rest = &field_rest;
+  } else
+#endif
+  {
+    with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // both neighbours cells along every active axis: as below
+      runs_cell_fields<X, Y>(inner_runs.data(), inner_runs.size(), U, SUc, P, IH, G, UC, GP);
+    });
+  }
+  for (const int c : *rest) {
     Vec3 u{}, g{};
     for (int a = 0; a < 3; ++a) {
       if (!act[a]) continue;
