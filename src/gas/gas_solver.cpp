@@ -1128,7 +1128,9 @@ struct GasSolver::Impl {
   bool build_rows(double dt, double uin_new);
   void find_row_cells();
   // The neighbours of owned cells c0 .. c0 + 7 as lanes (RowCells8's offsets and masks along the
-  // active axes); false where a lane's neighbour cell is not at the others' offset.
+  // active axes); false where a lane's neighbour cell is not at the others' offset, or a
+  // neighbour is another boundary than a wall, the inlet on the low side or the outlet on the
+  // high one.
   bool lanes8(int c0, RowCells8& g) const;
   // outputs()' groups of eight consecutive owned cells (lanes8), and the other owned cells
   void find_field_groups();
@@ -2176,6 +2178,8 @@ bool GasSolver::Impl::lanes8(int c0, RowCells8& g) const {
         g.lo_cell[a] = static_cast<unsigned char>(g.lo_cell[a] | (1u << l));
       } else if (M == kInlet) {
         g.lo_inlet[a] = static_cast<unsigned char>(g.lo_inlet[a] | (1u << l));
+      } else if (M != kWall) {
+        return false;
       }
       if (N >= 0) {
         if (has_hi && c + g.hi[a] != N) return false;
@@ -2184,6 +2188,8 @@ bool GasSolver::Impl::lanes8(int c0, RowCells8& g) const {
         g.hi_cell[a] = static_cast<unsigned char>(g.hi_cell[a] | (1u << l));
       } else if (N == kOutlet) {
         g.hi_out[a] = static_cast<unsigned char>(g.hi_out[a] | (1u << l));
+      } else if (N != kWall) {
+        return false;
       }
     }
   }
