@@ -2164,33 +2164,31 @@ void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::v
 // owned cell (a neighbour elsewhere, the last no % 8) in rows_rest, in increasing order.
 bool GasSolver::Impl::lanes8(int c0, RowCells8& g) const {
   g.c0 = c0;
+  // lane l's neighbour q on one side, as the boundary code takes it: a cell (at the group's
+  // offset off; bit l of cell), that side's open boundary kind (the inlet below, the outlet
+  // above; bit l of bnd) or a wall; false for anything else
+  const auto side = [](int q, int c, int l, int open, bool& has, int& off, unsigned char& cell, unsigned char& bnd) {
+    if (q >= 0) {
+      if (has && c + off != q) return false;
+      has = true;
+      off = q - c;
+      cell = static_cast<unsigned char>(cell | (1u << l));
+    } else if (q == open) {
+      bnd = static_cast<unsigned char>(bnd | (1u << l));
+    } else if (q != kWall) {
+      return false;
+    }
+    return true;
+  };
   for (int a = 0; a < 3; ++a) {
     if (!active[std::size_t(a)]) continue;
     bool has_lo = false, has_hi = false;
     for (int l = 0; l < 8; ++l) {
       const int c = c0 + l;
       const int M = nb[std::size_t(2 * a)][std::size_t(c)], N = nb[std::size_t(2 * a + 1)][std::size_t(c)];
-      // as the boundary code: a cell (at the group's offset), the inlet / the outlet, or nothing
-      if (M >= 0) {
-        if (has_lo && c + g.lo[a] != M) return false;
-        has_lo = true;
-        g.lo[a] = M - c;
-        g.lo_cell[a] = static_cast<unsigned char>(g.lo_cell[a] | (1u << l));
-      } else if (M == kInlet) {
-        g.lo_inlet[a] = static_cast<unsigned char>(g.lo_inlet[a] | (1u << l));
-      } else if (M != kWall) {
+      if (!side(M, c, l, kInlet, has_lo, g.lo[a], g.lo_cell[a], g.lo_inlet[a]) ||
+          !side(N, c, l, kOutlet, has_hi, g.hi[a], g.hi_cell[a], g.hi_out[a]))
         return false;
-      }
-      if (N >= 0) {
-        if (has_hi && c + g.hi[a] != N) return false;
-        has_hi = true;
-        g.hi[a] = N - c;
-        g.hi_cell[a] = static_cast<unsigned char>(g.hi_cell[a] | (1u << l));
-      } else if (N == kOutlet) {
-        g.hi_out[a] = static_cast<unsigned char>(g.hi_out[a] | (1u << l));
-      } else if (N != kWall) {
-        return false;
-      }
     }
   }
   return true;
