@@ -2157,11 +2157,6 @@ void GasSolver::Impl::make_side_runs(bool hi, std::vector<CellRun>& runs, std::v
   }
 }
 
-// The owned cells in groups of eight consecutive ones (c0 = 0, 8, ..) whose neighbours are, lane
-// by lane, a boundary or the cell at one offset per axis and side (a grid numbered x fastest on
-// one rank, a rank's slab of it where its local numbering keeps that order), their rows packed
-// in RowOrder; the interleave of each distinct pattern of entries in row_shapes. Every other
-// owned cell (a neighbour elsewhere, the last no % 8) in rows_rest, in increasing order.
 bool GasSolver::Impl::lanes8(int c0, RowCells8& g) const {
   g.c0 = c0;
   // lane l's neighbour q on one side, as the boundary code takes it: a cell (at the group's
@@ -2207,6 +2202,11 @@ void GasSolver::Impl::find_field_groups() {
   for (int c = no - no % 8; c < no; ++c) field_rest.push_back(c);
 }
 
+// The owned cells in groups of eight consecutive ones (c0 = 0, 8, ..) whose neighbours are, lane
+// by lane, a boundary or the cell at one offset per axis and side (a grid numbered x fastest on
+// one rank, a rank's slab of it where its local numbering keeps that order), their rows packed
+// in RowOrder; the interleave of each distinct pattern of entries in row_shapes. Every other
+// owned cell (a neighbour elsewhere, the last no % 8) in rows_rest, in increasing order.
 void GasSolver::Impl::find_row_cells() {
   row_cells.clear();
   row_shapes.clear();
