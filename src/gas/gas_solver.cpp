@@ -22,6 +22,7 @@
 #include <immintrin.h>
 #endif
 #include "pressure_solver.hpp"
+#include "row_mult.hpp"
 
 #ifdef CCDM_GAS_PHASE_TIMERS
 #include <x86intrin.h>
@@ -2739,7 +2740,7 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
                                    " m^3/s)");
   }
   if (m.delta_form)
-    for (int c = 0; c < m.no; ++c) m.p[std::size_t(c)] += m.xbuf[std::size_t(c)];
+    detail::axpy_lanes(1.0, m.xbuf.data(), m.p.data(), std::size_t(m.no));  // p += dp (1 dp is dp exactly)
   else
     std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
   CCDM_PHASE(m, 6);
