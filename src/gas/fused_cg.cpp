@@ -18,7 +18,6 @@
 #include <petsc/private/kspimpl.h>
 
 #include <cstddef>
-#include <cstring>
 
 #include "ccdm/core/cpu.hpp"
 #include "lanes.hpp"

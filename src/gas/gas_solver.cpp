@@ -2560,11 +2560,11 @@ void GasSolver::Impl::outputs(double uin_new) {
   // u's SoA copy where the last correct() wrote one (ghosts included)
   const auto SU = soa_fresh ? soa_out(0) : std::array<double*, 3>{nullptr, nullptr, nullptr};
   const double* const SUc[3] = {SU[0], SU[1], SU[2]};
-  bool all_active = true;  // (every active component has its SoA copy)
-  for (int a = 0; a < 3; ++a) all_active = all_active && (!act[a] || SUc[a]);
+  bool have_soa = true;  // every active component's SoA copy (none unless soa_fresh)
+  for (int a = 0; a < 3; ++a) have_soa = have_soa && (!act[a] || SUc[a]);
   const std::vector<int>* rest = &edge_cells;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (predict_avx512 && soa_fresh && all_active && !field_groups.empty()) {  // every owned cell in lanes
+  if (predict_avx512 && have_soa && !field_groups.empty()) {  // every owned cell in lanes
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {
       fields_groups_avx512<X, Y>(field_groups.data(), field_groups.size(), SUc, P, E, IH, uin_new, G, UC, GP);
     });
