@@ -1,6 +1,8 @@
 // bench_gas: cost per gas step and KSP iterations of ccdm::gas::GasSolver.
-//   bench_gas [--out FILE] [--max-cells N] [--steps S] [--dt DT] [PETSc options...]
-// (--dt: only the paper's grid at that gas step, no 3D boxes; for profiling one case)
+//   bench_gas [--out FILE] [--max-cells N] [--steps S] [--dt DT] [--evict MB] [PETSc options...]
+// (--dt: only the paper's grid at that gas step, no 3D boxes; for profiling one case.
+//  --evict: before every step write one byte per cache line of an MB-megabyte buffer, as a
+//  DEM step between two gas steps does, so the step runs from a cold cache as in the bed.)
 // 1. The paper's 20 x 1 x 80 bed (0.065 x 0.0081 x 0.26 m): lower 0.08 m packed at eps ~ 0.4
 //    with the Ergun beta of 2 mm particles (model B), voidage perturbed every step so the
 //    pressure matrix changes every step as in a fluidized bed; U = 1.3 m/s; gas steps 2.5e-6,
@@ -46,7 +48,8 @@ double ergun_beta_b(double eps, double d, double mu, double rho, double w) {
   return beta_a / eps;
 }
 
-Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int steps, MPI_Comm comm) {
+Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int steps, std::vector<char>& evict,
+           MPI_Comm comm) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
@@ -82,6 +85,7 @@ Result run(std::array<int, 3> n, Vec3 hi, double bed_height, double dt, int step
       g.voidage()[std::size_t(c)] = eps;
       g.beta()[std::size_t(c)] = eps < 1 ? ergun_beta_b(eps, d, prm.viscosity, prm.density, U / eps) : 0.0;
     }
+    for (std::size_t i = 0; i < evict.size(); i += 64) evict[i] = char(evict[i] + 1);
     MPI_Barrier(comm);
     const auto t0 = std::chrono::steady_clock::now();
     const std::clock_t c0 = std::clock();
@@ -120,6 +124,7 @@ int main(int argc, char** argv) {
   long max_cells = 1000000;
   int steps = 400;
   double only_dt = 0;
+  std::vector<char> evict;
   std::vector<std::string> petsc_args;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
@@ -130,6 +135,8 @@ int main(int argc, char** argv) {
       steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--dt") && i + 1 < argc)
       only_dt = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--evict") && i + 1 < argc)
+      evict.assign(std::size_t(std::atof(argv[++i]) * (1 << 20)), 0);
     else
       petsc_args.push_back(argv[i]);
   }
@@ -140,7 +147,8 @@ int main(int argc, char** argv) {
   char line[512];
   try {
     gas::petsc_initialize(petsc_args);
-    std::snprintf(line, sizeof line, "# bench_gas: ranks %d; PETSc options:", size);
+    std::snprintf(line, sizeof line, "# bench_gas: ranks %d; evict %.1f MB per step; PETSc options:", size,
+                  double(evict.size()) / (1 << 20));
     report += line;
     for (auto& a : petsc_args) report += " " + a;
     report +=
@@ -167,7 +175,7 @@ int main(int argc, char** argv) {
     };
     for (double dt : {2.5e-6, 1e-4, 1e-3}) {
       if (only_dt > 0) dt = only_dt;
-      const auto r = run({20, 1, 80}, {0.065, 0.0081, 0.26}, 0.08, dt, steps, MPI_COMM_WORLD);
+      const auto r = run({20, 1, 80}, {0.065, 0.0081, 0.26}, 0.08, dt, steps, evict, MPI_COMM_WORLD);
       emit("20x1x80", 1600, dt, steps, r);
       if (only_dt > 0) break;
     }
@@ -176,7 +184,7 @@ int main(int argc, char** argv) {
       const long cells = long(nn) * nn * nn;
       if (cells > max_cells) break;
       const int s3 = nn <= 20 ? 50 : (nn <= 50 ? 12 : 6);
-      const auto r = run({nn, nn, nn}, {0.2, 0.2, 0.2}, 0.2 / 3, 1e-4, s3, MPI_COMM_WORLD);
+      const auto r = run({nn, nn, nn}, {0.2, 0.2, 0.2}, 0.2 / 3, 1e-4, s3, evict, MPI_COMM_WORLD);
       char name[32];
       std::snprintf(name, sizeof name, "%dx%dx%d", nn, nn, nn);
       emit(name, cells, 1e-4, s3, r);
