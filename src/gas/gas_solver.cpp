@@ -22,7 +22,6 @@
 #include <immintrin.h>
 #endif
 #include "pressure_solver.hpp"
-#include "row_mult.hpp"
 
 #ifdef CCDM_GAS_PHASE_TIMERS
 #include <x86intrin.h>
@@ -430,13 +429,15 @@ inline __attribute__((always_inline)) double probe_max_abs3_body(const double* x
 inline __attribute__((always_inline)) void store8(double* x, V8 v) { std::memcpy(x, &v, sizeof v); }
 // Component k of eight Vec3 (x: their 24 doubles) by two two-vector shuffles (vpermt2pd with
 // AVX-512F).
-inline __attribute__((always_inline)) V8 comp8_of(const double* x, int k) {
-  const V8 a = load8(x), b = load8(x + 8), d = load8(x + 16);
+inline __attribute__((always_inline)) V8 comp8(V8 a, V8 b, V8 d, int k) {
   if (k == 0)
     return __builtin_shuffle(__builtin_shuffle(a, b, M8{0, 3, 6, 9, 12, 15, 0, 0}), d, M8{0, 1, 2, 3, 4, 5, 10, 13});
   if (k == 1)
     return __builtin_shuffle(__builtin_shuffle(a, b, M8{1, 4, 7, 10, 13, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 8, 11, 14});
   return __builtin_shuffle(__builtin_shuffle(a, b, M8{2, 5, 8, 11, 14, 0, 0, 0}), d, M8{0, 1, 2, 3, 4, 9, 12, 15});
+}
+inline __attribute__((always_inline)) V8 comp8_of(const double* x, int k) {
+  return comp8(load8(x), load8(x + 8), load8(x + 16), k);
 }
 // The components of n Vec3 (x: their 3n doubles) into separate arrays (o_k[i] = x[3 i + k];
 // a null o_k is skipped), eight Vec3 at a time. Copies: the same doubles as element by element.
@@ -453,6 +454,45 @@ inline __attribute__((always_inline)) void deinterleave3_body(const double* x, s
     if (o1) o1[i] = x[3 * i + 1];
     if (o2) o2[i] = x[3 * i + 2];
   }
+}
+// deinterleave3 and nonfinite_probe of the same 3 n doubles in one pass (the copies the same
+// doubles; the probe 0 if and only if every one of the 3 n is finite)
+inline __attribute__((always_inline)) double deinterleave3_probe_body(const double* x, std::size_t n, double* o0,
+                                                                      double* o1, double* o2) {
+  V8 acc{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const V8 a = load8(x + 3 * i), b = load8(x + 3 * i + 8), d = load8(x + 3 * i + 16);
+    acc += (a - a) + (b - b) + (d - d);
+    if (o0) store8(o0 + i, comp8(a, b, d, 0));
+    if (o1) store8(o1 + i, comp8(a, b, d, 1));
+    if (o2) store8(o2 + i, comp8(a, b, d, 2));
+  }
+  double s = lanes_sum(acc);
+  for (; i < n; ++i) {
+    s += (x[3 * i] - x[3 * i]) + (x[3 * i + 1] - x[3 * i + 1]) + (x[3 * i + 2] - x[3 * i + 2]);
+    if (o0) o0[i] = x[3 * i];
+    if (o1) o1[i] = x[3 * i + 1];
+    if (o2) o2[i] = x[3 * i + 2];
+  }
+  return s;
+}
+// y += x (the doubles of axpy_lanes(1, x, y): 1 x is x) and nonfinite_probe of the new y, in one
+// pass
+inline __attribute__((always_inline)) double add_probe_body(const double* x, double* y, std::size_t n) {
+  V8 acc{};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const V8 v = load8(y + i) + load8(x + i);
+    store8(y + i, v);
+    acc += v - v;
+  }
+  double s = lanes_sum(acc);
+  for (; i < n; ++i) {
+    y[i] += x[i];
+    s += y[i] - y[i];
+  }
+  return s;
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CCDM_GAS_CHECK_CLONES(name, ret, params, args)                                     \
@@ -495,6 +535,9 @@ CCDM_GAS_CHECK_CLONES(probe_max_abs3, double, (const double* x, std::size_t n, c
                       (x, n, w, mx))
 CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
                       (x, n, o0, o1, o2))
+CCDM_GAS_CHECK_CLONES(deinterleave3_probe, double, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
+                      (x, n, o0, o1, o2))
+CCDM_GAS_CHECK_CLONES(add_probe, double, (const double* x, double* y, std::size_t n), (x, y, n))
 #undef CCDM_GAS_CHECK_CLONES
 #pragma GCC diagnostic pop
 
@@ -1123,6 +1166,23 @@ struct GasSolver::Impl {
   void update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>& g);
   void check_inputs();
   bool src_zero = false;  // the source is +0 in every local cell this step (check_inputs)
+  // check_inputs took the SoA copy of u_s (soa[2]) of this step with its probe (soa_step)
+  bool us_soa_done = false;
+  // the SoA copies soa[f][k] of the active components, sized to the local cells (nullptr for the
+  // inactive ones)
+  std::array<double*, 3> soa_sized(int f) {
+    std::array<double*, 3> o{nullptr, nullptr, nullptr};
+    for (int k = 0; k < 3; ++k) {
+      auto& v = soa[std::size_t(f)][std::size_t(k)];
+      if (!active[std::size_t(k)]) {
+        v.clear();
+        continue;
+      }
+      v.resize(std::size_t(nl));
+      o[std::size_t(k)] = v.data();
+    }
+    return o;
+  }
   void predict(double dt, double uin_new);
   template <int a, bool lagged>
   void predict_faces(double dt, double uin_new);
@@ -1531,10 +1591,24 @@ void GasSolver::Impl::check_inputs() {
   // a rank that finds something looks for the first bad cell. The source's pass also tells
   // whether it is zero in every local cell (src_zero: the predictor then reads none of it).
   // Without a source (GasParams::source false) S stays +0 everywhere: nothing to read.
+  // With the vector predictor's SoA copies (soa_step) u_s's probe comes with its copy (the
+  // ghosts, exchanged already, copied after; the predictor then copies it no more).
   const std::size_t nc = std::size_t(no);
   bool owned_zero = !prm.source;
-  const double probe = nonfinite_probe(as_doubles(us.data()), 3 * nc) +
-                       (prm.source ? probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero) : 0.0);
+  double us_probe = 0;
+  us_soa_done = soa_step;
+  if (soa_step) {
+    const auto o = soa_sized(2);
+    us_probe = deinterleave3_probe(as_doubles(us.data()), nc, o[0], o[1], o[2]);
+    if (nl > no) {
+      const auto at_ghosts = [&](double* v) { return v ? v + no : nullptr; };
+      deinterleave3(as_doubles(us.data() + no), std::size_t(nl - no), at_ghosts(o[0]), at_ghosts(o[1]),
+                    at_ghosts(o[2]));
+    }
+  } else {
+    us_probe = nonfinite_probe(as_doubles(us.data()), 3 * nc);
+  }
+  const double probe = us_probe + (prm.source ? probe_zero(as_doubles(src.data()), 3 * nc, &owned_zero) : 0.0);
   src_zero = owned_zero;
   for (int c = no; c < nl && src_zero && prm.source; ++c) {  // the ghosts (their owners check them)
     const Vec3& q = src[std::size_t(c)];
@@ -2000,16 +2074,8 @@ void GasSolver::Impl::predict(double dt, double uin_new) {
     const Vec3* src3[4] = {uf.data(), flux.data(), us.data(), src.data()};
     for (int f = soa_fresh ? 2 : 0; f < 4; ++f) {
       if (f == 3 && src_zero) continue;  // (the kernel reads no source)
-      double* o[3] = {nullptr, nullptr, nullptr};
-      for (int k = 0; k < 3; ++k) {
-        auto& v = soa[std::size_t(f)][std::size_t(k)];
-        if (!active[std::size_t(k)]) {
-          v.clear();
-          continue;
-        }
-        v.resize(std::size_t(nl));
-        o[k] = v.data();
-      }
+      if (f == 2 && us_soa_done) continue;
+      const auto o = soa_sized(f);
       deinterleave3(as_doubles(src3[f]), std::size_t(nl), o[0], o[1], o[2]);
     }
   }
@@ -2641,6 +2707,8 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   CCDM_PHASE_START(m);
   CCDM_CHECK(dt > 0 && std::isfinite(dt), "GasSolver::step: dt must be > 0");
   CCDM_CHECK(std::isfinite(inlet_velocity), "GasSolver::step: inlet velocity must be finite");
+  m.soa_step = !m.prm.implicit_momentum && predict_avx512 &&
+               (!m.face_groups[0].empty() || !m.face_groups[1].empty() || !m.face_groups[2].empty());
   m.exchange_inputs();
   m.check_inputs();
   if (m.first_step) {
@@ -2666,8 +2734,6 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   // The face voidage of the step (every equation below uses the same values; the outlet takes
   // the sign of the velocity at the start of the step).
   CCDM_PHASE(m, 0);
-  m.soa_step = !m.prm.implicit_momentum && predict_avx512 &&
-               (!m.face_groups[0].empty() || !m.face_groups[1].empty() || !m.face_groups[2].empty());
   {
     const int* NB[3] = {m.nb[1].data(), m.nb[3].data(), m.nb[5].data()};
     const double* E = m.eps.data();
@@ -2739,10 +2805,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
                                    sci(res.residual_norm) + ", largest cell residual " + sci(res.worst_residual) +
                                    " m^3/s)");
   }
-  if (m.delta_form)
-    detail::axpy_lanes(1.0, m.xbuf.data(), m.p.data(), std::size_t(m.no));  // p += dp (1 dp is dp exactly)
-  else
-    std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
+  // p += dp with the new p's probe for the checks below (the delta form), or p itself
+  const double p_probe = m.delta_form ? add_probe(m.xbuf.data(), m.p.data(), std::size_t(m.no)) : 0.0;
+  if (!m.delta_form) std::copy(m.xbuf.begin(), m.xbuf.end(), m.p.begin());
   CCDM_PHASE(m, 6);
   m.correct(dt, uin_new);
   CCDM_PHASE(m, 7);
@@ -2757,8 +2822,26 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
     const Vec3* U = m.uf.data();
     const std::size_t n = std::size_t(m.no);
     const double ones[3] = {1, 1, 1}, areas[3] = {m.area[0], m.area[1], m.area[2]};
-    const double probe = nonfinite_probe(P, n) + probe_max_abs3(MR, n, ones, &loc[0]) +
-                         probe_max_abs3(as_doubles(U), 3 * n, areas, &loc[1]);
+    // u from its SoA copies where correct() wrote them: the active components (correct() has
+    // set the inactive ones to +0), 2 / 3 of the bytes on a quasi-2D grid; the largest of their
+    // maxima is the maximum over the three.
+    const auto SU = m.soa_fresh ? m.soa_out(0) : std::array<double*, 3>{nullptr, nullptr, nullptr};
+    bool soa_u = m.soa_fresh;
+    for (int a = 0; a < 3; ++a) soa_u = soa_u && (!m.active[std::size_t(a)] || SU[std::size_t(a)]);
+    double u_probe = 0;
+    if (soa_u) {
+      for (int a = 0; a < 3; ++a) {
+        if (!m.active[std::size_t(a)]) continue;
+        const double wa[3] = {m.area[std::size_t(a)], m.area[std::size_t(a)], m.area[std::size_t(a)]};
+        double mx = 0;
+        u_probe += probe_max_abs3(SU[std::size_t(a)], n, wa, &mx);
+        loc[1] = std::max(loc[1], mx);
+      }
+    } else {
+      u_probe = probe_max_abs3(as_doubles(U), 3 * n, areas, &loc[1]);
+    }
+    const double probe =
+        (m.delta_form ? p_probe : nonfinite_probe(P, n)) + probe_max_abs3(MR, n, ones, &loc[0]) + u_probe;
     if (!(probe == 0)) {
       loc[0] = loc[1] = 0;
       for (int c = 0; c < m.no; ++c) {
