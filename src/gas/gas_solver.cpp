@@ -328,6 +328,29 @@ inline __attribute__((always_inline)) double lanes_sum(V8 v) {
   for (int k = 0; k < 8; ++k) s += v[k];
   return s;
 }
+// The step's checks of a field as it is written (correct()): the largest |x| w (w > 0, the
+// field's weight) and the finiteness probe (the sum of x - x: 0 if and only if every x is
+// finite), lane by lane in a kernel's eight lanes, then folded into one MaxProbe. The maximum
+// is exact in any order; with a NaN present the probe is NaN and the maximum is not used.
+struct MaxProbe {
+  double max = 0, probe = 0;
+  void add(double x, double w) {
+    max = std::max(max, std::abs(x) * w);
+    probe += x - x;
+  }
+};
+struct MaxProbe8 {
+  V8 max{}, probe{};
+  inline __attribute__((always_inline)) void add(V8 x, double w) {
+    const V8 a = V8(M8(x) & ~M8(-V8{})) * w;  // |x| w (the sign bit cleared)
+    max = a > max ? a : max;
+    probe += x - x;
+  }
+  inline __attribute__((always_inline)) void fold(MaxProbe& m) const {
+    for (int k = 0; k < 8; ++k) m.max = std::max(m.max, max[k]);
+    m.probe += lanes_sum(probe);
+  }
+};
 // The sum of x - x over x[0..n) (0: all finite; NaN otherwise; four sums: no chain of dependent
 // additions), and whether every x is +0.0 (no bit set), in one pass
 inline __attribute__((always_inline)) double probe_zero_body(const double* x, std::size_t n, bool* all_zero) {
@@ -391,40 +414,6 @@ inline __attribute__((always_inline)) bool all_in_range_body(const double* x, st
   for (int k = 0; k < 8; ++k) r &= ok[k] != 0;
   for (; i < n; ++i) r &= in_range1<LoClosed, HiClosed>(x[i], lo, hi);
   return r;
-}
-// The max over x[0..n) of |x[i]| w[i % 3] (w: three weights; with w = {1, 1, 1} the largest |x|)
-// and nonfinite_probe of x in one pass: returns the probe, *mx the maximum (meaningful when the
-// probe is 0: a NaN may be dropped from it)
-inline __attribute__((always_inline)) double probe_max_abs3_body(const double* x, std::size_t n, const double* w,
-                                                                 double* mx) {
-  V8 m0{}, m1{}, m2{}, p0{}, p1{}, p2{};
-  V8 w0, w1, w2;  // the weights of elements 0..23 of a block of 24
-  for (int k = 0; k < 8; ++k) {
-    w0[k] = w[k % 3];
-    w1[k] = w[(k + 8) % 3];
-    w2[k] = w[(k + 16) % 3];
-  }
-  const M8 mag = ~M8(-V8{});  // all bits but the sign
-  std::size_t i = 0;
-  for (; i + 24 <= n; i += 24) {
-    const V8 v0 = load8(x + i), v1 = load8(x + i + 8), v2 = load8(x + i + 16);
-    p0 += v0 - v0;
-    p1 += v1 - v1;
-    p2 += v2 - v2;
-    const V8 a0 = V8(M8(v0) & mag) * w0, a1 = V8(M8(v1) & mag) * w1, a2 = V8(M8(v2) & mag) * w2;
-    m0 = a0 > m0 ? a0 : m0;
-    m1 = a1 > m1 ? a1 : m1;
-    m2 = a2 > m2 ? a2 : m2;
-  }
-  double r = 0;
-  for (int k = 0; k < 8; ++k) r = std::max(r, std::max(m0[k], std::max(m1[k], m2[k])));
-  double s = lanes_sum(p0 + (p1 + p2));
-  for (; i < n; ++i) {
-    s += x[i] - x[i];
-    r = std::max(r, std::abs(x[i]) * w[i % 3]);
-  }
-  *mx = r;
-  return s;
 }
 inline __attribute__((always_inline)) void store8(double* x, V8 v) { std::memcpy(x, &v, sizeof v); }
 // Component k of eight Vec3 (x: their 24 doubles) by two two-vector shuffles (vpermt2pd with
@@ -531,8 +520,6 @@ bool all_in_range(const double* x, std::size_t n, double lo, double hi) {
   return all_in_range_body<LoClosed, HiClosed>(x, n, lo, hi);
 }
 CCDM_GAS_CHECK_CLONES(probe_zero, double, (const double* x, std::size_t n, bool* all_zero), (x, n, all_zero))
-CCDM_GAS_CHECK_CLONES(probe_max_abs3, double, (const double* x, std::size_t n, const double* w, double* mx),
-                      (x, n, w, mx))
 CCDM_GAS_CHECK_CLONES(deinterleave3, void, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
                       (x, n, o0, o1, o2))
 CCDM_GAS_CHECK_CLONES(deinterleave3_probe, double, (const double* x, std::size_t n, double* o0, double* o1, double* o2),
@@ -596,8 +583,10 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
                                                                const Vec3* UST, const Vec3* D, const double* const* SUS,
                                                                const double* const* SD, const double* IH, Vec3* U,
                                                                double* const* SO, const double* const* FE,
-                                                               const double* A3, Vec3* FL, double* const* SOF) {
+                                                               const double* A3, Vec3* FL, double* const* SOF,
+                                                               MaxProbe* UM) {
   constexpr bool on[3] = {X, Y, true};
+  MaxProbe8 um8;
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
@@ -606,7 +595,10 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
       V8 u[3] = {V8{}, V8{}, V8{}};
       const V8 pc = load8(P + c);
       for (int a = 0; a < 3; ++a)
-        if (on[a]) u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
+        if (on[a]) {
+          u[a] = comp8_soa(UST, SUS, c, a) - comp8_soa(D, SD, c, a) * (load8(P + c + run.hi[a]) - pc) * IH[a];
+          um8.add(u[a], A3[a]);
+        }
       put8_soa<X, Y>(U, c, u, SO);
       V8 f[3] = {V8{}, V8{}, V8{}};
       for (int a = 0; a < 3; ++a)
@@ -621,20 +613,23 @@ inline __attribute__((always_inline)) void runs_correct_u_body(const CellRun* R,
         }
         const double ua = SUS[a] ? SUS[a][c] : UST[c][a], da = SD[a] ? SD[a][c] : D[c][a];
         U[c][a] = ua - da * (P[c + run.hi[a]] - P[c]) * IH[a];
+        UM->add(U[c][a], A3[a]);
       }
       put1_soa(SO, c, U[c]);
       for (int a = 0; a < 3; ++a) FL[c][a] = on[a] ? FE[a][c] * U[c][a] * A3[a] : 0.0;
       put1_soa(SOF, c, FL[c]);
     }
   }
+  um8.fold(*UM);
 }
 // the discrete continuity residual of a cell from the new volume fluxes of its faces (correct();
 // SF: the fluxes' SoA copies where kept, else the Vec3 array FL)
 template <bool X, bool Y, bool Vec>
 inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, std::size_t nr, const double* E,
                                                               const double* EO, const Vec3* FL, const double* const* SF,
-                                                              double vol_dt, double* MR) {
+                                                              double vol_dt, double* MR, MaxProbe* RM) {
   constexpr bool on[3] = {X, Y, true};
+  MaxProbe8 rm8;
   for (std::size_t k = 0; k < nr; ++k) {
     const CellRun& run = R[k];
     const int end = run.c0 + run.n;
@@ -653,6 +648,7 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
         }
       }
       store8(MR + c, r);
+      rm8.add(r, 1.0);
     }
     for (; c < end; ++c) {
       double r = (E[c] - EO[c]) * vol_dt;
@@ -662,8 +658,10 @@ inline __attribute__((always_inline)) void runs_mass_res_body(const CellRun* R, 
         r -= FL[c + run.lo[a]][a];
       }
       MR[c] = r;
+      RM->add(r, 1.0);
     }
   }
+  rm8.fold(*RM);
 }
 // the step's face voidage of the active axes (step()), by component (FE[a]): the mean of the
 // two cells (every active neighbour a cell); an inactive component has none
@@ -785,12 +783,12 @@ inline __attribute__((always_inline)) void runs_div_u_body(const CellRun* R, std
 CCDM_GAS_RUN_CLONES(runs_correct_u,
                     (const CellRun* R, std::size_t nr, const double* P, const Vec3* UST, const Vec3* D,
                      const double* const* SUS, const double* const* SD, const double* IH, Vec3* U, double* const* SO,
-                     const double* const* FE, const double* A3, Vec3* FL, double* const* SOF),
-                    (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, A3, FL, SOF))
+                     const double* const* FE, const double* A3, Vec3* FL, double* const* SOF, MaxProbe* UM),
+                    (R, nr, P, UST, D, SUS, SD, IH, U, SO, FE, A3, FL, SOF, UM))
 CCDM_GAS_RUN_CLONES(runs_mass_res,
                     (const CellRun* R, std::size_t nr, const double* E, const double* EO, const Vec3* FL,
-                     const double* const* SF, double vol_dt, double* MR),
-                    (R, nr, E, EO, FL, SF, vol_dt, MR))
+                     const double* const* SF, double vol_dt, double* MR, MaxProbe* RM),
+                    (R, nr, E, EO, FL, SF, vol_dt, MR, RM))
 CCDM_GAS_RUN_CLONES(runs_feps, (const CellRun* R, std::size_t nr, const double* E, double* const* FE), (R, nr, E, FE))
 CCDM_GAS_RUN_CLONES(runs_cell_fields,
                     (const CellRun* R, std::size_t nr, const Vec3* U, const double* const* SU, const double* P,
@@ -1166,6 +1164,9 @@ struct GasSolver::Impl {
   void update_ghost_pair(std::vector<Vec3>& f, std::vector<Vec3>& g);
   void check_inputs();
   bool src_zero = false;  // the source is +0 in every local cell this step (check_inputs)
+  // correct(): of every owned cell, the largest |u_a| A_a and u's probe; the largest |mass
+  // residual| and its probe (step()'s checks)
+  MaxProbe u_check, mr_check;
   // check_inputs took the SoA copy of u_s (soa[2]) of this step with its probe (soa_step)
   bool us_soa_done = false;
   // the SoA copies soa[f][k] of the active components, sized to the local cells (nullptr for the
@@ -2513,6 +2514,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
 
 void GasSolver::Impl::correct(double dt, double uin_new) {
   // p^{n+1} on ghosts, then u^{n+1} = u** - d grad p on the owned faces, then their ghosts.
+  // (The step's checks of u and of the mass residual come with their values: u_check, mr_check.)
+  u_check = mr_check = MaxProbe{};
   halo.update_ghosts(p.data(), 1);
   const int* NB[6] = {nb[0].data(), nb[1].data(), nb[2].data(), nb[3].data(), nb[4].data(), nb[5].data()};
   const bool act[3] = {active[0], active[1], active[2]};
@@ -2538,7 +2541,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
     const double* const FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
     with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // a cell or a wall on every high side
       runs_correct_u<X, Y>(hi_runs.data(), hi_runs.size(), P, UST, D, SUS, SD, IH, U, SO.data(), FE, A3, flux.data(),
-                           SOF.data());
+                           SOF.data(), &u_check);
     });
     for (const int c : hi_edge) {
       for (int a = 0; a < 3; ++a) {
@@ -2550,6 +2553,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         const double pN = N >= 0 ? P[N] : -P[c];
         const double ua = SUS[a] ? SUS[a][c] : UST[c][a], da = SD[a] ? SD[a][c] : D[c][a];
         U[c][a] = ua - da * (pN - P[c]) * IH[a];
+        u_check.add(U[c][a], A3[a]);
       }
       put1_soa(SO.data(), c, U[c]);
     }
@@ -2574,7 +2578,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
   const auto SF = soa_out(1);      // (this step's: written above)
   const double* const SFc[3] = {SF[0], SF[1], SF[2]};
   with_active_xy(act[0], act[1], [&]<bool X, bool Y>() {  // the same terms in the same order as below
-    runs_mass_res<X, Y>(lo_runs.data(), lo_runs.size(), E, EO, FL, SFc, vol_dt, MR);
+    runs_mass_res<X, Y>(lo_runs.data(), lo_runs.size(), E, EO, FL, SFc, vol_dt, MR, &mr_check);
   });
   for (const int c : lo_edge) {
     double r = (E[c] - EO[c]) * vol_dt;
@@ -2589,6 +2593,7 @@ void GasSolver::Impl::correct(double dt, double uin_new) {
         r -= uin_new * area[std::size_t(a)];
     }
     MR[c] = r;
+    mr_check.add(r, 1.0);
   }
 }
 
@@ -2817,31 +2822,15 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   {
     // A branch-free pass first (x - x is 0 for every finite x, NaN otherwise; the maxima of
     // finite values do not depend on the order); a rank with a non-finite value looks again.
+    // correct() took u's and the mass residual's maxima and probes as it wrote them, the delta
+    // form's p += dp the new p's probe.
     const double* P = m.p.data();
     const double* MR = m.mass_res.data();
     const Vec3* U = m.uf.data();
     const std::size_t n = std::size_t(m.no);
-    const double ones[3] = {1, 1, 1}, areas[3] = {m.area[0], m.area[1], m.area[2]};
-    // u from its SoA copies where correct() wrote them: the active components (correct() has
-    // set the inactive ones to +0), 2 / 3 of the bytes on a quasi-2D grid; the largest of their
-    // maxima is the maximum over the three.
-    const auto SU = m.soa_fresh ? m.soa_out(0) : std::array<double*, 3>{nullptr, nullptr, nullptr};
-    bool soa_u = m.soa_fresh;
-    for (int a = 0; a < 3; ++a) soa_u = soa_u && (!m.active[std::size_t(a)] || SU[std::size_t(a)]);
-    double u_probe = 0;
-    if (soa_u) {
-      for (int a = 0; a < 3; ++a) {
-        if (!m.active[std::size_t(a)]) continue;
-        const double wa[3] = {m.area[std::size_t(a)], m.area[std::size_t(a)], m.area[std::size_t(a)]};
-        double mx = 0;
-        u_probe += probe_max_abs3(SU[std::size_t(a)], n, wa, &mx);
-        loc[1] = std::max(loc[1], mx);
-      }
-    } else {
-      u_probe = probe_max_abs3(as_doubles(U), 3 * n, areas, &loc[1]);
-    }
-    const double probe =
-        (m.delta_form ? p_probe : nonfinite_probe(P, n)) + probe_max_abs3(MR, n, ones, &loc[0]) + u_probe;
+    loc[0] = m.mr_check.max;
+    loc[1] = m.u_check.max;
+    const double probe = (m.delta_form ? p_probe : nonfinite_probe(P, n)) + m.mr_check.probe + m.u_check.probe;
     if (!(probe == 0)) {
       loc[0] = loc[1] = 0;
       for (int c = 0; c < m.no; ++c) {

@@ -595,6 +595,43 @@ TEST(GasParallel, NoSourceAsZeroSource) {
   EXPECT_EQ(differ, 0);
 }
 
+// The step's diagnostics come from the checks that correct() accumulates as it writes u and the
+// mass residual (vector kernels, their scalar tails and the edge cells): they must be the
+// largest |mass residual| over the owned cells of every rank, and that over the reference flux
+// max(|U| A_z, the largest |u_a| A_a of an owned face), exactly, with the vector lanes and
+// without.
+TEST(GasParallel, StepDiagnosticsAsTheFields) {
+  MPI_Comm world = MPI_COMM_WORLD;
+  const Partition p = irregular_partition(kBed, world);
+  parallel::CellHalo h(p, 1, world);
+  const Vec3 hs = kBed.spacing();
+  const double area[3] = {hs.y * hs.z, hs.x * hs.z, hs.x * hs.y};  // (the solver's face areas)
+  for (const bool lanes : {true, false}) {
+    if (lanes && !detail::set_predict_lanes(true)) continue;  // (no AVX-512F: the scalar kernels only)
+    detail::set_predict_lanes(lanes);
+    GasSolver g(bed_params(Formulation::A), h, world);
+    for (int s = 0; s < 24; ++s) {
+      fill_inputs(g, h, s);
+      if (s >= 12)  // then a dense top layer: the fastest gas at the outlet (boundary cells)
+        for (int c = 0; c < h.n_owned(); ++c)
+          if (kBed.ijk(h.global_of_local(c))[2] == kBed.n[2] - 1) g.voidage()[std::size_t(c)] = 0.45;
+      const auto st = g.step(2e-4, 1.3);
+      ASSERT_TRUE(st.converged);
+      double loc[2] = {0, 0}, glob[2];
+      for (int c = 0; c < h.n_owned(); ++c) {
+        loc[0] = std::max(loc[0], std::abs(g.mass_residual()[std::size_t(c)]));
+        for (int a = 0; a < 3; ++a) loc[1] = std::max(loc[1], std::abs(g.face_velocity()[std::size_t(c)][a]) * area[a]);
+      }
+      MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_MAX, world);
+      ASSERT_GT(glob[0], 0.0);
+      EXPECT_EQ(st.max_mass_residual, glob[0]) << "step " << s << (lanes ? " (lanes)" : "");
+      EXPECT_EQ(st.relative_mass_residual, glob[0] / std::max(std::abs(st.inlet_velocity) * area[2], glob[1]))
+          << "step " << s << (lanes ? " (lanes)" : "");
+    }
+  }
+  detail::set_predict_lanes(true);
+}
+
 TEST(GasParallel, SmallGridIterationsAsSerialSlabs) { iterations_as_serial(kBed, false); }
 TEST(GasParallel, SmallGridIterationsAsSerialIrregular) { iterations_as_serial(kBed, true); }
 TEST(GasParallel, SmallGridIterationsAsSerial3d) { iterations_as_serial(kBed3d, true); }
