@@ -30,11 +30,6 @@ std::vector<double>& assign_doubles(std::vector<double>& v, std::size_t n) {
   v.assign(n + 8, 0.0);
   return v;
 }
-// n floats in v with room to start them at a 32-byte boundary
-std::vector<float>& assign_floats(std::vector<float>& v, std::size_t n) {
-  v.assign(n + 8, 0.0f);
-  return v;
-}
 // The buffer at p from its first Align-byte boundary, as Vec; const in, const out.
 template <class Vec, std::uintptr_t Align, class D>
 auto aligned_view(D* p) {
@@ -50,9 +45,9 @@ bool avx2_enabled = true, avx512_enabled = true;
 bool band_avx2() { return avx2_enabled && cpu_has_avx2(); }
 bool band_avx512() { return avx2_enabled && avx512_enabled && cpu_has_avx512f(); }
 
-// Right-looking band Cholesky of the columns c (see factor); false if a pivot is not positive.
-inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* c) {
-  const std::size_t ld = std::size_t(w) + 1;
+// Right-looking band Cholesky of the columns c (see factor; column stride ld); false if a pivot
+// is not positive.
+inline __attribute__((always_inline)) bool factor_columns(int n, int w, std::size_t ld, double* c) {
   for (int j = 0; j < n; ++j) {
     double* __restrict cj = c + std::size_t(j) * ld;
     const double d = cj[0];
@@ -69,9 +64,78 @@ inline __attribute__((always_inline)) bool factor_columns(int n, int w, double* 
   }
   return true;
 }
-bool factor_columns_generic(int n, int w, double* c) { return factor_columns(n, w, c); }
+bool factor_columns_generic(int n, int w, std::size_t ld, double* c) { return factor_columns(n, w, ld, c); }
 #ifdef CCDM_BAND_AVX2
-__attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, double* c) { return factor_columns(n, w, c); }
+__attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, std::size_t ld, double* c) {
+  return factor_columns(n, w, ld, c);
+}
+// The same by 8-double chunks of the columns (c 64-byte aligned, ld = 8 M), lane by lane the same
+// multiplication and subtraction: every chunk is loaded and stored whole at its own place, masked
+// arithmetic keeping the lanes past the update, so each load takes a store's data whole (a load
+// across two stores, or a masked store, waits for them to reach the cache: the next step reads
+// what this one wrote). The scaled column stays in registers, its entries from offset k = 8 kb + r
+// two of its chunks aligned by r; k and the chunks unrolled (M a constant), so the shifts are
+// immediates and the masks of the last chunks (by r: (w - r) mod 8 + 1 lanes) fixed per factor.
+template <int M>
+__attribute__((target("avx512f"), always_inline)) inline __m512d align_chunks(__m512d lo, __m512d hi, int r) {
+  switch (r) {  // r is a constant where this is inlined
+    case 1:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 1));
+    case 2:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 2));
+    case 3:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 3));
+    case 4:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 4));
+    case 5:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 5));
+    case 6:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 6));
+    case 7:
+      return _mm512_castsi512_pd(_mm512_alignr_epi64(_mm512_castpd_si512(hi), _mm512_castpd_si512(lo), 7));
+    default:
+      return lo;
+  }
+}
+template <int M>
+__attribute__((target("avx512f"))) bool factor_columns_avx512(int n, int w, double* c) {
+  constexpr std::size_t ld = 8 * M;
+  __mmask8 last[8];  // the last chunk's lanes, by r = k mod 8
+  for (int r = 0; r < 8; ++r) last[r] = __mmask8((1u << (((w - r) & 7) + 1)) - 1);
+  for (int j = 0; j < n; ++j) {
+    double* __restrict cj = c + std::size_t(j) * ld;
+    const double d = cj[0];
+    if (!(d > 0) || !std::isfinite(d)) return false;
+    const double l = std::sqrt(d), inv = 1.0 / l;
+    const __m512d vinv = _mm512_set1_pd(inv);
+    __m512d s[M + 1];
+    for (int i = 0; i < M; ++i) {  // the lanes past w are zero and stay so
+      s[i] = _mm512_mul_pd(_mm512_load_pd(cj + 8 * i), vinv);
+      if (i == 0) s[0] = _mm512_mask_mov_pd(s[0], 1, _mm512_set1_pd(l));
+      _mm512_store_pd(cj + 8 * i, s[i]);
+    }
+    s[M] = _mm512_setzero_pd();
+#pragma GCC unroll 8
+    for (int kb = 0; kb < M; ++kb)
+#pragma GCC unroll 8
+      for (int r = 0; r < 8; ++r) {
+        const int k = 8 * kb + r;
+        if (k == 0) continue;
+        if (k > w) break;
+        const __m512d lk = _mm512_set1_pd(cj[k]);
+        double* ck = cj + std::size_t(k) * ld;
+        const int nf = (w - k) >> 3;  // chunks i < nf whole, chunk nf the last
+#pragma GCC unroll 8
+        for (int i = 0; i < M - kb; ++i) {
+          if (i > nf) break;
+          const __m512d a = _mm512_load_pd(ck + 8 * i);
+          const __m512d p = _mm512_mul_pd(lk, align_chunks<M>(s[kb + i], s[kb + i + 1], r));
+          _mm512_store_pd(ck + 8 * i, _mm512_mask_sub_pd(a, i < nf ? __mmask8(0xff) : last[r], a, p));
+        }
+      }
+  }
+  return true;
+}
 #endif
 
 // (-Wpsabi: the vector helpers are inlined, no V8 crosses a call; GCC reports at the end of the file)
@@ -200,24 +264,71 @@ __attribute__((target("avx512f"))) void solve_avx512(const SolveData& sd, const 
 }
 #endif
 
-// A row group's own blocks for the solves (see factor), from T = L_gg, P = L_g,g-1 and Pn =
-// L_g+1,g (row-major 8 x 8, in double): the columns of T^-1 and of T^-T into tg[0..16), those
-// of M = T^-1 P and N = T^-T Pn^T into mg[0..16). T^-1 by rows (lane u of row t: (T^-1)(t, u)):
-// row t = (e_t - sum_{k < t} T(t, k) row k) / T(t, t), the forward substitution of every unit
-// vector at once; lane u takes the terms k = u .. t - 1 of its own substitution in their order,
-// the terms k < u before them are T(t, k) 0 taken off a value that is still its start (+0, or 1
-// for t = u): no change. M's and N's columns are sums over k in ascending order.
-inline __attribute__((always_inline)) void group_blocks(const double* T, const double* P, const double* Pn, F8* tg,
-                                                        F8* mg) {
+// The 8 x 8 transpose of r (r[t][u] -> o[u][t]): three rounds of two-vector shuffles.
+inline __attribute__((always_inline)) void transpose8(const V8* r, V8* o) {
+  V8 a[8], b[8];
+  for (int i = 0; i < 8; i += 2) {
+    a[i] = __builtin_shuffle(r[i], r[i + 1], I8{0, 8, 2, 10, 4, 12, 6, 14});
+    a[i + 1] = __builtin_shuffle(r[i], r[i + 1], I8{1, 9, 3, 11, 5, 13, 7, 15});
+  }
+  for (int i = 0; i < 8; i += 4)
+    for (int h = 0; h < 2; ++h) {
+      b[i + h] = __builtin_shuffle(a[i + h], a[i + h + 2], I8{0, 1, 8, 9, 4, 5, 12, 13});
+      b[i + h + 2] = __builtin_shuffle(a[i + h], a[i + h + 2], I8{2, 3, 10, 11, 6, 7, 14, 15});
+    }
+  for (int h = 0; h < 4; ++h) {
+    o[h] = __builtin_shuffle(b[h], b[h + 4], I8{0, 1, 2, 3, 8, 9, 10, 11});
+    o[h + 4] = __builtin_shuffle(b[h], b[h + 4], I8{4, 5, 6, 7, 12, 13, 14, 15});
+  }
+}
+
+// Eight entries of a band column (p[t] at lanes lo <= t < hi; zero elsewhere). Reads all eight:
+// the work array has room past its last column. The lane masks are loads from a table of ones
+// and zeros (a vector comparison would be lowered lane by lane).
+alignas(64) constexpr long long kOnes[24] = {0,  0,  0,  0,  0, 0, 0, 0, -1, -1, -1, -1,
+                                             -1, -1, -1, -1, 0, 0, 0, 0, 0,  0,  0,  0};
+inline __attribute__((always_inline)) V8 run8(const double* p, int lo, int hi) {
+  lo = std::clamp(lo, 0, 8);
+  hi = std::clamp(hi, 0, 8);
+  V8 v;
+  I8 from_lo, below_hi;
+  std::memcpy(&v, p, sizeof v);
+  std::memcpy(&from_lo, kOnes + 8 - lo, sizeof from_lo);     // lane t: -1 if t >= lo
+  std::memcpy(&below_hi, kOnes + 16 - hi, sizeof below_hi);  // lane t: -1 if t < hi
+  return V8(I8(v) & from_lo & below_hi);
+}
+
+// The 8 x 8 block of L at rows i0 + t, columns j0 + u, as its columns (o[u][t] = L(i0 + t, j0 + u),
+// zero outside the band, past row n and for j0 < 0): column j0 + u's entries from offset i0 - j0 - u,
+// one contiguous run.
+inline __attribute__((always_inline)) void block8(const double* c, std::size_t ld, int n, int w, int i0, int j0,
+                                                  V8* o) {
+  const int off = i0 - j0;
+  if (j0 < 0 || i0 >= n) {
+    for (int u = 0; u < 8; ++u) o[u] = V8{};
+    return;
+  }
+  for (int u = 0; u < 8; ++u)  // 0 <= off - u + t <= w, i0 + t < n
+    o[u] = run8(c + std::size_t(j0 + u) * ld + std::size_t(off - u), std::max(0, u - off),
+                std::min(w - off + u + 1, n - i0));
+}
+
+// A row group's own blocks for the solves (see factor), from the columns of T = L_gg, P = L_g,g-1
+// and Pn = L_g+1,g (in double): the columns of T^-1 and of T^-T into tg[0..16), those of M = T^-1 P
+// and N = T^-T Pn^T into mg[0..16). T^-1 by rows (lane u of row t: (T^-1)(t, u)): row t = (e_t -
+// sum_{k < t} T(t, k) row k) / T(t, t), the forward substitution of every unit vector at once; lane
+// u takes the terms k = u .. t - 1 of its own substitution in their order, the terms k < u before
+// them are T(t, k) 0 taken off a value that is still its start (+0, or 1 for t = u): no change. M's
+// and N's columns are sums over k in ascending order.
+inline __attribute__((always_inline)) void group_blocks(const V8* T, const V8* P, const V8* Pn, F8* tg, F8* mg) {
   V8 row[8], col[8];
   for (int t = 0; t < 8; ++t) {
     V8 z = {};
     z[t] = 1.0;
-    for (int k = 0; k < t; ++k) z -= T[8 * t + k] * row[k];
-    row[t] = z / T[9 * t];
+    for (int k = 0; k < t; ++k) z -= T[k][t] * row[k];
+    row[t] = z / T[t][t];
   }
-  for (int k = 0; k < 8; ++k)
-    for (int t = 0; t < 8; ++t) col[k][t] = row[t][k];  // column k of T^-1
+  transpose8(row, col);  // column k of T^-1
   for (int u = 0; u < 8; ++u) {
     tg[u] = __builtin_convertvector(col[u], F8);
     tg[8 + u] = __builtin_convertvector(row[u], F8);  // column u of T^-T
@@ -225,24 +336,86 @@ inline __attribute__((always_inline)) void group_blocks(const double* T, const d
   for (int u = 0; u < 8; ++u) {
     V8 mv = {}, nv = {};
     for (int k = 0; k < 8; ++k) {
-      mv += col[k] * P[8 * k + u];   // (T^-1 P)(t, u) += (T^-1)(t, k) P(k, u)
-      nv += row[k] * Pn[8 * u + k];  // (T^-T Pn^T)(t, u) += (T^-1)(k, t) Pn(u, k)
+      mv += col[k] * P[u][k];   // (T^-1 P)(t, u) += (T^-1)(t, k) P(k, u)
+      nv += row[k] * Pn[k][u];  // (T^-T Pn^T)(t, u) += (T^-1)(k, t) Pn(u, k)
     }
     mg[u] = __builtin_convertvector(mv, F8);
     mg[8 + u] = __builtin_convertvector(nv, F8);
   }
 }
-void group_blocks_generic(const double* T, const double* P, const double* Pn, F8* tg, F8* mg) {
-  group_blocks(T, P, Pn, tg, mg);
+
+// Everything the solves store for row group g (see factor), from the factor's columns c.
+// block8 for a block inside the band's rows and columns (0 <= j0, i0 + 8 <= n): the lanes of the
+// run from offset e by their mask in em[e + 7] (lanes t with 0 <= e + t <= w).
+inline __attribute__((always_inline)) void block8_inner(const double* c, std::size_t ld, const I8* em, int i0, int j0,
+                                                        V8* o) {
+  const int off = i0 - j0;
+  for (int u = 0; u < 8; ++u) {
+    V8 v;
+    std::memcpy(&v, c + std::size_t(j0 + u) * ld + std::size_t(off - u), sizeof v);
+    o[u] = V8(I8(v) & em[off - u + 7]);
+  }
+}
+
+// Everything the solves store for row group g (see factor), from the factor's columns c; Inner:
+// the group's blocks all inside the band's rows and columns (g >= nq, 8 (g + nq + 1) <= n), their
+// masks from em (see block8_inner).
+template <bool Inner>
+inline __attribute__((always_inline)) void emit_group(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                      int ncol, const I8* em, int g, F8* blk, F8* tri, F8* nb) {
+  const auto block = [&](int i0, int j0, V8* o) {
+    if constexpr (Inner)
+      block8_inner(c, ld, em, i0, j0, o);
+    else
+      block8(c, ld, n, w, i0, j0, o);
+  };
+  F8* f = blk + std::size_t(g) * 2 * std::size_t(ncol);
+  F8* r = f + ncol;
+  V8 b[8], bt[8];
+  for (int q = nq; q >= 2; --q) {
+    block(8 * g, 8 * (g - q), b);  // L_g,g-q by columns
+    for (int u = q == nq ? 8 - cq : 0; u < 8; ++u) *f++ = __builtin_convertvector(b[u], F8);
+  }
+  for (int q = nq; q >= 2; --q) {
+    block(8 * (g + q), 8 * g, b);  // L_g+q,g by columns, by rows after the transpose
+    transpose8(b, bt);
+    for (int t = 0; t < (q == nq ? cq : 8); ++t) *r++ = __builtin_convertvector(bt[t], F8);
+  }
+  V8 T[8], P[8], Pn[8];
+  block(8 * g, 8 * g, T);
+  if constexpr (!Inner)
+    for (int t = n - 8 * g; t < 8; ++t)  // the last group's rows past n: the identity
+      for (int u = 0; u < 8; ++u) T[u][t] = t == u ? 1.0 : 0.0;
+  block(8 * g, 8 * (g - 1), P);
+  block(8 * (g + 1), 8 * g, Pn);
+  group_blocks(T, P, Pn, tri + std::size_t(g) * 16, nb + std::size_t(g) * 16);
+}
+inline __attribute__((always_inline)) void emit_groups(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                       int ncol, F8* blk, F8* tri, F8* nb) {
+  const int ng = (n + 7) / 8;
+  // the inner groups' masks by a run's first offset, -7 .. 8 nq (for w < 64)
+  I8 em[72];
+  const bool inner = w < 64;
+  if (inner)
+    for (int e = -7; e <= 8 * nq; ++e)
+      for (int t = 0; t < 8; ++t) em[e + 7][t] = e + t >= 0 && e + t <= w ? -1 : 0;
+  const int g0 = inner ? std::min(nq, ng) : ng, g1 = inner ? std::max(g0, n / 8 - nq) : ng;
+  for (int g = 0; g < g0; ++g) emit_group<false>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
+  for (int g = g0; g < g1; ++g) emit_group<true>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
+  for (int g = g1; g < ng; ++g) emit_group<false>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
+}
+void emit_groups_generic(const double* c, std::size_t ld, int n, int w, int nq, int cq, int ncol, F8* blk, F8* tri,
+                         F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
 }
 #ifdef CCDM_BAND_AVX2
-__attribute__((target("avx2"))) void group_blocks_avx2(const double* T, const double* P, const double* Pn, F8* tg,
-                                                       F8* mg) {
-  group_blocks(T, P, Pn, tg, mg);
+__attribute__((target("avx2"))) void emit_groups_avx2(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                      int ncol, F8* blk, F8* tri, F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
 }
-__attribute__((target("avx512f"))) void group_blocks_avx512(const double* T, const double* P, const double* Pn, F8* tg,
-                                                            F8* mg) {
-  group_blocks(T, P, Pn, tg, mg);
+__attribute__((target("avx512f"))) void emit_groups_avx512(const double* c, std::size_t ld, int n, int w, int nq,
+                                                           int cq, int ncol, F8* blk, F8* tri, F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
 }
 #endif
 }  // namespace
@@ -266,11 +439,15 @@ int BandCholesky::bandwidth(int n, const int* row_ptr, const int* col) {
 
 bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, const double* val) {
   CCDM_CHECK(n >= 0 && w >= 0, "band Cholesky: bad size");
-  // Column j of L at c[j*ld]: L(j + k, j) at offset k (the diagonal at k = 0), k <= w; w columns
-  // of padding at the end take the updates that fall past the last row.
-  const std::size_t ld = std::size_t(w) + 1;
-  std::vector<double>& c = work_;
-  c.assign((std::size_t(n) + std::size_t(w)) * ld, 0.0);
+  const int ng = (n + 7) / 8, nq = std::max(1, (w + 7) / 8);
+  const int cq = nq >= 2 ? w - 8 * (nq - 1) : 0, ncol = nq >= 2 ? cq + 8 * (nq - 2) : 0;
+  // Column j of L at c[j*ld]: L(j + k, j) at offset k (the diagonal at k = 0), k <= w, then zeros
+  // to a multiple of 8 (the AVX-512 kernel's whole chunks); the columns from 64 bytes. Columns of
+  // padding at the end take the updates that fall past the last row and the last groups' reads
+  // (eight entries from offset up to 8 nq of columns up to 8 ng).
+  const std::size_t ld = (std::size_t(w) + 8) & ~std::size_t(7);
+  const std::size_t ncols = std::size_t(std::max(n + w, 8 * ng) + nq + 2);
+  double* c = aligned_view<double, 64>(assign_doubles(work_, ncols * ld).data());
   for (int i = 0; i < n; ++i)
     for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p) {
       const int j = col[p];
@@ -282,9 +459,31 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   // its outer product taken off the columns to its right (unit-stride updates, no reductions).
   bool ok;
 #ifdef CCDM_BAND_AVX2
-  ok = band_avx2() ? factor_columns_avx2(n, w, c.data()) : factor_columns_generic(n, w, c.data());
+  if (band_avx512() && w < 48) {
+    switch (ld / 8) {
+      case 1:
+        ok = factor_columns_avx512<1>(n, w, c);
+        break;
+      case 2:
+        ok = factor_columns_avx512<2>(n, w, c);
+        break;
+      case 3:
+        ok = factor_columns_avx512<3>(n, w, c);
+        break;
+      case 4:
+        ok = factor_columns_avx512<4>(n, w, c);
+        break;
+      case 5:
+        ok = factor_columns_avx512<5>(n, w, c);
+        break;
+      default:
+        ok = factor_columns_avx512<6>(n, w, c);
+        break;
+    }
+  } else
+    ok = band_avx2() ? factor_columns_avx2(n, w, ld, c) : factor_columns_generic(n, w, ld, c);
 #else
-  ok = factor_columns_generic(n, w, c.data());
+  ok = factor_columns_generic(n, w, ld, c);
 #endif
   if (!ok) return false;
   // The solves' layout: groups of eight rows g (rows past n, the last group's padding, are the
@@ -293,50 +492,22 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   // the group's rows; then the backward rows of L_g+q,g (the same q; of the oldest only the first
   // cq rows), each a vector over the group's columns; the inverse T^-1 of the group's own 8 x 8
   // triangle and its transpose by columns; M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T by
-  // columns (the products in double).
-  const int ng = (n + 7) / 8, nq = std::max(1, (w + 7) / 8);
-  const int cq = nq >= 2 ? w - 8 * (nq - 1) : 0, ncol = nq >= 2 ? cq + 8 * (nq - 2) : 0;
-  // L(i, j) of the factor (0 outside the band and past the last row)
-  const auto lij = [&](int i, int j) {
-    return i < n && j >= 0 && i - j <= w && i >= j ? c[std::size_t(j) * ld + std::size_t(i - j)] : 0.0;
-  };
-  F8* blk8 = aligned_view<F8, 32>(assign_floats(blk_, std::size_t(ng) * 2 * std::size_t(ncol) * 8).data());
-  F8* tri8 = aligned_view<F8, 32>(assign_floats(tri_, std::size_t(ng) * 16 * 8).data());
-  F8* nb8 = aligned_view<F8, 32>(assign_floats(nb_, std::size_t(ng) * 16 * 8).data());
-  for (int g = 0; g < ng; ++g) {
-    F8* f = blk8 + std::size_t(g) * 2 * std::size_t(ncol);
-    F8* r = f + ncol;
-    int k = 0;
-    for (int q = nq; q >= 2; --q)
-      for (int u = q == nq ? 8 - cq : 0; u < 8; ++u, ++k)
-        for (int t = 0; t < 8; ++t) f[k][t] = float(lij(8 * g + t, 8 * (g - q) + u));  // column u of L_g,g-q
-    k = 0;
-    for (int q = nq; q >= 2; --q)
-      for (int t = 0; t < (q == nq ? cq : 8); ++t, ++k)
-        for (int u = 0; u < 8; ++u) r[k][u] = float(lij(8 * (g + q) + t, 8 * g + u));  // row t of L_g+q,g
-  }
-  // Per group, in double: T_g^-1 by forward substitution of each unit vector, and the products
-  // with P_g = L_g,g-1 and P_g+1 (P(t, u) = L(8g + t, 8(g - 1) + u); zero for the first group and
-  // past the last)
-  for (int g = 0; g < ng; ++g) {
-    double T[64], P[64], Pn[64];
-    for (int t = 0; t < 8; ++t)
-      for (int u = 0; u < 8; ++u) {
-        T[8 * t + u] = 8 * g + t < n ? lij(8 * g + t, 8 * g + u) : (t == u ? 1.0 : 0.0);
-        P[8 * t + u] = lij(8 * g + t, 8 * (g - 1) + u);
-        Pn[8 * t + u] = lij(8 * (g + 1) + t, 8 * g + u);
-      }
-    F8* tg = tri8 + std::size_t(g) * 16;
-    F8* mg = nb8 + std::size_t(g) * 16;
+  // columns (the products in double). Every vector is written (zeros included).
+  const std::size_t nblk = std::size_t(ng) * 2 * std::size_t(ncol) * 8 + 8, ntri = std::size_t(ng) * 16 * 8 + 8;
+  if (blk_.size() != nblk) blk_.assign(nblk, 0.0f);
+  if (tri_.size() != ntri) tri_.assign(ntri, 0.0f);
+  if (nb_.size() != ntri) nb_.assign(ntri, 0.0f);
+  F8* blk8 = aligned_view<F8, 32>(blk_.data());
+  F8* tri8 = aligned_view<F8, 32>(tri_.data());
+  F8* nb8 = aligned_view<F8, 32>(nb_.data());
 #ifdef CCDM_BAND_AVX2
-    if (band_avx512())
-      group_blocks_avx512(T, P, Pn, tg, mg);
-    else if (band_avx2())
-      group_blocks_avx2(T, P, Pn, tg, mg);
-    else
+  if (band_avx512())
+    emit_groups_avx512(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
+  else if (band_avx2())
+    emit_groups_avx2(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
+  else
 #endif
-      group_blocks_generic(T, P, Pn, tg, mg);
-  }
+    emit_groups_generic(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
   n_ = n;
   w_ = w;
   ng_ = ng;
