@@ -182,3 +182,43 @@ TEST(GasBandCholesky, BaselineAvx2AndAvx512KernelsAgreeToTheBit) {
     if (kernels < 3) std::printf("note: %d of the 3 band-solve kernels ran on this CPU\n", kernels);
   }
 }
+
+TEST(GasBandCholesky, KernelsAgreeToTheBitOnWideBands) {
+  // the AVX-512 factor kernel is unrolled per 8-double chunk count (w < 48; up to 6 chunks), wider
+  // bands take the AVX2 loop, and the inner groups' masked reads stop at w = 64: each side of
+  // those limits, on every kernel, the same answer
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const int w : {8, 31, 40, 47, 48, 63, 64}) {
+    const int n = 203;  // not a multiple of 8
+    Csr a;
+    a.n = n;
+    std::vector<double> lower(std::size_t(n) * std::size_t(w + 1), 0.0);  // L(i, i - k) at i (w + 1) + k
+    for (int i = 0; i < n; ++i)
+      for (int k = 1; k <= std::min(w, i); ++k) lower[std::size_t(i * (w + 1) + k)] = u(rng);
+    for (int i = 0; i < n; ++i) {
+      double s = 1.0;
+      for (int j = std::max(0, i - w); j <= std::min(n - 1, i + w); ++j)
+        if (j != i) s += std::abs(lower[std::size_t(std::max(i, j) * (w + 1) + std::abs(i - j))]);
+      for (int j = std::max(0, i - w); j <= std::min(n - 1, i + w); ++j)
+        a.add(j, j == i ? s : lower[std::size_t(std::max(i, j) * (w + 1) + std::abs(i - j))]);
+      a.end_row();
+    }
+    std::vector<double> b(static_cast<std::size_t>(n));
+    for (auto& v : b) v = u(rng);
+    std::vector<std::vector<double>> x;
+    for (int level : {0, 1, 2}) {
+      const bool avx2 = BandCholesky::enable_avx2(level >= 1);
+      const bool avx512 = BandCholesky::enable_avx512(level >= 2);
+      if ((level >= 1 && !avx2) || (level == 2 && !avx512)) continue;
+      BandCholesky f;
+      ASSERT_TRUE(f.factor(n, w, a.ptr.data(), a.col.data(), a.val.data())) << "w " << w;
+      x.emplace_back(std::size_t(n));
+      f.solve(b.data(), x.back().data());
+      EXPECT_LT(rel_residual(a, x.back(), b), 1e-6) << "w " << w << " level " << level;
+    }
+    BandCholesky::enable_avx2(true);
+    BandCholesky::enable_avx512(true);
+    for (std::size_t k = 1; k < x.size(); ++k) EXPECT_EQ(x[0], x[k]) << "w " << w << " kernel " << k;
+  }
+}
