@@ -76,7 +76,6 @@ __attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, std::size
 // what this one wrote). The scaled column stays in registers, its entries from offset k = 8 kb + r
 // two of its chunks aligned by r; k and the chunks unrolled (M a constant), so the shifts are
 // immediates and the masks of the last chunks (by r: (w - r) mod 8 + 1 lanes) fixed per factor.
-template <int M>
 __attribute__((target("avx512f"), always_inline)) inline __m512d align_chunks(__m512d lo, __m512d hi, int r) {
   switch (r) {  // r is a constant where this is inlined
     case 1:
@@ -129,7 +128,7 @@ __attribute__((target("avx512f"))) bool factor_columns_avx512(int n, int w, doub
         for (int i = 0; i < M - kb; ++i) {
           if (i > nf) break;
           const __m512d a = _mm512_load_pd(ck + 8 * i);
-          const __m512d p = _mm512_mul_pd(lk, align_chunks<M>(s[kb + i], s[kb + i + 1], r));
+          const __m512d p = _mm512_mul_pd(lk, align_chunks(s[kb + i], s[kb + i + 1], r));
           _mm512_store_pd(ck + 8 * i, _mm512_mask_sub_pd(a, i < nf ? __mmask8(0xff) : last[r], a, p));
         }
       }
@@ -344,7 +343,6 @@ inline __attribute__((always_inline)) void group_blocks(const V8* T, const V8* P
   }
 }
 
-// Everything the solves store for row group g (see factor), from the factor's columns c.
 // block8 for a block inside the band's rows and columns (0 <= j0, i0 + 8 <= n): the lanes of the
 // run from offset e by their mask in em[e + 7] (lanes t with 0 <= e + t <= w).
 inline __attribute__((always_inline)) void block8_inner(const double* c, std::size_t ld, const I8* em, int i0, int j0,
