@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -308,7 +309,7 @@ inline __attribute__((always_inline)) void block8(const double* c, std::size_t l
     return;
   }
   for (int u = 0; u < 8; ++u)  // 0 <= off - u + t <= w, i0 + t < n
-    o[u] = run8(c + std::size_t(j0 + u) * ld + std::size_t(off - u), std::max(0, u - off),
+    o[u] = run8(c + (std::ptrdiff_t(j0 + u) * std::ptrdiff_t(ld) + (off - u)), std::max(0, u - off),
                 std::min(w - off + u + 1, n - i0));
 }
 
@@ -350,7 +351,7 @@ inline __attribute__((always_inline)) void block8_inner(const double* c, std::si
   const int off = i0 - j0;
   for (int u = 0; u < 8; ++u) {
     V8 v;
-    std::memcpy(&v, c + std::size_t(j0 + u) * ld + std::size_t(off - u), sizeof v);
+    std::memcpy(&v, c + (std::ptrdiff_t(j0 + u) * std::ptrdiff_t(ld) + (off - u)), sizeof v);
     o[u] = V8(I8(v) & em[off - u + 7]);
   }
 }
