@@ -100,11 +100,11 @@ struct GasParams {
   // with pc_lag > 1: set up again after at most max(pc_lag, factor_pc_lag) updates, and when
   // the stale factor's extra CG iterations of the last 32 solves cost more per solve than the
   // factor has cost on average since its set-up, a set-up counted as factor_pc_cost iterations
-  // (0: no such rule). In the paper's bed a set-up costs ~16 extra iterations (~170 against
-  // ~11 us): the factor is kept ~200-400 steps in the bed's first lift and up to 1000 in calmer
-  // states, at 1.00-1.03 iterations per step ("Session 24").
+  // (0: no such rule). In the paper's bed a set-up costs ~6 extra iterations (~70 against ~11 us
+  // since session 26, ~16 before): the factor is kept ~200-400 steps in the bed's first lift and
+  // up to 1000 in calmer states, at 1.00-1.03 iterations per step ("Session 24", "Session 26").
   int factor_pc_lag = 1000;
-  int factor_pc_cost = 16;
+  int factor_pc_cost = 6;
   // Neighbour faces of the momentum equation implicit (one BiCGStab solve per velocity
   // component and step, options prefix gas_momentum_; incremental pressure) instead of lagged.
   // Both are stable at any step; implicit reaches a steady state in a few large steps.
