@@ -107,7 +107,6 @@ PetscErrorCode band_pc_setup(PC pc) {
     PetscCall(MatRestoreRowIJ(P, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
     s.use_band = ok;
   } catch (const std::exception& e) {
-    s.use_band = false;  // (the object holds no factor after a throw: never apply it)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "band Cholesky set-up: %s", e.what());
   }
   if (s.use_band) {
@@ -236,7 +235,6 @@ PetscErrorCode redundant_pc_setup(PC pc) {
     PetscCall(MatRestoreRowIJ(W, 0, PETSC_FALSE, PETSC_FALSE, &nr, &ia, &ja, &done));
     s.use_band = ok;
   } catch (const std::exception& e) {
-    s.use_band = false;  // (the object holds no factor after a throw: never apply it)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "redundant band Cholesky set-up: %s", e.what());
   }
   // every rank holds the same matrix, so every rank takes the same branch
