@@ -2,8 +2,8 @@
 #include "band_cholesky.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -46,12 +46,11 @@ bool avx2_enabled = true, avx512_enabled = true;
 bool band_avx2() { return avx2_enabled && cpu_has_avx2(); }
 bool band_avx512() { return avx2_enabled && avx512_enabled && cpu_has_avx512f(); }
 
-// Right-looking band Cholesky steps j0 .. j1 - 1 of the columns c (see factor: column j at
-// c[(j & mask) ld]); false if a pivot is not positive.
-inline __attribute__((always_inline)) bool factor_columns(int j0, int j1, int w, std::size_t ld, std::size_t mask,
-                                                          double* c) {
-  for (int j = j0; j < j1; ++j) {
-    double* __restrict cj = c + (std::size_t(j) & mask) * ld;
+// Right-looking band Cholesky of the columns c (see factor; column stride ld); false if a pivot
+// is not positive.
+inline __attribute__((always_inline)) bool factor_columns(int n, int w, std::size_t ld, double* c) {
+  for (int j = 0; j < n; ++j) {
+    double* __restrict cj = c + std::size_t(j) * ld;
     const double d = cj[0];
     if (!(d > 0) || !std::isfinite(d)) return false;
     const double l = std::sqrt(d), inv = 1.0 / l;
@@ -59,20 +58,17 @@ inline __attribute__((always_inline)) bool factor_columns(int j0, int j1, int w,
     for (int k = 1; k <= w; ++k) cj[k] *= inv;
     for (int k = 1; k <= w; ++k) {
       const double lk = cj[k];
-      double* __restrict ck = c + (std::size_t(j + k) & mask) * ld;
+      double* __restrict ck = c + std::size_t(j + k) * ld;
       const double* __restrict src = cj + k;
       for (int t = 0; t <= w - k; ++t) ck[t] -= lk * src[t];
     }
   }
   return true;
 }
-bool factor_columns_generic(int j0, int j1, int w, std::size_t ld, std::size_t mask, double* c) {
-  return factor_columns(j0, j1, w, ld, mask, c);
-}
+bool factor_columns_generic(int n, int w, std::size_t ld, double* c) { return factor_columns(n, w, ld, c); }
 #ifdef CCDM_BAND_AVX2
-__attribute__((target("avx2"))) bool factor_columns_avx2(int j0, int j1, int w, std::size_t ld, std::size_t mask,
-                                                         double* c) {
-  return factor_columns(j0, j1, w, ld, mask, c);
+__attribute__((target("avx2"))) bool factor_columns_avx2(int n, int w, std::size_t ld, double* c) {
+  return factor_columns(n, w, ld, c);
 }
 // The same by 8-double chunks of the columns (c 64-byte aligned, ld = 8 M), lane by lane the same
 // multiplication and subtraction: every chunk is loaded and stored whole at its own place, masked
@@ -102,18 +98,18 @@ __attribute__((target("avx512f"), always_inline)) inline __m512d align_chunks(__
   }
 }
 template <int M>
-__attribute__((target("avx512f"))) bool factor_columns_avx512(int j0, int j1, int w, std::size_t mask, double* c) {
+__attribute__((target("avx512f"))) bool factor_columns_avx512(int n, int w, double* c) {
   constexpr std::size_t ld = 8 * M;
   __mmask8 last[8];  // the last chunk's lanes, by r = k mod 8
   for (int r = 0; r < 8; ++r) last[r] = __mmask8((1u << (((w - r) & 7) + 1)) - 1);
-  for (int j = j0; j < j1; ++j) {
-    double* __restrict cj = c + (std::size_t(j) & mask) * ld;
+  for (int j = 0; j < n; ++j) {
+    double* __restrict cj = c + std::size_t(j) * ld;
     const double d = cj[0];
     if (!(d > 0) || !std::isfinite(d)) return false;
     const double l = std::sqrt(d), inv = 1.0 / l;
     const __m512d vinv = _mm512_set1_pd(inv);
     __m512d s[M + 1];
-    for (int i = 0; i < M; ++i) {  // the lanes past w: zero (see factor), and they stay so
+    for (int i = 0; i < M; ++i) {  // the lanes past w are zero and stay so
       s[i] = _mm512_mul_pd(_mm512_load_pd(cj + 8 * i), vinv);
       if (i == 0) s[0] = _mm512_mask_mov_pd(s[0], 1, _mm512_set1_pd(l));
       _mm512_store_pd(cj + 8 * i, s[i]);
@@ -127,7 +123,7 @@ __attribute__((target("avx512f"))) bool factor_columns_avx512(int j0, int j1, in
         if (k == 0) continue;
         if (k > w) break;
         const __m512d lk = _mm512_set1_pd(cj[k]);
-        double* ck = c + (std::size_t(j + k) & mask) * ld;
+        double* ck = cj + std::size_t(k) * ld;
         const int nf = (w - k) >> 3;  // chunks i < nf whole, chunk nf the last
 #pragma GCC unroll 8
         for (int i = 0; i < M - kb; ++i) {
@@ -302,6 +298,21 @@ inline __attribute__((always_inline)) V8 run8(const double* p, int lo, int hi) {
   return V8(I8(v) & from_lo & below_hi);
 }
 
+// The 8 x 8 block of L at rows i0 + t, columns j0 + u, as its columns (o[u][t] = L(i0 + t, j0 + u),
+// zero outside the band, past row n and for j0 < 0): column j0 + u's entries from offset i0 - j0 - u,
+// one contiguous run.
+inline __attribute__((always_inline)) void block8(const double* c, std::size_t ld, int n, int w, int i0, int j0,
+                                                  V8* o) {
+  const int off = i0 - j0;
+  if (j0 < 0 || i0 >= n) {
+    for (int u = 0; u < 8; ++u) o[u] = V8{};
+    return;
+  }
+  for (int u = 0; u < 8; ++u)  // 0 <= off - u + t <= w, i0 + t < n
+    o[u] = run8(c + (std::ptrdiff_t(j0 + u) * std::ptrdiff_t(ld) + (off - u)), std::max(0, u - off),
+                std::min(w - off + u + 1, n - i0));
+}
+
 // A row group's own blocks for the solves (see factor), from the columns of T = L_gg, P = L_g,g-1
 // and Pn = L_g+1,g (in double): the columns of T^-1 and of T^-T into tg[0..16), those of M = T^-1 P
 // and N = T^-T Pn^T into mg[0..16). T^-1 by rows (lane u of row t: (T^-1)(t, u)): row t = (e_t -
@@ -333,55 +344,32 @@ inline __attribute__((always_inline)) void group_blocks(const V8* T, const V8* P
   }
 }
 
-// The factor's band columns as factor keeps them, column j at col(j): a ring of mask + 1 columns
-// (a power of two, from 64 bytes, ld doubles apart), with the solves' layout (see SolveData) and
-// where it goes.
-struct Band {
-  double* c;
-  std::size_t ld, mask;
-  int n, w, nq, cq, ncol;
-  const I8* em;  // the inner groups' lane masks by a run's first offset, -7 .. 8 nq (null for w >= 64)
-  F8 *blk, *tri, *nb;
-  double* col(int j) const { return c + (std::size_t(j) & mask) * ld; }
-};
-
-// The 8 x 8 block of L at rows i0 + t, columns j0 + u, as its columns (o[u][t] = L(i0 + t, j0 + u),
-// zero outside the band, past row n and for j0 < 0): column j0 + u's entries from offset i0 - j0 - u,
-// one contiguous run (read whole: the ring has room past its last column).
-inline __attribute__((always_inline)) void block8(const Band& b, int i0, int j0, V8* o) {
-  const int off = i0 - j0;
-  if (j0 < 0 || i0 >= b.n) {
-    for (int u = 0; u < 8; ++u) o[u] = V8{};
-    return;
-  }
-  for (int u = 0; u < 8; ++u)  // 0 <= off - u + t <= w, i0 + t < n
-    o[u] = run8(b.col(j0 + u) + (off - u), std::max(0, u - off), std::min(b.w - off + u + 1, b.n - i0));
-}
 // block8 for a block inside the band's rows and columns (0 <= j0, i0 + 8 <= n): the lanes of the
 // run from offset e by their mask in em[e + 7] (lanes t with 0 <= e + t <= w).
-inline __attribute__((always_inline)) void block8_inner(const Band& b, int i0, int j0, V8* o) {
+inline __attribute__((always_inline)) void block8_inner(const double* c, std::size_t ld, const I8* em, int i0, int j0,
+                                                        V8* o) {
   const int off = i0 - j0;
   for (int u = 0; u < 8; ++u) {
     V8 v;
-    std::memcpy(&v, b.col(j0 + u) + (off - u), sizeof v);
-    o[u] = V8(I8(v) & b.em[off - u + 7]);
+    std::memcpy(&v, c + (std::ptrdiff_t(j0 + u) * std::ptrdiff_t(ld) + (off - u)), sizeof v);
+    o[u] = V8(I8(v) & em[off - u + 7]);
   }
 }
 
-// Everything the solves store for row group g (see factor), from the factor's columns 8 (g - nq)
-// .. 8 g + 7; Inner: the group's blocks all inside the band's rows and columns (g >= nq, 8 (g +
-// nq + 1) <= n), their lanes masked by em.
+// Everything the solves store for row group g (see factor), from the factor's columns c; Inner:
+// the group's blocks all inside the band's rows and columns (g >= nq, 8 (g + nq + 1) <= n), their
+// masks from em (see block8_inner).
 template <bool Inner>
-inline __attribute__((always_inline)) void emit_group(const Band& bd, int g) {
+inline __attribute__((always_inline)) void emit_group(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                      int ncol, const I8* em, int g, F8* blk, F8* tri, F8* nb) {
   const auto block = [&](int i0, int j0, V8* o) {
     if constexpr (Inner)
-      block8_inner(bd, i0, j0, o);
+      block8_inner(c, ld, em, i0, j0, o);
     else
-      block8(bd, i0, j0, o);
+      block8(c, ld, n, w, i0, j0, o);
   };
-  const int nq = bd.nq, cq = bd.cq;
-  F8* f = bd.blk + std::size_t(g) * 2 * std::size_t(bd.ncol);
-  F8* r = f + bd.ncol;
+  F8* f = blk + std::size_t(g) * 2 * std::size_t(ncol);
+  F8* r = f + ncol;
   V8 b[8], bt[8];
   for (int q = nq; q >= 2; --q) {
     block(8 * g, 8 * (g - q), b);  // L_g,g-q by columns
@@ -395,22 +383,39 @@ inline __attribute__((always_inline)) void emit_group(const Band& bd, int g) {
   V8 T[8], P[8], Pn[8];
   block(8 * g, 8 * g, T);
   if constexpr (!Inner)
-    for (int t = bd.n - 8 * g; t < 8; ++t)  // the last group's rows past n: the identity
+    for (int t = n - 8 * g; t < 8; ++t)  // the last group's rows past n: the identity
       for (int u = 0; u < 8; ++u) T[u][t] = t == u ? 1.0 : 0.0;
   block(8 * g, 8 * (g - 1), P);
   block(8 * (g + 1), 8 * g, Pn);
-  group_blocks(T, P, Pn, bd.tri + std::size_t(g) * 16, bd.nb + std::size_t(g) * 16);
+  group_blocks(T, P, Pn, tri + std::size_t(g) * 16, nb + std::size_t(g) * 16);
 }
-inline __attribute__((always_inline)) void emit(const Band& b, int g) {
-  if (b.em && g >= b.nq && 8 * (g + b.nq + 1) <= b.n)
-    emit_group<true>(b, g);
-  else
-    emit_group<false>(b, g);
+inline __attribute__((always_inline)) void emit_groups(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                       int ncol, F8* blk, F8* tri, F8* nb) {
+  const int ng = (n + 7) / 8;
+  // the inner groups' masks by a run's first offset, -7 .. 8 nq (for w < 64)
+  I8 em[72];
+  const bool inner = w < 64;
+  if (inner)
+    for (int e = -7; e <= 8 * nq; ++e)
+      for (int t = 0; t < 8; ++t) em[e + 7][t] = e + t >= 0 && e + t <= w ? -1 : 0;
+  const int g0 = inner ? std::min(nq, ng) : ng, g1 = inner ? std::max(g0, n / 8 - nq) : ng;
+  for (int g = 0; g < g0; ++g) emit_group<false>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
+  for (int g = g0; g < g1; ++g) emit_group<true>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
+  for (int g = g1; g < ng; ++g) emit_group<false>(c, ld, n, w, nq, cq, ncol, em, g, blk, tri, nb);
 }
-void emit_generic(const Band& b, int g) { emit(b, g); }
+void emit_groups_generic(const double* c, std::size_t ld, int n, int w, int nq, int cq, int ncol, F8* blk, F8* tri,
+                         F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
+}
 #ifdef CCDM_BAND_AVX2
-__attribute__((target("avx2"))) void emit_avx2(const Band& b, int g) { emit(b, g); }
-__attribute__((target("avx512f"))) void emit_avx512(const Band& b, int g) { emit(b, g); }
+__attribute__((target("avx2"))) void emit_groups_avx2(const double* c, std::size_t ld, int n, int w, int nq, int cq,
+                                                      int ncol, F8* blk, F8* tri, F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
+}
+__attribute__((target("avx512f"))) void emit_groups_avx512(const double* c, std::size_t ld, int n, int w, int nq,
+                                                           int cq, int ncol, F8* blk, F8* tri, F8* nb) {
+  emit_groups(c, ld, n, w, nq, cq, ncol, blk, tri, nb);
+}
 #endif
 }  // namespace
 
@@ -432,120 +437,76 @@ int BandCholesky::bandwidth(int n, const int* row_ptr, const int* col) {
 }
 
 bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, const double* val) {
-  // Unusable until this factor succeeds: the groups are written in place as the factor goes, so
-  // a pivot that is not positive, or an entry outside the band (checked as its row is read, just
-  // in time), leaves part of the old factor and part of the new one.
-  factored_ = false;
   CCDM_CHECK(n >= 0 && w >= 0, "band Cholesky: bad size");
   const int ng = (n + 7) / 8, nq = std::max(1, (w + 7) / 8);
   const int cq = nq >= 2 ? w - 8 * (nq - 1) : 0, ncol = nq >= 2 ? cq + 8 * (nq - 2) : 0;
-  // Column j of L at col(j) (see Band): L(j + k, j) at offset k (the diagonal at k = 0), k <= w,
-  // then zeros to a multiple of 8 (the AVX-512 kernel's whole chunks). A ring: a column's slot is
-  // cleared when the column's row is filled in, rows i <= 8 g + 7 + w before the steps of group g
-  // (an entry's values are summed before the first update reaches its row, step i - w), and group
-  // g's blocks are written once its last column is final; they read back to column 8 (g - nq), so
-  // 8 nq + w + 8 columns are live. 12 KB on the paper's grid, in L1 (the whole band: 300 KB, its
-  // first touch a millisecond of page faults).
+  // Column j of L at c[j*ld]: L(j + k, j) at offset k (the diagonal at k = 0), k <= w, then zeros
+  // to a multiple of 8 (the AVX-512 kernel's whole chunks); the columns from 64 bytes. Columns of
+  // padding at the end take the updates that fall past the last row and the last groups' reads
+  // (eight entries from offset up to 8 nq of columns up to 8 ng).
   const std::size_t ld = (std::size_t(w) + 8) & ~std::size_t(7);
-  const std::size_t slots = std::bit_ceil(std::size_t(8 * nq + w + 8));
-  // (block8's runs read up to 8 nq + 7 past a column's slot)
-  if (work_.size() < slots * ld + 8 * std::size_t(nq) + 16) work_.assign(slots * ld + 8 * std::size_t(nq) + 16, 0.0);
-  double* c = aligned_view<double, 64>(work_.data());
-  // The solves' layout, written in place as each group's columns are final (a failed factor
-  // leaves the object without a usable one: see factored_). Per group, in float: the forward
-  // columns of its older blocks L_g,g-q (q = nq .. 2; of the oldest only the last cq columns, the
-  // others are outside the band), each a vector over the group's rows; then the backward rows of
-  // L_g+q,g (the same q; of the oldest only the first cq rows), each a vector over the group's
-  // columns; the inverse T^-1 of the group's own 8 x 8 triangle and its transpose by columns;
-  // M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T by columns (the products in double). Every
-  // vector is written (zeros included).
+  const std::size_t ncols = std::size_t(std::max(n + w, 8 * ng) + nq + 2);
+  double* c = aligned_view<double, 64>(assign_doubles(work_, ncols * ld).data());
+  for (int i = 0; i < n; ++i)
+    for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p) {
+      const int j = col[p];
+      if (j > i) continue;
+      CCDM_CHECK(i - j <= w, "band Cholesky: an entry lies outside the band");
+      c[std::size_t(j) * ld + std::size_t(i - j)] += val[p];
+    }
+  // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
+  // its outer product taken off the columns to its right (unit-stride updates, no reductions).
+  bool ok;
+#ifdef CCDM_BAND_AVX2
+  if (band_avx512() && w < 48) {
+    switch (ld / 8) {
+      case 1:
+        ok = factor_columns_avx512<1>(n, w, c);
+        break;
+      case 2:
+        ok = factor_columns_avx512<2>(n, w, c);
+        break;
+      case 3:
+        ok = factor_columns_avx512<3>(n, w, c);
+        break;
+      case 4:
+        ok = factor_columns_avx512<4>(n, w, c);
+        break;
+      case 5:
+        ok = factor_columns_avx512<5>(n, w, c);
+        break;
+      default:
+        ok = factor_columns_avx512<6>(n, w, c);
+        break;
+    }
+  } else
+    ok = band_avx2() ? factor_columns_avx2(n, w, ld, c) : factor_columns_generic(n, w, ld, c);
+#else
+  ok = factor_columns_generic(n, w, ld, c);
+#endif
+  if (!ok) return false;
+  // The solves' layout: groups of eight rows g (rows past n, the last group's padding, are the
+  // identity). Per group, in float: the forward columns of its older blocks L_g,g-q (q = nq .. 2;
+  // of the oldest only the last cq columns, the others are outside the band), each a vector over
+  // the group's rows; then the backward rows of L_g+q,g (the same q; of the oldest only the first
+  // cq rows), each a vector over the group's columns; the inverse T^-1 of the group's own 8 x 8
+  // triangle and its transpose by columns; M_g = T_g^-1 L_g,g-1 and N_g = T_g^-T L_g+1,g^T by
+  // columns (the products in double). Every vector is written (zeros included).
   const std::size_t nblk = std::size_t(ng) * 2 * std::size_t(ncol) * 8 + 8, ntri = std::size_t(ng) * 16 * 8 + 8;
   if (blk_.size() != nblk) blk_.assign(nblk, 0.0f);
   if (tri_.size() != ntri) tri_.assign(ntri, 0.0f);
   if (nb_.size() != ntri) nb_.assign(ntri, 0.0f);
-  I8 em[72];
-  if (w < 64)
-    for (int e = -7; e <= 8 * nq; ++e)
-      for (int t = 0; t < 8; ++t) em[e + 7][t] = e + t >= 0 && e + t <= w ? -1 : 0;
-  const Band band{c,
-                  ld,
-                  slots - 1,
-                  n,
-                  w,
-                  nq,
-                  cq,
-                  ncol,
-                  w < 64 ? em : nullptr,
-                  aligned_view<F8, 32>(blk_.data()),
-                  aligned_view<F8, 32>(tri_.data()),
-                  aligned_view<F8, 32>(nb_.data())};
-  // rows (columns past n: slots only) filled in so far
-  int filled = 0;
-  const auto fill = [&](int end) {
-    for (; filled < end; ++filled) {
-      const int i = filled;
-      double* ci = band.col(i);
-      for (std::size_t k = 0; k < ld; k += 8) std::memset(ci + k, 0, 8 * sizeof(double));
-      if (i < n)
-        for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p) {
-          const int j = col[p];
-          if (j > i) continue;
-          CCDM_CHECK(i - j <= w, "band Cholesky: an entry lies outside the band");
-          band.col(j)[i - j] += val[p];
-        }
-    }
-  };
-  // Right-looking, column by column: L(j,j) = sqrt(A(j,j)), the column below it scaled, then
-  // its outer product taken off the columns to its right (unit-stride updates, no reductions).
-  const bool avx512 = band_avx512() && w < 48, avx2 = band_avx2();
-  for (int g = 0; g < ng; ++g) {
-    const int j0 = 8 * g, j1 = std::min(n, j0 + 8);
-    fill(std::min(n + w, j1 + w));
-    bool ok;
+  F8* blk8 = aligned_view<F8, 32>(blk_.data());
+  F8* tri8 = aligned_view<F8, 32>(tri_.data());
+  F8* nb8 = aligned_view<F8, 32>(nb_.data());
 #ifdef CCDM_BAND_AVX2
-    if (avx512) {
-      switch (ld / 8) {
-        case 1:
-          ok = factor_columns_avx512<1>(j0, j1, w, band.mask, c);
-          break;
-        case 2:
-          ok = factor_columns_avx512<2>(j0, j1, w, band.mask, c);
-          break;
-        case 3:
-          ok = factor_columns_avx512<3>(j0, j1, w, band.mask, c);
-          break;
-        case 4:
-          ok = factor_columns_avx512<4>(j0, j1, w, band.mask, c);
-          break;
-        case 5:
-          ok = factor_columns_avx512<5>(j0, j1, w, band.mask, c);
-          break;
-        default:
-          ok = factor_columns_avx512<6>(j0, j1, w, band.mask, c);
-          break;
-      }
-    } else
-      ok =
-          avx2 ? factor_columns_avx2(j0, j1, w, ld, band.mask, c) : factor_columns_generic(j0, j1, w, ld, band.mask, c);
-#else
-    ok = factor_columns_generic(j0, j1, w, ld, band.mask, c);
+  if (band_avx512())
+    emit_groups_avx512(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
+  else if (band_avx2())
+    emit_groups_avx2(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
+  else
 #endif
-    if (!ok) {
-      // an entry outside the band is an error even so
-      for (int i = filled; i < n; ++i)
-        for (int p = row_ptr[i]; p < row_ptr[i + 1]; ++p)
-          CCDM_CHECK(col[p] > i || i - col[p] <= w, "band Cholesky: an entry lies outside the band");
-      return false;
-    }
-#ifdef CCDM_BAND_AVX2
-    if (band_avx512())
-      emit_avx512(band, g);
-    else if (avx2)
-      emit_avx2(band, g);
-    else
-#endif
-      emit_generic(band, g);
-  }
+    emit_groups_generic(c, ld, n, w, nq, cq, ncol, blk8, tri8, nb8);
   n_ = n;
   w_ = w;
   ng_ = ng;
@@ -553,12 +514,10 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   cq_ = cq;
   ncol_ = ncol;
   assign_doubles(y_, 8 * (std::size_t(ng) + 2 * std::size_t(nq)));
-  factored_ = true;
   return true;
 }
 
 void BandCholesky::solve(const double* b, double* x) const {
-  CCDM_CHECK(factored_, "band Cholesky: solve without a factor (none made yet, or the last factor failed)");
   const SolveData sd{n_,
                      ng_,
                      q_,

@@ -28,13 +28,12 @@ class BandCholesky {
 
   // Factor the n x n matrix given in CSR (rows sorted or not; only entries with j <= i are read,
   // so both triangles or the lower one may be given) within half bandwidth w (entries outside
-  // it are an error, thrown). Returns false if a pivot is not positive (the matrix is not positive
-  // definite). After a false or a throw the object holds no usable factor (not the previous one
-  // either: the new one is written in place as it is made) until a later factor succeeds.
+  // it are an error). Returns false if a pivot is not positive (the matrix is not positive
+  // definite); the object then keeps its previous factor, if any.
   bool factor(int n, int w, const int* row_ptr, const int* col, const double* val);
 
   // x = (L L^T)^-1 b with the float-stored factor (b - A x is ~1e-7 cond(A) ||b||); x may
-  // alias b. An error (ccdm::Error) before any factor or after one that failed.
+  // alias b.
   void solve(const double* b, double* x) const;
 
   // The vector kernels where the CPU has them (the default: AVX-512F, else AVX2), or the baseline
@@ -64,9 +63,7 @@ class BandCholesky {
   // the solves' work vector, groups of 8 doubles from the first 64-byte boundary: q_ zero
   // groups, the ng_ groups of unknowns, q_ zero groups
   mutable std::vector<double> y_;
-  // the factor's band columns, a ring of them (kept: no allocation per factor)
-  std::vector<double> work_;
-  bool factored_ = false;  // blk_, tri_, nb_ and the sizes hold a factor (the last factor succeeded)
+  std::vector<double> work_;  // the factor's dense band columns (kept: no allocation per factor)
 };
 
 }  // namespace ccdm::gas::detail

@@ -7,11 +7,8 @@
 // it reach double precision.
 #include "../../src/gas/band_cholesky.hpp"
 
-#include "ccdm/core/error.hpp"
-
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -152,85 +149,10 @@ TEST(GasBandCholesky, RefusesAMatrixThatIsNotPositiveDefinite) {
   const std::vector<int> ptr{0, 2, 4}, col{0, 1, 0, 1};
   const std::vector<double> val{1, 2, 2, 1};
   BandCholesky f;
-  double b2[2] = {1, 2}, x2[2];
-  EXPECT_THROW(f.solve(b2, x2), ccdm::Error);  // no factor yet
   EXPECT_FALSE(f.factor(2, 1, ptr.data(), col.data(), val.data()));
-  EXPECT_THROW(f.solve(b2, x2), ccdm::Error);
   // a singular one (the pure-Neumann pressure matrix's kind) is refused too
   const std::vector<double> sing{1, -1, -1, 1};
   EXPECT_FALSE(f.factor(2, 1, ptr.data(), col.data(), sing.data()));
-  EXPECT_THROW(f.solve(b2, x2), ccdm::Error);
-
-  // The groups are written in place as the factor goes: a pivot failing halfway down the paper's
-  // grid leaves the first half of a new factor over the old one, and an entry outside the band
-  // throws as its row is read. Neither leaves a factor to solve with; the next factor that
-  // succeeds gives what a fresh object's does, to the bit.
-  std::mt19937 rng(17);
-  const Csr a = five_point(20, 80, rng);
-  Csr bad = a;
-  for (int p = bad.ptr[900]; p < bad.ptr[901]; ++p)
-    if (bad.col[p] == 900) bad.val[p] = -1.0;
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::vector<double> b(static_cast<std::size_t>(a.n)), x(b.size()), y(b.size());
-  for (auto& v : b) v = u(rng);
-  BandCholesky fresh;
-  ASSERT_TRUE(fresh.factor(a.n, 20, a.ptr.data(), a.col.data(), a.val.data()));
-  fresh.solve(b.data(), y.data());
-  ASSERT_TRUE(f.factor(a.n, 20, a.ptr.data(), a.col.data(), a.val.data()));
-  EXPECT_FALSE(f.factor(a.n, 20, bad.ptr.data(), bad.col.data(), bad.val.data()));
-  EXPECT_THROW(f.solve(b.data(), x.data()), ccdm::Error);
-  ASSERT_TRUE(f.factor(a.n, 20, a.ptr.data(), a.col.data(), a.val.data()));
-  f.solve(b.data(), x.data());
-  EXPECT_EQ(x, y);
-  EXPECT_THROW(f.factor(a.n, 19, a.ptr.data(), a.col.data(), a.val.data()), ccdm::Error);  // w 20 needed
-  EXPECT_THROW(f.solve(b.data(), x.data()), ccdm::Error);
-  ASSERT_TRUE(f.factor(a.n, 20, a.ptr.data(), a.col.data(), a.val.data()));
-  std::fill(x.begin(), x.end(), 0.0);
-  f.solve(b.data(), x.data());
-  EXPECT_EQ(x, y);
-}
-
-TEST(GasBandCholesky, LongBandsThroughTheRingOfColumns) {
-  // factor keeps only a ring of band columns (8 ceil(w / 8) + w + 8 of them, to a power of two:
-  // 64 for w = 20, 256 for w = 72) and writes each row group as its columns are final; n = 3001
-  // goes round it 12 (w = 72) to 94 (w = 1) times. A column taken from the wrong slot, or a slot not cleared
-  // before its reuse, would change the factor: the residual of a well conditioned random band
-  // matrix at float size, on every kernel, and the kernels agreeing to the bit.
-  std::mt19937 rng(19);
-  std::uniform_real_distribution<double> u(-1, 1);
-  const int n = 3001;
-  for (const int w : {1, 8, 20, 41, 47, 63, 72}) {
-    Csr a;
-    a.n = n;
-    std::vector<double> lower(std::size_t(n) * std::size_t(w + 1), 0.0);  // L(i, i - k) at i (w + 1) + k
-    for (int i = 0; i < n; ++i)
-      for (int k = 1; k <= std::min(w, i); ++k) lower[std::size_t(i * (w + 1) + k)] = u(rng);
-    const auto entry = [&](int i, int j) { return lower[std::size_t(std::max(i, j) * (w + 1) + std::abs(i - j))]; };
-    for (int i = 0; i < n; ++i) {
-      double s = 1.0;
-      for (int j = std::max(0, i - w); j <= std::min(n - 1, i + w); ++j)
-        if (j != i) s += std::abs(entry(i, j));
-      for (int j = std::max(0, i - w); j <= std::min(n - 1, i + w); ++j) a.add(j, j == i ? s : entry(i, j));
-      a.end_row();
-    }
-    std::vector<double> b(static_cast<std::size_t>(n));
-    for (auto& v : b) v = u(rng);
-    std::vector<std::vector<double>> x;
-    for (int level : {0, 1, 2}) {
-      const bool avx2 = BandCholesky::enable_avx2(level >= 1);
-      const bool avx512 = BandCholesky::enable_avx512(level >= 2);
-      if ((level >= 1 && !avx2) || (level == 2 && !avx512)) continue;
-      BandCholesky f;
-      ASSERT_TRUE(f.factor(n, w, a.ptr.data(), a.col.data(), a.val.data())) << "w " << w;
-      x.emplace_back(std::size_t(n));
-      f.solve(b.data(), x.back().data());
-      EXPECT_LT(rel_residual(a, x.back(), b), 1e-6) << "w " << w << " level " << level;
-      EXPECT_LT(rel_residual(a, refine(a, f, b, 3), b), 1e-13) << "w " << w << " level " << level;
-    }
-    BandCholesky::enable_avx2(true);
-    BandCholesky::enable_avx512(true);
-    for (std::size_t k = 1; k < x.size(); ++k) EXPECT_EQ(x[0], x[k]) << "w " << w << " kernel " << k;
-  }
 }
 
 TEST(GasBandCholesky, BaselineAvx2AndAvx512KernelsAgreeToTheBit) {
