@@ -459,26 +459,11 @@ bool BandCholesky::factor(int n, int w, const int* row_ptr, const int* col, cons
   bool ok;
 #ifdef CCDM_BAND_AVX2
   if (band_avx512() && w < 48) {
-    switch (ld / 8) {
-      case 1:
-        ok = factor_columns_avx512<1>(n, w, c);
-        break;
-      case 2:
-        ok = factor_columns_avx512<2>(n, w, c);
-        break;
-      case 3:
-        ok = factor_columns_avx512<3>(n, w, c);
-        break;
-      case 4:
-        ok = factor_columns_avx512<4>(n, w, c);
-        break;
-      case 5:
-        ok = factor_columns_avx512<5>(n, w, c);
-        break;
-      default:
-        ok = factor_columns_avx512<6>(n, w, c);
-        break;
-    }
+    // the kernel for ld / 8 chunks per column (1 .. 6: w < 48)
+    static constexpr bool (*kChunks[])(int, int, double*) = {factor_columns_avx512<1>, factor_columns_avx512<2>,
+                                                             factor_columns_avx512<3>, factor_columns_avx512<4>,
+                                                             factor_columns_avx512<5>, factor_columns_avx512<6>};
+    ok = kChunks[std::min<std::size_t>(ld / 8, 6) - 1](n, w, c);
   } else
     ok = band_avx2() ? factor_columns_avx2(n, w, ld, c) : factor_columns_generic(n, w, ld, c);
 #else

@@ -429,23 +429,8 @@ inline __attribute__((always_inline)) V8 comp8_of(const double* x, int k) {
   return comp8(load8(x), load8(x + 8), load8(x + 16), k);
 }
 // The components of n Vec3 (x: their 3n doubles) into separate arrays (o_k[i] = x[3 i + k];
-// a null o_k is skipped), eight Vec3 at a time. Copies: the same doubles as element by element.
-inline __attribute__((always_inline)) void deinterleave3_body(const double* x, std::size_t n, double* o0, double* o1,
-                                                              double* o2) {
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    if (o0) store8(o0 + i, comp8_of(x + 3 * i, 0));
-    if (o1) store8(o1 + i, comp8_of(x + 3 * i, 1));
-    if (o2) store8(o2 + i, comp8_of(x + 3 * i, 2));
-  }
-  for (; i < n; ++i) {
-    if (o0) o0[i] = x[3 * i];
-    if (o1) o1[i] = x[3 * i + 1];
-    if (o2) o2[i] = x[3 * i + 2];
-  }
-}
-// deinterleave3 and nonfinite_probe of the same 3 n doubles in one pass (the copies the same
-// doubles; the probe 0 if and only if every one of the 3 n is finite)
+// a null o_k is skipped), eight Vec3 at a time, the same doubles as element by element; and
+// nonfinite_probe of the 3 n doubles in the same pass (0 if and only if every one is finite)
 inline __attribute__((always_inline)) double deinterleave3_probe_body(const double* x, std::size_t n, double* o0,
                                                                       double* o1, double* o2) {
   V8 acc{};
@@ -465,6 +450,12 @@ inline __attribute__((always_inline)) double deinterleave3_probe_body(const doub
     if (o2) o2[i] = x[3 * i + 2];
   }
   return s;
+}
+// The components alone (o_k[i] = x[3 i + k]; a null o_k is skipped): the same copies, the
+// probe unused (its arithmetic drops out where inlined)
+inline __attribute__((always_inline)) void deinterleave3_body(const double* x, std::size_t n, double* o0, double* o1,
+                                                              double* o2) {
+  (void)deinterleave3_probe_body(x, n, o0, o1, o2);
 }
 // y += x (the doubles of axpy_lanes(1, x, y): 1 x is x) and nonfinite_probe of the new y, in one
 // pass
