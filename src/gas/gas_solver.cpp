@@ -101,6 +101,7 @@ struct PredictData {
   const double *U[3], *F[3], *US[3], *S[3], *FE[3];
   double *SD, *SUST;  // component a of d and u** (SoA: the kernel writes no Vec3)
   double *FC, *FQ;    // component a of the face coefficient and the volume flux (build_rows)
+  bool* fc_changed;   // set if a face coefficient written differs from the one it replaces
   double area;        // of the a-faces
   double rho_dt, conv, mu, mu_aa, inv_ha, Ga;
   double mu_bb[3], mu_ab[3];
@@ -112,6 +113,8 @@ struct PredictData {
 
 // solvers made from now on take wall faces as lanes (detail::set_side_runs)
 bool side_runs_enabled = true;
+// solvers made from now on keep the pressure matrix as its stencil (detail::set_matrix_operator)
+bool matrix_operator_enabled = true;
 
 #if defined(__x86_64__) && defined(__GNUC__)
 typedef __m512d V8d;
@@ -210,6 +213,7 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
   const V8d Ga = _mm512_set1_pd(P.Ga);
   const V8d area = _mm512_set1_pd(P.area);
   const double *Ua = P.U[a], *Fa = P.F[a];
+  __mmask8 fch = 0;
   for (const FaceGroup& g : groups) {
     const int c0 = g.c0;
     const V8d uo = at(Ua, c0, 0);
@@ -285,10 +289,13 @@ __attribute__((target("avx512f"))) void predict_groups8(const std::vector<FaceGr
     _mm512_storeu_pd(P.SUST + c0, u);
     {  // build_rows' coefficient (ef A) d / h and flux (ef A) u**, as its scalar loop computes them
       const V8d efA = _mm512_mul_pd(ef, area);
-      _mm512_storeu_pd(P.FC + c0, _mm512_mul_pd(_mm512_mul_pd(efA, dc), inv_ha));
+      const V8d fc = _mm512_mul_pd(_mm512_mul_pd(efA, dc), inv_ha);
+      fch |= _mm512_cmp_pd_mask(fc, _mm512_loadu_pd(P.FC + c0), _CMP_NEQ_UQ);
+      _mm512_storeu_pd(P.FC + c0, fc);
       _mm512_storeu_pd(P.FQ + c0, _mm512_mul_pd(efA, u));
     }
   }
+  if (fch) *P.fc_changed = true;
 }
 const bool cpu_avx512 = [] {
   __builtin_cpu_init();
@@ -833,12 +840,13 @@ struct RowShape {
 };
 #if defined(__x86_64__) && defined(__GNUC__)
 // One group of rows_groups_avx512; Full: every lane has a cell on both sides along every active
-// axis (the masks all ones: plain operations).
-template <bool X, bool Y, bool Full>
+// axis (the masks all ones: plain operations). Op: the diagonal into DG (compared with the one it
+// replaces), no matrix values (the stencil is the operator: op_mode).
+template <bool X, bool Y, bool Full, bool Op>
 __attribute__((target("avx512f"), always_inline)) inline void rows_group8(
     const RowCells8& g, const RowShape& sh, const double* const* FC, const double* const* FQ, const double* E,
-    const double* EO, const double* P, const double* uA, __m512d nvol_dt, bool delta, double* V, double* RHS,
-    __m512d& g2, __m512d& bb, __mmask8& ch) {
+    const double* EO, const double* P, const double* uA, __m512d nvol_dt, bool delta, double* V, double* DG,
+    double* RHS, __m512d& g2, __m512d& bb, __mmask8& ch) {
   using O = RowOrder<X, Y>;
   constexpr int K = O::K, NP = (K + 1) / 2;
   const __m512d zero = _mm512_setzero_pd();
@@ -880,6 +888,13 @@ __attribute__((target("avx512f"), always_inline)) inline void rows_group8(
                    delta ? _mm512_sub_pd(b, _mm512_sub_pd(_mm512_mul_pd(dsum, _mm512_loadu_pd(P + c)), ap)) : b);
   g2 = _mm512_add_pd(g2, _mm512_mul_pd(gross, gross));
   bb = _mm512_add_pd(bb, _mm512_mul_pd(b, b));
+  if constexpr (Op) {
+    ch |= _mm512_cmp_pd_mask(dsum, _mm512_loadu_pd(DG + c), _CMP_NEQ_UQ);
+    _mm512_storeu_pd(DG + c, dsum);
+    (void)sh;
+    (void)V;
+    return;
+  }
   double* v = V + g.k0;
   for (int o = 0; o < sh.nout; ++o) {
     __m512d w = _mm512_permutex2var_pd(S[0], _mm512_load_si512(sh.idx[o][0]), S[1]);
@@ -897,25 +912,57 @@ __attribute__((target("avx512f"), always_inline)) inline void rows_group8(
 // (the group's RowShape) and compared with the values they replace (changed); the lanes'
 // partial sums of gross^2 and b^2 into g2l / bbl (eight each). uA: the inlet's volume flux
 // through a cell's face along each axis (u_in A).
-template <bool X, bool Y>
+template <bool X, bool Y, bool Op>
 __attribute__((target("avx512f"))) void rows_groups_avx512(const RowCells8* G, std::size_t ng, const RowShape* SH,
                                                            const double* const* FC, const double* const* FQ,
                                                            const double* E, const double* EO, const double* P,
                                                            const double* uA, double nvol_dt, bool delta, double* V,
-                                                           double* RHS, double* g2l, double* bbl, bool* changed) {
+                                                           double* DG, double* RHS, double* g2l, double* bbl,
+                                                           bool* changed) {
   const __m512d vnd = _mm512_set1_pd(nvol_dt);
   __m512d g2 = _mm512_setzero_pd(), bb = _mm512_setzero_pd();
   __mmask8 ch = 0;
   for (std::size_t k = 0; k < ng; ++k) {
     const RowCells8& g = G[k];
     if (g.full)
-      rows_group8<X, Y, true>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, RHS, g2, bb, ch);
+      rows_group8<X, Y, true, Op>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, DG, RHS, g2, bb, ch);
     else
-      rows_group8<X, Y, false>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, RHS, g2, bb, ch);
+      rows_group8<X, Y, false, Op>(g, SH[g.shape], FC, FQ, E, EO, P, uA, vnd, delta, V, DG, RHS, g2, bb, ch);
   }
   _mm512_storeu_pd(g2l, g2);
   _mm512_storeu_pd(bbl, bb);
   *changed = ch != 0;
+}
+// op_product's groups (op_mode): y = A x of eight rows in lanes from the stencil, the doubles of
+// the AIJ product of the values rows_group8 writes (row_mult.cpp: the sum from 0 over the row's
+// entries in their order, RowOrder; an entry a lane's row does not have masked off; an
+// off-diagonal value is 0 - FC).
+template <bool X, bool Y>
+__attribute__((target("avx512f"))) void op_groups_avx512(const RowCells8* G, std::size_t ng, const double* const* FC,
+                                                         const double* DG, const double* x, double* y) {
+  constexpr bool on[3] = {X, Y, true};
+  const __m512d zero = _mm512_setzero_pd();
+  for (std::size_t k = 0; k < ng; ++k) {
+    const RowCells8& g = G[k];
+    const int c = g.c0;
+    __m512d s = zero;
+    for (int a = 2; a >= 0; --a) {  // the low neighbours along z, y, x
+      if (!on[a]) continue;
+      const __mmask8 lc = g.full ? __mmask8(0xff) : __mmask8(g.lo_cell[a]);
+      const int M = c + g.lo[a];
+      const __m512d v = _mm512_sub_pd(zero, _mm512_maskz_loadu_pd(lc, FC[a] + M));
+      s = _mm512_mask_add_pd(s, lc, s, _mm512_mul_pd(v, _mm512_maskz_loadu_pd(lc, x + M)));
+    }
+    s = _mm512_add_pd(s, _mm512_mul_pd(_mm512_loadu_pd(DG + c), _mm512_loadu_pd(x + c)));
+    for (int a = 0; a < 3; ++a) {  // the high ones along x, y, z
+      if (!on[a]) continue;
+      const __mmask8 hc = g.full ? __mmask8(0xff) : __mmask8(g.hi_cell[a]);
+      const int N = c + g.hi[a];
+      const __m512d v = _mm512_sub_pd(zero, _mm512_maskz_loadu_pd(hc, FC[a] + c));
+      s = _mm512_mask_add_pd(s, hc, s, _mm512_mul_pd(v, _mm512_maskz_loadu_pd(hc, x + N)));
+    }
+    _mm512_storeu_pd(y + c, s);
+  }
 }
 // outputs()' cell-centre velocity and pressure gradient of groups of eight cells (lanes8) in
 // AVX-512F lanes: the edge cells' operations lane by lane (a wall's velocity +0, the inlet's
@@ -1108,9 +1155,31 @@ struct GasSolver::Impl {
   // before that solver goes
   double* vals_direct = nullptr;
   void sync_rows() {
+    if (op_mode) psolver->end_operator();  // (the values written first)
+    op_mode = op_tried = false;
     if (vals_direct) std::copy(vals_direct, vals_direct + rows.val.size(), rows.val.begin());
     vals_direct = nullptr;
   }
+  // The pressure matrix kept as its stencil (op_mode: PressureSolver::use_operator, from the
+  // second matrix on; one rank, values in place): build_rows writes the diagonal dg of every
+  // owned row, the face coefficients fcoef are the predictor's, and the solver's products are
+  // formed from them (op_product: the doubles of the AIJ product of the values build_rows would
+  // write); the values are written (op_fill) only for a preconditioner set-up. op_ent: every
+  // row's entries in their CSR order (rows.ptr), each value's source (a < 0: dg[i], else
+  // 0 - fcoef[a][i]) and its column's owned index; op_rest: the rows op_product takes by op_ent
+  // (the others are row_cells', in lanes).
+  struct OpEntry {
+    int a, i, col;
+  };
+  std::vector<OpEntry> op_ent;
+  std::vector<int> op_rest;
+  std::vector<double> dg;
+  bool op_mode = false, op_tried = false;
+  bool allow_op = matrix_operator_enabled;  // (as the solver is made)
+  bool fc_changed = false;                  // a face coefficient changed this step (predictor, build_rows)
+  bool setup_operator();
+  void op_product(const double* x, double* y) const;
+  void op_fill(double* v) const;
   // outputs
   std::vector<Vec3> ucell, gradp;
   // profiling builds: TSC ticks per phase of step() (CCDM_GAS_PHASE_TIMERS)
@@ -1876,6 +1945,7 @@ void GasSolver::Impl::predict_faces(double dt, double uin_new) {
       fq[std::size_t(a)].resize(std::size_t(nl));
       P.FC = fcoef[std::size_t(a)].data();
       P.FQ = fq[std::size_t(a)].data();
+      P.fc_changed = &fc_changed;
       P.area = area[std::size_t(a)];
       P.rho_dt = k_rho_dt;
       P.conv = k_conv;
@@ -2351,11 +2421,16 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   const bool in_place = slots_unique;
   if (!in_place) next_vals.assign(rows.val.size(), 0.0);
   if (in_place && !vals_direct) vals_direct = psolver->values_in_place();
+  if (vals_direct && !op_tried) {  // the stencil as the operator from the second matrix on
+    op_tried = true;
+    op_mode = setup_operator();
+  }
   double gross2 = 0, b2 = 0;
   bool changed = !rows_given;
-  // The axes' activity compile-time (X, Y, Z; InPlace: slots_unique), the arrays as local
-  // pointers.
-  const auto assemble = [&]<bool X, bool Y, bool Z, bool InPlace>() {
+  bool fch = false;  // (a face coefficient build_rows writes changed)
+  // The axes' activity compile-time (X, Y, Z; InPlace: slots_unique; Op: op_mode, the diagonal
+  // into dg and no matrix values), the arrays as local pointers.
+  const auto assemble = [&]<bool X, bool Y, bool Z, bool InPlace, bool Op>() {
     constexpr bool act[3] = {X, Y, Z};
     const double* FE[3] = {feps[0].data(), feps[1].data(), feps[2].data()};
     const Vec3* D = dcoef.data();
@@ -2370,7 +2445,9 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
         const double efA = FE[a][c] * A3[a];
         const double num = efA * D[c][a];
         FQ[a][c] = efA * UST[c][a];
-        FC[a][c] = num * IH3[a];
+        const double fc = num * IH3[a];
+        fch |= FC[a][c] != fc;
+        FC[a][c] = fc;
       };
       for (int a = 0; a < 3; ++a) {
         if (!act[a]) continue;
@@ -2391,7 +2468,11 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           FQ[a][c] = efA * UST[c][a];
         }
         for (int a = 0; a < 3; ++a)
-          if (act[a]) FC[a][c] = num[a] * IH3[a];
+          if (act[a]) {
+            const double fc = num[a] * IH3[a];
+            fch |= FC[a][c] != fc;
+            FC[a][c] = fc;
+          }
       }
     }
     fc_done = {};
@@ -2402,10 +2483,14 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     const double* EO = eps_old.data();
     // in place: into the solver's own array where it has one (rows.val then lags: sync_rows)
     double* const V = InPlace ? (vals_direct ? vals_direct : rows.val.data()) : next_vals.data();
+    double* const DG = dg.data();
     bool ch = false;
     // entry s of the row takes -cf: into zeros (0 - cf, the value of next_vals' -=), or in place
     const auto put_off = [&](int sl, double cf) {
-      if constexpr (InPlace) {
+      if constexpr (Op) {
+        (void)sl;
+        (void)cf;
+      } else if constexpr (InPlace) {
         const double v = 0.0 - cf;
         ch |= V[sl] != v;
         V[sl] = v;
@@ -2455,8 +2540,13 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
           gross += std::abs(uin_new * Aa);
         }
       }
-      if constexpr (InPlace) ch |= V[DS[c]] != dsum;
-      V[DS[c]] = dsum;
+      if constexpr (Op) {
+        ch |= DG[c] != dsum;
+        DG[c] = dsum;
+      } else {
+        if constexpr (InPlace) ch |= V[DS[c]] != dsum;
+        V[DS[c]] = dsum;
+      }
       RHS[c] = delta ? b - (dsum * P[c] - ap) : b;
       g2 += gross * gross;
       bb += b * b;
@@ -2468,8 +2558,8 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
       alignas(64) double g2l[8], bbl[8];
       bool chv = false;
       const double uA[3] = {uin_new * A3[0], uin_new * A3[1], uin_new * A3[2]};
-      rows_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), row_shapes.data(), FC, FQ, E, EO, P, uA, nvol_dt,
-                               delta, V, RHS, g2l, bbl, &chv);
+      rows_groups_avx512<X, Y, Op>(row_cells.data(), row_cells.size(), row_shapes.data(), FC, FQ, E, EO, P, uA, nvol_dt,
+                                   delta, V, DG, RHS, g2l, bbl, &chv);
       ch |= chv;
       for (const int c : rows_rest) row(c);
       for (int k = 0; k < 8; ++k) {
@@ -2484,14 +2574,18 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
     gross2 = g2;
     b2 = bb;
     changed |= ch;
+    if constexpr (Op) changed |= fch || fc_changed;  // the off-diagonal values are the coefficients
   };
   // z is always active (setup: the inlet axis has more than one cell)
   with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
-    if (in_place)
-      assemble.template operator()<X, Y, true, true>();
+    if (in_place && op_mode)
+      assemble.template operator()<X, Y, true, true, true>();
+    else if (in_place)
+      assemble.template operator()<X, Y, true, true, false>();
     else
-      assemble.template operator()<X, Y, true, false>();
+      assemble.template operator()<X, Y, true, false, false>();
   });
+  fc_changed = false;
   if (!in_place) changed |= next_vals != rows.val;
   double loc[3] = {changed ? 1.0 : 0.0, gross2, b2}, glob[3];
   MPI_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, comm);
@@ -2501,6 +2595,101 @@ bool GasSolver::Impl::build_rows(double dt, double uin_new) {
   if (any && !in_place) rows.val.swap(next_vals);
   if (any) rows_given = true;
   return any;
+}
+
+// op_mode's set-up (see op_ent): every entry's source from the slots, each group's rows checked to
+// be those op_groups_avx512 forms (its lanes' entries in RowOrder, the columns at the group's
+// offsets), then the pressure solver asked to take the operator. The diagonal starts as the one
+// last written (the change test of the next rows against it).
+bool GasSolver::Impl::setup_operator() {
+  if (!allow_op || !slots_unique || !vals_direct || halo.size() != 1) return false;
+  const std::int64_t lo = halo.packed_offset(halo.rank());
+  const std::size_t nnz = rows.col.size();
+  std::vector<OpEntry> ent(nnz, OpEntry{-2, 0, 0});
+  for (int c = 0; c < no; ++c) {
+    ent[std::size_t(diag_slot[std::size_t(c)])] = OpEntry{-1, c, 0};
+    for (int d = 0; d < 6; ++d) {
+      const int sl = slot[std::size_t(c) * 6 + std::size_t(d)];
+      if (sl < 0) continue;
+      // the high face: the cell's own coefficient; the low one: its low neighbour's
+      const int i = d % 2 ? c : nb[std::size_t(d)][std::size_t(c)];
+      if (i < 0) return false;
+      ent[std::size_t(sl)] = OpEntry{d / 2, i, 0};
+    }
+  }
+  for (std::size_t k = 0; k < nnz; ++k) {
+    const std::int64_t col = rows.col[k] - lo;
+    if (ent[k].a == -2 || col < 0 || col >= no) return false;
+    ent[k].col = int(col);
+  }
+  bool lanes_ok = true;
+  with_active_xy(active[0], active[1], [&]<bool X, bool Y>() {
+    using O = RowOrder<X, Y>;
+    for (const RowCells8& g : row_cells)
+      for (int l = 0; l < 8 && lanes_ok; ++l) {
+        const int c = g.c0 + l;
+        int k = rows.ptr[std::size_t(c)];
+        const int end = rows.ptr[std::size_t(c) + 1];
+        const auto next = [&](int a, int i, int col) {
+          if (k >= end) return false;
+          const OpEntry& e = ent[std::size_t(k++)];
+          return e.a == a && e.i == i && e.col == col;
+        };
+        for (int a = 2; a >= 0 && lanes_ok; --a)
+          if (O::on[a] && (g.full || ((g.lo_cell[a] >> l) & 1u))) lanes_ok = next(a, c + g.lo[a], c + g.lo[a]);
+        lanes_ok = lanes_ok && next(-1, c, c);
+        for (int a = 0; a < 3 && lanes_ok; ++a)
+          if (O::on[a] && (g.full || ((g.hi_cell[a] >> l) & 1u))) lanes_ok = next(a, c, c + g.hi[a]);
+        lanes_ok = lanes_ok && k == end;
+      }
+  });
+  if (!lanes_ok) return false;
+  op_ent = std::move(ent);
+  dg.resize(std::size_t(no));
+  for (int c = 0; c < no; ++c) dg[std::size_t(c)] = vals_direct[diag_slot[std::size_t(c)]];
+  detail::PressureSolver::MatrixOperator op;
+  op.ctx = this;
+  op.product = [](void* ctx, const double* x, double* y) { static_cast<const Impl*>(ctx)->op_product(x, y); };
+  op.fill = [](void* ctx, double* v) { static_cast<const Impl*>(ctx)->op_fill(v); };
+  if (psolver->use_operator(op)) return true;
+  op_ent.clear();
+  dg.clear();
+  return false;
+}
+
+// y = A x from the stencil (op_mode): row_cells' groups in lanes where build_rows takes them so,
+// every other row by its entries (the same doubles either way: those of the AIJ product).
+void GasSolver::Impl::op_product(const double* x, double* y) const {
+  const double* const FC[3] = {fcoef[0].data(), fcoef[1].data(), fcoef[2].data()};
+  const double* const DG = dg.data();
+  const OpEntry* const E = op_ent.data();
+  const int* const ptr = rows.ptr.data();
+  const auto row = [&](int c) {
+    double sum = 0.0;
+    for (int k = ptr[c]; k < ptr[c + 1]; ++k) {
+      const OpEntry& e = E[k];
+      const double v = e.a < 0 ? DG[e.i] : 0.0 - FC[e.a][e.i];
+      sum += v * x[e.col];
+    }
+    y[c] = sum;
+  };
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (predict_avx512 && !row_cells.empty()) {
+    with_active_xy(active[0], active[1],
+                   [&]<bool X, bool Y>() { op_groups_avx512<X, Y>(row_cells.data(), row_cells.size(), FC, DG, x, y); });
+    for (const int c : rows_rest) row(c);
+    return;
+  }
+#endif
+  for (int c = 0; c < no; ++c) row(c);
+}
+
+// The matrix values build_rows would have written (op_mode), in the order of rows.val.
+void GasSolver::Impl::op_fill(double* v) const {
+  for (std::size_t k = 0; k < op_ent.size(); ++k) {
+    const OpEntry& e = op_ent[k];
+    v[k] = e.a < 0 ? dg[std::size_t(e.i)] : 0.0 - fcoef[std::size_t(e.a)][std::size_t(e.i)];
+  }
 }
 
 void GasSolver::Impl::correct(double dt, double uin_new) {
@@ -2767,7 +2956,9 @@ GasStepStats GasSolver::step(double dt, double inlet_velocity, double ramp_time)
   st.matrix_rebuilt = m.build_rows(dt, uin_new);
   CCDM_PHASE(m, 3);
   if (st.matrix_rebuilt || m.force_matrix) {
-    if (m.vals_direct)
+    if (m.op_mode)
+      m.psolver->operator_changed();
+    else if (m.vals_direct)
       m.psolver->values_written();
     else
       m.psolver->set_matrix(m.rows);
@@ -2864,6 +3055,13 @@ std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver&
 #endif
   return t;
 }
+
+bool detail::set_matrix_operator(bool enabled) {
+  matrix_operator_enabled = enabled;
+  return matrix_operator_enabled;
+}
+
+bool detail::matrix_operator_used(const GasSolver& g) { return g.impl_->op_mode; }
 
 bool detail::set_side_runs(bool enabled) {
   side_runs_enabled = enabled;

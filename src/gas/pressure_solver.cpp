@@ -454,8 +454,11 @@ void use_lane_reductions(Vec v) {
 
 namespace {
 // use_row_mult's copy of the matrix's rows (the pattern is fixed for the matrix's life), with
-// its groups of eight rows for the vector kernel (row_mult.hpp)
-using RowMult = RowPattern;
+// its groups of eight rows for the vector kernel (row_mult.hpp); op: the caller's operator, whose
+// product replaces that of the values (PressureSolver::use_operator)
+struct RowMult : RowPattern {
+  const PressureSolver::MatrixOperator* op = nullptr;
+};
 // PETSc's own product of the last matrix given a RowMult: taken by a matrix that carries
 // row_mult without the pattern (a duplicate whose operations were copied)
 PetscErrorCode (*petsc_seqaij_mult)(Mat, Vec, Vec) = nullptr;
@@ -477,13 +480,17 @@ PetscErrorCode row_mult(Mat A, Vec x, Vec y) {
   const RowMult& r = *static_cast<const RowMult*>(ctx);
   const PetscScalar *a = nullptr, *xa = nullptr;
   PetscScalar* ya = nullptr;
-  PetscCall(MatSeqAIJGetArrayRead(A, &a));
   PetscCall(VecGetArrayRead(x, &xa));
   PetscCall(VecGetArrayWrite(y, &ya));
-  row_mult_apply(r, a, xa, ya);
+  if (r.op) {  // the caller's operator (the values in the matrix may lag)
+    r.op->product(r.op->ctx, xa, ya);
+  } else {
+    PetscCall(MatSeqAIJGetArrayRead(A, &a));
+    row_mult_apply(r, a, xa, ya);
+    PetscCall(MatSeqAIJRestoreArrayRead(A, &a));
+  }
   PetscCall(VecRestoreArrayWrite(y, &ya));
   PetscCall(VecRestoreArrayRead(x, &xa));
-  PetscCall(MatSeqAIJRestoreArrayRead(A, &a));
   const PetscInt nz = r.ptr.back(), m = PetscInt(r.ptr.size()) - 1;
   PetscCall(PetscLogFlops(2.0 * PetscLogDouble(nz) - PetscLogDouble(m)));
   PetscFunctionReturn(0);
@@ -547,6 +554,10 @@ struct PressureSolver::Impl {
   bool aij_one_to_one = false;        // each AIJ value receives exactly one entry
   bool aij_in_order = false;          // entry e is AIJ value e (rows in the AIJ order: sorted columns)
   PetscScalar* aij_values = nullptr;  // aij_in_order: the matrix's value array (values_in_place)
+  // use_operator's: the caller's operator (op_active: the matrix's products are its; the values
+  // in aij_values are written at each preconditioner set-up only)
+  PressureSolver::MatrixOperator op;
+  bool op_active = false;
   // On several ranks (MATMPIAIJ): entry e's place in the diagonal block's values (>= 0) or,
   // as -(place + 1), in the off-diagonal block's, used when mpi_direct (on every rank or on
   // none); else MatSetValuesCOO
@@ -706,6 +717,7 @@ void PressureSolver::set_matrix(const PressureRows& rows) {
   const auto& halo = m.halo;
   const PetscInt n = halo.n_owned();
   CCDM_CHECK(rows.ptr.size() == std::size_t(n) + 1, "pressure rows: one row per owned cell");
+  CCDM_CHECK(!m.op_active, "PressureSolver::set_matrix with the caller's operator (end_operator first)");
   const std::int64_t lo = halo.packed_offset(halo.rank());
   // The pattern is that of the first call for the solver's whole life (the gas solver builds
   // its rows once per partition, and a repartition makes new solvers): later calls bring only
@@ -838,6 +850,7 @@ double* PressureSolver::values_in_place() { return impl_->aij_values; }
 void PressureSolver::values_written() {
   auto& m = *impl_;
   CCDM_CHECK(m.aij_values, "PressureSolver::values_written without values_in_place");
+  CCDM_CHECK(!m.op_active, "PressureSolver::values_written with the caller's operator");
   // a new object state for the matrix (by which the preconditioner's set-up sees new values)
   PetscScalar* a = nullptr;
   CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
@@ -845,7 +858,69 @@ void PressureSolver::values_written() {
   matrix_changed();
 }
 
-void PressureSolver::matrix_changed() {
+// The caller's operator (see the header): the product through use_row_mult's context; refused
+// where anything but the preconditioner's set-up reads the values (a PC other than the band
+// factor shell, a method other than CG, diagonal scaling, the KSP's matrix viewers).
+bool PressureSolver::use_operator(const MatrixOperator& op) {
+  auto& m = *impl_;
+  if (!m.aij_values || !m.factor_pc || m.halo.size() != 1 || !op.product || !op.fill || !m.A) return false;
+  PC pc = nullptr;
+  CCDM_PETSC(KSPGetPC(m.ksp, &pc));
+  PetscBool shell = PETSC_FALSE, is_cg = PETSC_FALSE, is_fused = PETSC_FALSE, scaled = PETSC_FALSE;
+  CCDM_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(pc), PCSHELL, &shell));
+  KSPType type = nullptr;
+  CCDM_PETSC(KSPGetType(m.ksp, &type));
+  CCDM_PETSC(PetscStrcmp(type, KSPCG, &is_cg));
+  CCDM_PETSC(PetscStrcmp(type, kFusedCG, &is_fused));
+  CCDM_PETSC(KSPGetDiagonalScale(m.ksp, &scaled));
+  if (!shell || !(is_cg || is_fused) || scaled) return false;
+  const char* prefix = nullptr;
+  CCDM_PETSC(KSPGetOptionsPrefix(m.ksp, &prefix));
+  for (const char* name : {"-ksp_view_mat", "-ksp_view_pmat"}) {
+    PetscBool has = PETSC_FALSE;
+    CCDM_PETSC(PetscOptionsHasName(nullptr, prefix, name, &has));
+    if (has) return false;
+  }
+  PetscContainer c = nullptr;
+  CCDM_PETSC(PetscObjectQuery(reinterpret_cast<PetscObject>(m.A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
+  if (!c) return false;
+  void* ctx = nullptr;
+  CCDM_PETSC(PetscContainerGetPointer(c, &ctx));
+  m.op = op;
+  static_cast<RowMult*>(ctx)->op = &m.op;
+  m.op_active = true;
+  return true;
+}
+
+void PressureSolver::operator_changed() {
+  auto& m = *impl_;
+  CCDM_CHECK(m.op_active, "PressureSolver::operator_changed without use_operator");
+  if (matrix_changed()) {  // the preconditioner is set up again in the next solve: the values
+    m.op.fill(m.op.ctx, m.aij_values);
+    PetscScalar* a = nullptr;  // (and a new object state, by which PCSetUp sees them)
+    CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
+    CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  }
+}
+
+void PressureSolver::end_operator() {
+  auto& m = *impl_;
+  if (!m.op_active) return;
+  m.op.fill(m.op.ctx, m.aij_values);
+  PetscScalar* a = nullptr;
+  CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
+  CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  PetscContainer c = nullptr;
+  CCDM_PETSC(PetscObjectQuery(reinterpret_cast<PetscObject>(m.A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
+  if (c) {
+    void* ctx = nullptr;
+    CCDM_PETSC(PetscContainerGetPointer(c, &ctx));
+    static_cast<RowMult*>(ctx)->op = nullptr;
+  }
+  m.op_active = false;
+}
+
+bool PressureSolver::matrix_changed() {
   auto& m = *impl_;
   // Preconditioner lagging: the new matrix is always the operator (so the solve is exact to
   // the tolerance), but the (costly) preconditioner set-up is redone only every pc_lag matrix
@@ -883,6 +958,7 @@ void PressureSolver::matrix_changed() {
     CCDM_PETSC(KSPSetOperators(m.ksp, m.A, m.A));
     m.operators_set = true;
   }
+  return rebuild;
 }
 
 PressureSolveResult PressureSolver::solve(const double* b, double* x, double atol, double rhs_norm, bool zero_guess) {

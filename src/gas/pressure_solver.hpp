@@ -77,6 +77,21 @@ class PressureSolver {
   // there (in the order of rows.val) and call values_written() instead of set_matrix (no copy).
   double* values_in_place();
   void values_written();
+  // Instead (one rank, values_in_place): the caller keeps the matrix as its own operator. The
+  // solver's products y = A x are then op.product's (the doubles of the AIJ product of the values
+  // the caller would write), and the values are written (op.fill, into values_in_place()) only
+  // when a preconditioner set-up reads them. Returns whether the solver takes it: only with the
+  // band factor preconditioner, a CG method and no option that reads the matrix's values (else
+  // the caller writes the values as before). After it, each new matrix is operator_changed()
+  // instead of values_written(); end_operator() writes the values and ends it.
+  struct MatrixOperator {
+    void* ctx = nullptr;
+    void (*product)(void* ctx, const double* x, double* y) = nullptr;
+    void (*fill)(void* ctx, double* values) = nullptr;
+  };
+  bool use_operator(const MatrixOperator& op);
+  void operator_changed();
+  void end_operator();
   // Solve A x = b over the owned cells; x holds the initial guess (warm start) on entry.
   // Converged when ||b - A x|| <= max(rtol ||b||, atol); atol < 0 keeps the configured one.
   // rhs_norm: ||b|| if the caller knows it (saves a reduction), else < 0. The reported residual
@@ -88,7 +103,7 @@ class PressureSolver {
                             bool zero_guess = false);
 
  private:
-  void matrix_changed();  // the preconditioner's lag, the KSP's operators
+  bool matrix_changed();  // the preconditioner's lag, the KSP's operators; whether it is set up again
   struct Impl;
   Impl* impl_;
 };

@@ -221,6 +221,65 @@ TEST(GasParallel, SideRunsAsBoundaryCode3d) {
                              GasWalls::no_slip);
 }
 
+// The pressure matrix kept as its stencil (detail::set_matrix_operator: the solver's products
+// from the face coefficients and the diagonal, the matrix values written only for a
+// preconditioner set-up) gives the doubles of the matrix written every step: the same problem
+// stepped by a solver made with it and one made without, every field bit for bit, with the
+// factor set up again every five matrix updates (the values written at each) and the linear
+// solvers made anew half-way (the operator ended, its values handed on, and taken up again),
+// with and without the vector lanes, model A and B, quasi-2D, 3D and periodic along x. One-rank
+// solvers on every rank (the stencil is the operator on one rank only).
+void operator_as_matrix(Formulation f, const CellGrid& grid, bool lanes, bool periodic_x = false) {
+  const Partition ps = slab_partition(grid, MPI_COMM_SELF);
+  parallel::CellHalo h(ps, 1, MPI_COMM_SELF, {periodic_x, false, false});
+  GasParams prm = bed_params(f, grid);
+  prm.periodic = {periodic_x, false, false};
+  prm.rtol = 1e-8;
+  prm.pc_lag = prm.factor_pc_lag = 5;
+  const bool had_lanes = detail::set_predict_lanes(true);
+  if (lanes && !had_lanes) GTEST_SKIP() << "this CPU has no AVX-512F";
+  detail::set_predict_lanes(lanes);
+  detail::set_matrix_operator(true);
+  GasSolver go(prm, h, MPI_COMM_SELF);
+  detail::set_matrix_operator(false);
+  GasSolver gm(prm, h, MPI_COMM_SELF);
+  detail::set_matrix_operator(true);
+  int its = 0;
+  for (int s = 0; s < 40; ++s) {
+    if (s == 20) {
+      go.reset_linear_solvers();
+      gm.reset_linear_solvers();
+    }
+    fill_inputs(go, h, s);
+    fill_inputs(gm, h, s);
+    const auto a = go.step(2e-4, 1.3), b = gm.step(2e-4, 1.3);
+    ASSERT_TRUE(a.converged && b.converged);
+    ASSERT_EQ(a.ksp_iterations, b.ksp_iterations) << "step " << s;
+    its += a.ksp_iterations;
+    if (s >= 1 && s != 20) {
+      ASSERT_TRUE(detail::matrix_operator_used(go)) << "step " << s;
+    }
+    ASSERT_FALSE(detail::matrix_operator_used(gm));
+  }
+  detail::set_predict_lanes(had_lanes);
+  EXPECT_GT(its, 40);  // lagged factors: CG iterates
+  for (int c = 0; c < h.n_local(); ++c) {
+    ASSERT_EQ(go.pressure()[std::size_t(c)], gm.pressure()[std::size_t(c)]) << "cell " << c;
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(go.face_velocity()[std::size_t(c)][k], gm.face_velocity()[std::size_t(c)][k]) << "cell " << c;
+      ASSERT_EQ(go.cell_velocity()[std::size_t(c)][k], gm.cell_velocity()[std::size_t(c)][k]) << "cell " << c;
+    }
+  }
+  for (int c = 0; c < h.n_owned(); ++c)
+    ASSERT_EQ(go.mass_residual()[std::size_t(c)], gm.mass_residual()[std::size_t(c)]) << "cell " << c;
+}
+TEST(GasParallel, OperatorAsMatrixModelB) {
+  operator_as_matrix(Formulation::B, kBed, true);
+  operator_as_matrix(Formulation::B, kBed, false);
+}
+TEST(GasParallel, OperatorAsMatrixModelA3d) { operator_as_matrix(Formulation::A, kBed3d, true); }
+TEST(GasParallel, OperatorAsMatrixPeriodicX) { operator_as_matrix(Formulation::B, kBed, true, true); }
+
 // The KSP's reductions in vector lanes (detail::use_lane_reductions) against PETSc's own on
 // the same distributed vectors: dot products and 2-norms to round-off (the local sums' order
 // differs), the 1- and max-norms unchanged; local sizes of 0 (a rank without cells), below one

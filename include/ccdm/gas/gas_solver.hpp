@@ -145,7 +145,8 @@ struct GasState {
 class GasSolver;
 namespace detail {
 std::vector<std::pair<const char*, double>> phase_ticks(const GasSolver& g);
-}
+bool matrix_operator_used(const GasSolver& g);
+}  // namespace detail
 
 class GasSolver {
  public:
@@ -201,6 +202,7 @@ class GasSolver {
 
  private:
   friend std::vector<std::pair<const char*, double>> detail::phase_ticks(const GasSolver& g);
+  friend bool detail::matrix_operator_used(const GasSolver& g);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -220,6 +222,13 @@ bool set_predict_lanes(bool vector);
 // and of the predictor's rows (the default; false: the boundary code for every cell next to a
 // wall, as before). The same doubles either way; for tests. Returns the setting.
 bool set_side_runs(bool enabled);
+// Whether solvers made from now on keep the pressure matrix as its stencil where the pressure
+// solver takes it (the default; one rank, the band factor preconditioner, a CG method): its
+// products from the face coefficients and the diagonal, its values written only for a
+// preconditioner set-up. The same doubles either way; for tests. Returns the setting.
+bool set_matrix_operator(bool enabled);
+// Whether g's pressure matrix is now kept as its stencil (set_matrix_operator).
+bool matrix_operator_used(const GasSolver& g);
 // Profiling builds (CMake option CCDM_GAS_PHASE_TIMERS): the TSC ticks of each phase of
 // GasSolver::step summed over g's steps so far, in the step's order (name, ticks); empty in other
 // builds.
