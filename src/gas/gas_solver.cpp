@@ -1497,10 +1497,12 @@ void GasSolver::Impl::setup() {
   flux.assign(std::size_t(nl), Vec3{});
   ustar.assign(std::size_t(nl), Vec3{});
   dcoef.assign(std::size_t(nl), Vec3{});
-  adiag.assign(std::size_t(no), Vec3{});
-  rfix.assign(std::size_t(no), Vec3{});
-  knb.assign(std::size_t(no) * 18, 0.0);
-  mrhs.assign(std::size_t(no), 0.0);
+  if (prm.implicit_momentum) {  // (the implicit momentum solve's arrays: read nowhere else)
+    adiag.assign(std::size_t(no), Vec3{});
+    rfix.assign(std::size_t(no), Vec3{});
+    knb.assign(std::size_t(no) * 18, 0.0);
+    mrhs.assign(std::size_t(no), 0.0);
+  }
   ucell.assign(std::size_t(nl), Vec3{});
   gradp.assign(std::size_t(nl), Vec3{});
   xbuf.assign(std::size_t(no), 0.0);
