@@ -1166,13 +1166,12 @@ struct GasSolver::Impl {
   // formed from them (op_product: the doubles of the AIJ product of the values build_rows would
   // write); the values are written (op_fill) only for a preconditioner set-up. op_ent: every
   // row's entries in their CSR order (rows.ptr), each value's source (a < 0: dg[i], else
-  // 0 - fcoef[a][i]) and its column's owned index; op_rest: the rows op_product takes by op_ent
-  // (the others are row_cells', in lanes).
+  // 0 - fcoef[a][i]) and its column's owned index (op_product takes rows_rest by them, and
+  // row_cells' groups in lanes).
   struct OpEntry {
     int a, i, col;
   };
   std::vector<OpEntry> op_ent;
-  std::vector<int> op_rest;
   std::vector<double> dg;
   bool op_mode = false, op_tried = false;
   bool allow_op = matrix_operator_enabled;  // (as the solver is made)

@@ -892,24 +892,28 @@ bool PressureSolver::use_operator(const MatrixOperator& op) {
   return true;
 }
 
+namespace {
+// The caller's operator's current values into the matrix, with a new object state for it (by
+// which PCSetUp sees them).
+void write_operator_values(const PressureSolver::MatrixOperator& op, Mat A, PetscScalar* values) {
+  op.fill(op.ctx, values);
+  PetscScalar* a = nullptr;
+  CCDM_PETSC(MatSeqAIJGetArray(A, &a));
+  CCDM_PETSC(MatSeqAIJRestoreArray(A, &a));
+}
+}  // namespace
+
 void PressureSolver::operator_changed() {
   auto& m = *impl_;
   CCDM_CHECK(m.op_active, "PressureSolver::operator_changed without use_operator");
-  if (matrix_changed()) {  // the preconditioner is set up again in the next solve: the values
-    m.op.fill(m.op.ctx, m.aij_values);
-    PetscScalar* a = nullptr;  // (and a new object state, by which PCSetUp sees them)
-    CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
-    CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
-  }
+  // the preconditioner is set up again in the next solve: it reads the values
+  if (matrix_changed()) write_operator_values(m.op, m.A, m.aij_values);
 }
 
 void PressureSolver::end_operator() {
   auto& m = *impl_;
   if (!m.op_active) return;
-  m.op.fill(m.op.ctx, m.aij_values);
-  PetscScalar* a = nullptr;
-  CCDM_PETSC(MatSeqAIJGetArray(m.A, &a));
-  CCDM_PETSC(MatSeqAIJRestoreArray(m.A, &a));
+  write_operator_values(m.op, m.A, m.aij_values);
   PetscContainer c = nullptr;
   CCDM_PETSC(PetscObjectQuery(reinterpret_cast<PetscObject>(m.A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
   if (c) {
