@@ -558,6 +558,7 @@ struct PressureSolver::Impl {
   // in aij_values are written at each preconditioner set-up only)
   PressureSolver::MatrixOperator op;
   bool op_active = false;
+  RowMult* op_rows = nullptr;  // use_row_mult's context, whose product is the operator's
   // On several ranks (MATMPIAIJ): entry e's place in the diagonal block's values (>= 0) or,
   // as -(place + 1), in the off-diagonal block's, used when mpi_direct (on every rank or on
   // none); else MatSetValuesCOO
@@ -887,7 +888,8 @@ bool PressureSolver::use_operator(const MatrixOperator& op) {
   void* ctx = nullptr;
   CCDM_PETSC(PetscContainerGetPointer(c, &ctx));
   m.op = op;
-  static_cast<RowMult*>(ctx)->op = &m.op;
+  m.op_rows = static_cast<RowMult*>(ctx);
+  m.op_rows->op = &m.op;
   m.op_active = true;
   return true;
 }
@@ -914,13 +916,8 @@ void PressureSolver::end_operator() {
   auto& m = *impl_;
   if (!m.op_active) return;
   write_operator_values(m.op, m.A, m.aij_values);
-  PetscContainer c = nullptr;
-  CCDM_PETSC(PetscObjectQuery(reinterpret_cast<PetscObject>(m.A), kRowMultKey, reinterpret_cast<PetscObject*>(&c)));
-  if (c) {
-    void* ctx = nullptr;
-    CCDM_PETSC(PetscContainerGetPointer(c, &ctx));
-    static_cast<RowMult*>(ctx)->op = nullptr;
-  }
+  m.op_rows->op = nullptr;
+  m.op_rows = nullptr;
   m.op_active = false;
 }
 
